@@ -1,0 +1,209 @@
+"""The desired direction from the constraint polygons (Alg. 1 rows 6-22, DESIGN step 4).
+
+Voting counts, for every cell of a grid, the polygons containing the cell's centre. It is a
+scanline rasteriser: each convex polygon crosses a grid row in one interval, found for all
+polygons, edges and rows at once; intervals become +1/-1 marks that a cumulative sum turns
+into counts. No Python loop runs over cells (only over chunks of polygons, for memory).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+import shapely
+from scipy.optimize import linprog
+from scipy.signal import fftconvolve
+
+from pipeline.constraints import Polygons
+from pipeline.errors import EmptyIntersectionError
+from schemas.arrays import FloatArray, IntArray
+
+#: Polygons rasterised together; bounds the (chunk, edges, rows) temporaries.
+_CHUNK = 256
+#: Relative slack defining the near-optimal set of Chebyshev centres.
+_CENTER_SLACK = 1e-6
+
+
+@dataclass(frozen=True)
+class VoteGrid:
+    """Votes per grid cell.
+
+    Attributes
+    ----------
+    origin_rad
+        Shape (2,): (theta_x, theta_y) of the lower-left corner of cell (0, 0).
+    cell_rad
+        Cell size, radians.
+    counts
+        Shape (rows, columns), int: polygons containing each cell centre; row index runs
+        along theta_y, column index along theta_x.
+    """
+
+    origin_rad: FloatArray
+    cell_rad: float
+    counts: IntArray
+
+    def centers(self, rows: IntArray, columns: IntArray) -> FloatArray:
+        """Cell centres (K, 2) of the given row and column indices (K,)."""
+        return self.origin_rad + self.cell_rad * (np.stack([columns, rows], axis=-1) + 0.5)
+
+
+def vote(polygons: Polygons, cell_rad: float) -> VoteGrid:
+    """Count, per grid cell, the polygons containing its centre (Alg. 1 rows 6-13)."""
+    vertices = polygons.vertices_rad
+    low = vertices.reshape(-1, 2).min(axis=0)
+    high = vertices.reshape(-1, 2).max(axis=0)
+    columns, rows = np.maximum(np.ceil((high - low) / cell_rad).astype(int), 1)
+    row_y = low[1] + cell_rad * (np.arange(rows) + 0.5)
+    marks = np.zeros(rows * (columns + 1), dtype=np.int64)
+    for start in range(0, len(vertices), _CHUNK):
+        chunk = vertices[start : start + _CHUNK]
+        a, b = chunk[:, :-1, None, :], chunk[:, 1:, None, :]  # (P, E, 1, 2)
+        y = row_y[None, None, :]
+        crosses = (a[..., 1] <= y) != (b[..., 1] <= y)  # half-open rule, (P, E, R)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = a[..., 0] + (y - a[..., 1]) * (b[..., 0] - a[..., 0]) / (b[..., 1] - a[..., 1])
+        x_low = np.where(crosses, x, np.inf).min(axis=1)  # (P, R)
+        x_high = np.where(crosses, x, -np.inf).max(axis=1)
+        hit = x_low < x_high
+        # Cell j is covered when x_low <= centre_j < x_high.
+        j_low = np.clip(np.ceil((x_low[hit] - low[0]) / cell_rad - 0.5), 0, columns).astype(int)
+        j_high = np.clip(np.ceil((x_high[hit] - low[0]) / cell_rad - 0.5), 0, columns).astype(int)
+        row = np.nonzero(hit)[1]
+        marks += np.bincount(row * (columns + 1) + j_low, minlength=marks.size)
+        marks -= np.bincount(row * (columns + 1) + j_high, minlength=marks.size)
+    counts = np.cumsum(marks.reshape(rows, columns + 1)[:, :columns], axis=1)
+    return VoteGrid(origin_rad=low, cell_rad=cell_rad, counts=counts)
+
+
+def vector_median_cell(mask: npt.NDArray[np.bool_]) -> tuple[int, int]:
+    """Row and column of the vector median of the ``True`` cells of ``mask``.
+
+    The vector median (Astola et al. 1990) is the member minimising the sum of distances to
+    all members. On a grid that sum is a convolution of the mask with the distance kernel,
+    done by FFT: exact up to rounding, O(cells log cells) instead of O(members^2). Values
+    within a relative 1e-9 of the minimum are ties, and ties go to the first cell in
+    row-major order.
+    """
+    rows, columns = np.nonzero(mask)
+    r0, c0 = rows.min(), columns.min()
+    box = mask[r0 : rows.max() + 1, c0 : columns.max() + 1].astype(np.float64)
+    height, width = box.shape
+    dy, dx = np.mgrid[1 - height : height, 1 - width : width]
+    sums = fftconvolve(box, np.hypot(dy, dx), mode="valid")
+    sums = np.where(box > 0.0, sums, np.inf)
+    best = np.flatnonzero(sums.ravel() <= sums.min() * (1.0 + 1e-9) + 1e-9)[0]
+    row, column = np.unravel_index(best, box.shape)
+    return int(row + r0), int(column + c0)
+
+
+def consensus_point(grid: VoteGrid) -> FloatArray:
+    """The vector median of the cells with the most votes (Alg. 1 rows 14-15) -> (2,)."""
+    row, column = vector_median_cell(grid.counts == grid.counts.max())
+    center: FloatArray = grid.centers(np.array([row]), np.array([column]))[0]
+    return center
+
+
+def intersection(polygons: Polygons, inliers: np.ndarray) -> FloatArray:
+    """Phi, the intersection of the inlier polygons (Alg. 1 row 21).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (V, 2): counter-clockwise vertices of the convex polygon Phi (not closed).
+
+    Raises
+    ------
+    EmptyIntersectionError
+        The inlier polygons share no area.
+    """
+    phi = shapely.intersection_all(polygons.as_shapely()[inliers])
+    if phi.is_empty or phi.area <= 0.0 or phi.geom_type != "Polygon":
+        raise EmptyIntersectionError(
+            f"the {int(np.sum(inliers))} consensus constraint polygons share no area"
+        )
+    ring = shapely.get_coordinates(shapely.orient_polygons(phi).exterior)[:-1]
+    return np.asarray(ring, dtype=np.float64)
+
+
+def _halfplanes(vertices: FloatArray) -> tuple[FloatArray, FloatArray]:
+    # Inward unit normals n and offsets c of a CCW convex polygon: inside is n.x >= c.
+    edges = np.roll(vertices, -1, axis=0) - vertices
+    length = np.linalg.norm(edges, axis=1)
+    keep = length > 1e-12
+    normals = np.stack([-edges[keep, 1], edges[keep, 0]], axis=1) / length[keep, None]
+    return normals, np.einsum("ij,ij->i", normals, vertices[keep])
+
+
+def _clip(vertices: FloatArray, normals: FloatArray, offsets: FloatArray) -> FloatArray:
+    # Sutherland-Hodgman: the part of a convex polygon with normals . x >= offsets.
+    for normal, offset in zip(normals, offsets, strict=True):
+        if len(vertices) == 0:
+            break
+        side = vertices @ normal - offset
+        following = np.roll(vertices, -1, axis=0)
+        side_next = np.roll(side, -1)
+        inside, inside_next = side >= 0.0, side_next >= 0.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            crossing = vertices + (following - vertices) * (side / (side - side_next))[:, None]
+        # Each edge emits its start if inside, then its crossing point if it changes side.
+        emitted = np.stack([vertices, crossing], axis=1).reshape(-1, 2)
+        keep = np.stack([inside, inside != inside_next], axis=1).reshape(-1)
+        vertices = emitted[keep]
+    return vertices
+
+
+def _centroid(vertices: FloatArray) -> tuple[FloatArray, float]:
+    x, y = vertices[:, 0], vertices[:, 1]
+    x_next, y_next = np.roll(x, -1), np.roll(y, -1)
+    cross = x * y_next - x_next * y
+    area = 0.5 * float(cross.sum())
+    if area <= 0.0:
+        return vertices.mean(axis=0), 0.0
+    cx = float(((x + x_next) * cross).sum()) / (6.0 * area)
+    cy = float(((y + y_next) * cross).sum()) / (6.0 * area)
+    return np.array([cx, cy]), area
+
+
+def chebyshev_center(vertices: FloatArray) -> tuple[FloatArray, float]:
+    """Centre and radius of the largest circle inside the convex polygon Phi (an LP).
+
+    The centre is not unique when Phi is elongated: in a band between two parallel edges
+    every point of a segment is optimal. The tie-break is the middle of the set of optimal
+    centres: the centroid of the centres whose radius is within a relative 1e-6 of the
+    optimum (the optimal set shrunk to by that slack, a point, a thin sliver around the
+    optimal segment, or a small polygon). It is unique, continuous in the data, and
+    equivariant under rotations and reflections, so a symmetric Phi gives the symmetric
+    answer.
+
+    Parameters
+    ----------
+    vertices
+        Shape (V, 2): counter-clockwise vertices of a convex polygon, radians.
+
+    Returns
+    -------
+    center, radius
+        Shape (2,) and the radius (the margin of the chosen direction), radians.
+    """
+    normals, offsets = _halfplanes(vertices)
+    # maximise r subject to n_i . x - r >= c_i  <=>  -n_i . x + r <= -c_i
+    a_ub = np.hstack([-normals, np.ones((len(normals), 1))])
+    result = linprog(
+        c=[0.0, 0.0, -1.0],
+        A_ub=a_ub,
+        b_ub=-offsets,
+        bounds=[(None, None), (None, None), (0.0, None)],
+        method="highs",
+    )
+    if not result.success:
+        raise EmptyIntersectionError(f"Chebyshev centre of Phi not found: {result.message}")
+    solution = np.asarray(result.x, dtype=np.float64)
+    center_lp, radius = solution[:2], float(solution[2])
+    near_optimal = _clip(vertices, normals, offsets + radius * (1.0 - _CENTER_SLACK))
+    if len(near_optimal) < 3:
+        return center_lp, radius
+    center, area = _centroid(near_optimal)
+    return (center if area > 0.0 else center_lp), radius

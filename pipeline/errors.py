@@ -1,0 +1,50 @@
+"""The pipeline's error hierarchy: every failure on bad input is a ``PipelineError``.
+
+Messages say what is wrong and where (file, channel, sample index), in one line.
+"""
+
+from __future__ import annotations
+
+
+class PipelineError(Exception):
+    """Base of every error the pipeline raises on bad input."""
+
+
+class InvalidParameterError(PipelineError):
+    """A learning parameter is out of range or unknown."""
+
+
+class InvalidDemonstrationError(PipelineError):
+    """A demonstration is malformed: empty, one sample, not finite, time not increasing."""
+
+
+class NoOverlapError(InvalidDemonstrationError):
+    """The pose and wrench streams of a demonstration do not overlap in time."""
+
+
+class NoMotionError(PipelineError):
+    """A demonstration never moves enough to give a single constraint."""
+
+
+class NoUsableWindowsError(PipelineError):
+    """Every window of every demonstration was rejected."""
+
+
+class EmptyIntersectionError(PipelineError):
+    """The constraints do not agree on any desired direction."""
+
+
+class LogReadError(PipelineError):
+    """A demonstration file cannot be read."""
+
+
+class MissingChannelError(LogReadError):
+    """An MCAP file lacks the wrench or pose channel, or the choice is ambiguous."""
+
+
+class CorruptLogError(LogReadError):
+    """A file is not a readable log (bad magic, bad record, undecodable message)."""
+
+
+class CsvFormatError(LogReadError):
+    """A CSV file lacks columns or holds a value that is not a number."""

@@ -1,0 +1,224 @@
+"""The whole learning chain: demonstrations -> primitive record (DESIGN steps 1-6)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from importlib.metadata import PackageNotFoundError, version
+
+import numpy as np
+import numpy.typing as npt
+
+from pipeline.compliance import BIC_PARAMETERS, ComplianceModel, fit_compliance
+from pipeline.constraints import Polygons, project_regions
+from pipeline.direction import VoteGrid, chebyshev_center, consensus_point, intersection, vote
+from pipeline.errors import EmptyIntersectionError, InvalidDemonstrationError
+from pipeline.evidence import execution_params, learning_warnings
+from pipeline.geometry import angles_to_vectors, normalize, rotation_to_z
+from pipeline.windows import Windows, make_windows
+from schemas import (
+    Demonstration,
+    DemonstrationEvidence,
+    Evidence,
+    LearningParams,
+    PrimitiveRecord,
+    Provenance,
+    SourceRange,
+)
+from schemas.arrays import FloatArray, IntArray
+
+
+@dataclass(frozen=True)
+class LearningResult:
+    """A primitive record and the intermediate results behind it (for figures and tests).
+
+    Attributes
+    ----------
+    record
+        The primitive record.
+    windows
+        One per demonstration.
+    projection_from_base
+        Shape (3, 3): rotation into the projection frame (mean motion direction -> +z).
+    polygons
+        Theta of every window, all demonstrations concatenated.
+    polygon_owner
+        Shape (P,), int: the demonstration each polygon came from.
+    grid
+        The vote grid.
+    consensus_rad
+        Shape (2,): vector median of the maximal cells.
+    inliers
+        Shape (P,), bool: polygons containing the consensus point.
+    phi_rad
+        Shape (V, 2): the feasible region Phi (counter-clockwise vertices).
+    center_rad, margin_rad
+        The Chebyshev centre (2,) and radius of Phi.
+    compliance
+        The compliance model.
+    """
+
+    record: PrimitiveRecord
+    windows: tuple[Windows, ...]
+    projection_from_base: FloatArray
+    polygons: Polygons
+    polygon_owner: IntArray
+    grid: VoteGrid
+    consensus_rad: FloatArray
+    inliers: npt.NDArray[np.bool_]
+    phi_rad: FloatArray
+    center_rad: FloatArray
+    margin_rad: float
+    compliance: ComplianceModel
+
+
+def _package_version() -> str:
+    try:
+        return version("compliant-primitives")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def _mean_direction(windows: Windows) -> FloatArray:
+    return normalize(windows.direction.sum(axis=0))
+
+
+def _frame_id(demonstrations: Sequence[Demonstration]) -> str:
+    frames = sorted({demo.frame_id for demo in demonstrations})
+    if len(frames) > 1:
+        raise InvalidDemonstrationError(
+            f"demonstrations are in different frames {frames}: transform them to one base frame"
+        )
+    return frames[0]
+
+
+def analyse(
+    demonstrations: Sequence[Demonstration], params: LearningParams | None = None
+) -> LearningResult:
+    """Learn a primitive and keep every intermediate result.
+
+    Parameters
+    ----------
+    demonstrations
+        One or more demonstrations of the same motion, in one base frame.
+    params
+        Learning parameters; the paper's values by default.
+
+    Raises
+    ------
+    pipeline.errors.PipelineError
+        A subclass naming what is wrong and in which demonstration.
+    """
+    params = params or LearningParams()
+    if not demonstrations:
+        raise InvalidDemonstrationError("no demonstrations given")
+    frame_id = _frame_id(demonstrations)
+    windows = tuple(make_windows(demo, params) for demo in demonstrations)
+    mean_directions = np.stack([_mean_direction(w) for w in windows])
+    center = mean_directions.sum(axis=0)
+    if np.linalg.norm(center) < 1e-3 * len(windows):
+        raise EmptyIntersectionError(
+            "the demonstrations move in opposite directions (their mean directions cancel): "
+            "they cannot share a desired direction"
+        )
+    projection_from_base = rotation_to_z(center)
+    polygons = project_regions(
+        np.concatenate([w.direction for w in windows]),
+        np.concatenate([w.force_n for w in windows]),
+        np.concatenate([w.free_space for w in windows]),
+        projection_from_base,
+        params,
+    )
+    owner = np.repeat(np.arange(len(windows)), [len(w) for w in windows])
+    grid = vote(polygons, np.radians(params.grid_deg))
+    consensus = consensus_point(grid)
+    inliers = polygons.contains(consensus)
+    share = float(inliers.mean())
+    if share < params.min_inlier_fraction:
+        raise EmptyIntersectionError(
+            f"the constraints do not intersect: at most {int(inliers.sum())} of {len(polygons)} "
+            f"windows ({share:.0%}) agree on a direction, below min_inlier_fraction = "
+            f"{params.min_inlier_fraction}; the demonstrations contradict each other"
+        )
+    phi = intersection(polygons, inliers)
+    center_rad, margin_rad = chebyshev_center(phi)
+    direction = projection_from_base.T @ angles_to_vectors(center_rad)
+    compliance = fit_compliance(mean_directions, direction, params.sigma_rad2)
+
+    per_demo = [
+        DemonstrationEvidence(
+            source=demo.source,
+            n_windows=len(w),
+            n_dropped=w.n_dropped,
+            n_free_space=int(w.free_space.sum()),
+            n_inliers=int(inliers[owner == i].sum()),
+            mean_direction=tuple(mean_directions[i]),
+            phi_rad=tuple(compliance.phi_rad[i]),
+            travel_m=w.travel_m,
+        )
+        for i, (demo, w) in enumerate(zip(demonstrations, windows, strict=True))
+    ]
+    evidence = Evidence(
+        n_demonstrations=len(demonstrations),
+        n_windows=len(polygons),
+        n_inliers=int(inliers.sum()),
+        projection_center=tuple(normalize(center)),
+        projection_from_base=tuple(tuple(row) for row in projection_from_base),
+        feasible_region_rad=[tuple(p) for p in phi],
+        chebyshev_center_rad=tuple(center_rad),
+        margin_rad=margin_rad,
+        bic=tuple(compliance.bic),
+        bic_parameters=BIC_PARAMETERS,
+        log_likelihood=tuple(compliance.log_likelihood),
+        demonstrations=per_demo,
+        warnings=learning_warnings(per_demo, mean_directions, margin_rad, compliance, params),
+    )
+    record = PrimitiveRecord(
+        frame_id=frame_id,
+        direction=tuple(direction),
+        compliant_axes=[tuple(axis) for axis in compliance.axes],
+        execution=execution_params(windows),
+        evidence=evidence,
+        provenance=Provenance(
+            sources=[
+                SourceRange(source=demo.source, start_ns=w.start_ns_total, end_ns=w.end_ns_total)
+                for demo, w in zip(demonstrations, windows, strict=True)
+            ],
+            params=params,
+            package_version=_package_version(),
+        ),
+    )
+    return LearningResult(
+        record=record,
+        windows=windows,
+        projection_from_base=projection_from_base,
+        polygons=polygons,
+        polygon_owner=owner,
+        grid=grid,
+        consensus_rad=consensus,
+        inliers=inliers,
+        phi_rad=phi,
+        center_rad=center_rad,
+        margin_rad=margin_rad,
+        compliance=compliance,
+    )
+
+
+def learn(
+    demonstrations: Sequence[Demonstration], params: LearningParams | None = None
+) -> PrimitiveRecord:
+    """Learn a compliant motion primitive from demonstrations (the public entry).
+
+    Parameters
+    ----------
+    demonstrations
+        One or more demonstrations of the same motion, in one base frame.
+    params
+        Learning parameters; the paper's values by default.
+
+    Returns
+    -------
+    PrimitiveRecord
+        Direction, compliant axes, execution parameters, evidence and provenance.
+    """
+    return analyse(demonstrations, params).record

@@ -1,0 +1,29 @@
+"""Pydantic models that cross a boundary: demonstrations, learning parameters, primitive records.
+
+This package imports neither ``pipeline`` nor ``services``.
+"""
+
+from schemas.demonstration import Demonstration
+from schemas.params import LearningParams, PolygonMode
+from schemas.primitive import (
+    DemonstrationEvidence,
+    Evidence,
+    ExecutionParams,
+    LearningWarning,
+    PrimitiveRecord,
+    Provenance,
+    SourceRange,
+)
+
+__all__ = [
+    "Demonstration",
+    "DemonstrationEvidence",
+    "Evidence",
+    "ExecutionParams",
+    "LearningParams",
+    "LearningWarning",
+    "PolygonMode",
+    "PrimitiveRecord",
+    "Provenance",
+    "SourceRange",
+]
