@@ -23,7 +23,7 @@ from schemas.arrays import FloatArray, IntArray
 #: Polygons rasterised together; bounds the (chunk, edges, rows) temporaries.
 _CHUNK = 256
 #: Relative slack defining the near-optimal set of Chebyshev centres.
-_CENTER_SLACK = 1e-6
+_CENTER_SLACK = 1e-9
 
 
 @dataclass(frozen=True)
@@ -156,15 +156,17 @@ def _clip(vertices: FloatArray, normals: FloatArray, offsets: FloatArray) -> Flo
 
 
 def _centroid(vertices: FloatArray) -> tuple[FloatArray, float]:
-    x, y = vertices[:, 0], vertices[:, 1]
+    # Area centroid; relative to the vertex mean, so that tiny polygons keep their digits.
+    origin = vertices.mean(axis=0)
+    x, y = vertices[:, 0] - origin[0], vertices[:, 1] - origin[1]
     x_next, y_next = np.roll(x, -1), np.roll(y, -1)
     cross = x * y_next - x_next * y
     area = 0.5 * float(cross.sum())
     if area <= 0.0:
-        return vertices.mean(axis=0), 0.0
+        return origin, 0.0
     cx = float(((x + x_next) * cross).sum()) / (6.0 * area)
     cy = float(((y + y_next) * cross).sum()) / (6.0 * area)
-    return np.array([cx, cy]), area
+    return origin + np.array([cx, cy]), area
 
 
 def chebyshev_center(vertices: FloatArray) -> tuple[FloatArray, float]:
@@ -172,7 +174,7 @@ def chebyshev_center(vertices: FloatArray) -> tuple[FloatArray, float]:
 
     The centre is not unique when Phi is elongated: in a band between two parallel edges
     every point of a segment is optimal. The tie-break is the middle of the set of optimal
-    centres: the centroid of the centres whose radius is within a relative 1e-6 of the
+    centres: the centroid of the centres whose radius is within a relative 1e-9 of the
     optimum (the optimal set shrunk to by that slack, a point, a thin sliver around the
     optimal segment, or a small polygon). It is unique, continuous in the data, and
     equivariant under rotations and reflections, so a symmetric Phi gives the symmetric
@@ -201,9 +203,18 @@ def chebyshev_center(vertices: FloatArray) -> tuple[FloatArray, float]:
     if not result.success:
         raise EmptyIntersectionError(f"Chebyshev centre of Phi not found: {result.message}")
     solution = np.asarray(result.x, dtype=np.float64)
-    center_lp, radius = solution[:2], float(solution[2])
-    near_optimal = _clip(vertices, normals, offsets + radius * (1.0 - _CENTER_SLACK))
-    if len(near_optimal) < 3:
-        return center_lp, radius
-    center, area = _centroid(near_optimal)
-    return (center if area > 0.0 else center_lp), radius
+    center_lp = solution[:2]
+    # Polish the radius on the active constraints (n_i . x - r = c_i): the LP solver's own
+    # tolerance (~1e-7) is coarser than the slack that defines the near-optimal set.
+    slack = normals @ center_lp - solution[2] - offsets
+    active = slack <= 1e-6 * max(float(solution[2]), 1e-12)
+    system = np.hstack([normals[active], -np.ones((int(active.sum()), 1))])
+    polished = np.linalg.lstsq(system, offsets[active], rcond=None)[0]
+    radius = float(polished[2]) if np.isfinite(polished).all() else float(solution[2])
+    for slack_share in (_CENTER_SLACK, 1e3 * _CENTER_SLACK, 1e6 * _CENTER_SLACK):
+        near_optimal = _clip(vertices, normals, offsets + radius * (1.0 - slack_share))
+        if len(near_optimal) >= 3:
+            center, area = _centroid(near_optimal)
+            if area > 0.0:
+                return center, radius
+    return center_lp, radius

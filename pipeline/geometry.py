@@ -70,8 +70,12 @@ def vectors_to_angles(vectors: FloatArray) -> FloatArray:
     planar = np.hypot(unit[..., 0], unit[..., 1])
     # atan2 is accurate near both poles, where arccos(p_z) loses digits.
     r = np.arctan2(planar, unit[..., 2])
-    scale = np.divide(r, planar, out=np.ones_like(r), where=planar > 0.0)
-    return np.stack([unit[..., 0] * scale, unit[..., 1] * scale], axis=-1)
+    on_axis = planar < 1e-150  # also keeps r / planar finite for subnormal inputs
+    scale = np.divide(r, planar, out=np.zeros_like(r), where=~on_axis)
+    # On the axis gamma is undefined: +z maps to 0 and -z to (pi, 0), a point of the circle
+    # of radius pi that is the antipode's image (the projection is singular there).
+    theta_x = np.where(on_axis, r, unit[..., 0] * scale)
+    return np.stack([theta_x, unit[..., 1] * scale], axis=-1)
 
 
 def angles_to_vectors(theta: FloatArray) -> FloatArray:

@@ -27,6 +27,10 @@ from schemas import (
 )
 from schemas.arrays import FloatArray, IntArray
 
+#: Mean of the demonstrations' unit directions shorter than this: they cancel (two
+#: demonstrations more than 174 degrees apart), and no projection centre exists.
+_CANCEL = 0.05
+
 
 @dataclass(frozen=True)
 class LearningResult:
@@ -116,7 +120,7 @@ def analyse(
     windows = tuple(make_windows(demo, params) for demo in demonstrations)
     mean_directions = np.stack([_mean_direction(w) for w in windows])
     center = mean_directions.sum(axis=0)
-    if np.linalg.norm(center) < 1e-3 * len(windows):
+    if np.linalg.norm(center) < _CANCEL * len(windows):
         raise EmptyIntersectionError(
             "the demonstrations move in opposite directions (their mean directions cancel): "
             "they cannot share a desired direction"
@@ -134,10 +138,10 @@ def analyse(
     consensus = consensus_point(grid)
     inliers = polygons.contains(consensus)
     share = float(inliers.mean())
-    if share < params.min_inlier_fraction:
+    if share <= params.min_inlier_fraction:
         raise EmptyIntersectionError(
             f"the constraints do not intersect: at most {int(inliers.sum())} of {len(polygons)} "
-            f"windows ({share:.0%}) agree on a direction, below min_inlier_fraction = "
+            f"windows ({share:.0%}) agree on a direction, not above min_inlier_fraction = "
             f"{params.min_inlier_fraction}; the demonstrations contradict each other"
         )
     phi = intersection(polygons, inliers)

@@ -50,5 +50,5 @@ class LearningParams(BaseModel):
         1.0, ge=0.0, lt=45.0, description="force and motion closer than this count as parallel"
     )
     min_inlier_fraction: float = Field(
-        0.5, gt=0.0, le=1.0, description="consensus below this share of windows is an error"
+        0.5, ge=0.0, lt=1.0, description="the consensus must hold more than this share of windows"
     )

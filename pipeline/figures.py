@@ -1,0 +1,365 @@
+"""Figures of one learning run, like the paper's Figs. 6/7, 9 and 10 (DESIGN steps 3-6).
+
+:func:`learning_figure` builds a four-panel :class:`matplotlib.figure.Figure` from a
+:class:`pipeline.learn.LearningResult`; :func:`plot_learning` writes it as a PNG. The figure
+is drawn on an Agg canvas of its own, so no global ``pyplot`` state is touched.
+
+(a) the polygons Theta of every window in angular coordinates, one colour per
+    demonstration, outliers dashed grey, Phi black, the Chebyshev centre and its circle;
+(b) the vote grid as a heatmap and the consensus point (vector median);
+(c) the compliance plane: each demonstration's ``phi_a``, the fitted line ``u`` and, with
+    one compliant axis, the compliant direction on the 90-degree circle;
+(d) the BIC of the 0-, 1- and 2-axis models.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.artist import Artist
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import PolyCollection
+from matplotlib.colors import to_rgba
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Patch
+from matplotlib.patches import Polygon as PolygonPatch
+
+from pipeline.compliance import BIC_PARAMETERS
+from pipeline.learn import LearningResult
+from schemas.arrays import FloatArray
+
+#: Pixel size of the figure: FIGSIZE_IN * DPI.
+FIGSIZE_IN = (16.0, 12.0)
+DPI = 100
+#: One colour per demonstration (the paper draws red and blue), cycled.
+_COLOURS = (
+    "tab:red",
+    "tab:blue",
+    "tab:green",
+    "tab:orange",
+    "tab:purple",
+    "tab:brown",
+    "tab:pink",
+    "tab:olive",
+    "tab:cyan",
+    "tab:gray",
+)
+#: Demonstrations named one by one in legends and labels up to this many.
+_MAX_NAMED = 8
+_PANELS = ("polygons", "votes", "compliance", "bic")
+
+
+def _labels(result: LearningResult) -> list[str]:
+    evidence = result.record.evidence
+    sources = [d.source for d in evidence.demonstrations] if evidence else []
+    return [
+        (sources[i] if i < len(sources) and sources[i] else f"demo {i + 1}")
+        for i in range(len(result.windows))
+    ]
+
+
+def _square_limits(result: LearningResult) -> tuple[FloatArray, FloatArray]:
+    """The x and y limits (degrees) of panels (a) and (b): a padded square around all Theta."""
+    points = np.degrees(result.polygons.vertices_rad.reshape(-1, 2))
+    low, high = points.min(axis=0), points.max(axis=0)
+    middle, half = 0.5 * (low + high), 0.55 * float(np.max(high - low))
+    return middle[0] + np.array([-half, half]), middle[1] + np.array([-half, half])
+
+
+def _angular_axes(ax: Axes, symbol: str, limits: tuple[FloatArray, FloatArray]) -> None:
+    ax.set_xlim(*limits[0])
+    ax.set_ylim(*limits[1])
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel(rf"${symbol}_x$ (deg)")
+    ax.set_ylabel(rf"${symbol}_y$ (deg)")
+    ax.grid(visible=True, linewidth=0.4, alpha=0.5)
+
+
+def _legend_right(ax: Axes, handles: list[Artist] | None = None) -> None:
+    ax.legend(
+        handles=handles or ax.get_legend_handles_labels()[0],
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        fontsize=10,
+        framealpha=0.9,
+    )
+
+
+def _draw_polygons(ax: Axes, result: LearningResult, labels: list[str]) -> None:
+    """Panel (a), Figs. 6/7: Theta per demonstration, outliers, Phi, Chebyshev centre."""
+    rings = np.degrees(result.polygons.vertices_rad)
+    named = len(labels) <= _MAX_NAMED
+    handles: list[Artist] = []
+    for demo, label in enumerate(labels):
+        mine = (result.polygon_owner == demo) & result.inliers
+        count = int(mine.sum())
+        colour = _COLOURS[demo % len(_COLOURS)]
+        # Light fills that stay light where a demonstration's polygons pile up.
+        fill = float(np.clip(0.5 / max(count, 1), 0.005, 0.15))
+        edge = float(np.clip(8.0 / max(count, 1), 0.15, 0.9))
+        ax.add_collection(
+            PolyCollection(
+                list(rings[mine]),
+                facecolors=[to_rgba(colour, fill)],
+                edgecolors=[to_rgba(colour, edge)],
+                linewidths=0.8,
+            )
+        )
+        if named:
+            handles.append(
+                Patch(
+                    facecolor=to_rgba(colour, 0.25),
+                    edgecolor=colour,
+                    label=f"{label} ({count} inlier windows)",
+                )
+            )
+    if not named:
+        handles.append(
+            Patch(
+                facecolor="0.85",
+                edgecolor="0.4",
+                label=f"{len(labels)} demonstrations, one colour each",
+            )
+        )
+    outliers = ~result.inliers
+    if outliers.any():
+        ax.add_collection(
+            PolyCollection(
+                list(rings[outliers]),
+                facecolors="none",
+                edgecolors="0.45",
+                linestyles="--",
+                linewidths=0.7,
+                label=f"outliers ({int(outliers.sum())})",
+            )
+        )
+    phi = np.degrees(result.phi_rad)
+    ax.add_patch(
+        PolygonPatch(
+            phi,
+            closed=True,
+            facecolor="0.05",
+            edgecolor="black",
+            alpha=0.85,
+            label=r"$\Phi$ (intersection of inliers)",
+        )
+    )
+    center = np.degrees(result.center_rad)
+    margin = float(np.degrees(result.margin_rad))
+    ax.add_patch(
+        Circle(
+            (center[0], center[1]),
+            margin,
+            fill=False,
+            edgecolor="gold",
+            linewidth=1.8,
+            label=f"inscribed circle, margin {margin:.2f}°",
+        )
+    )
+    ax.plot(
+        *center,
+        marker="o",
+        markersize=7,
+        color="gold",
+        markeredgecolor="black",
+        linestyle="none",
+        label=r"Chebyshev centre $\phi^*$",
+    )
+    _angular_axes(ax, r"\theta", _square_limits(result))
+    ax.set_title(r"(a) constraint polygons $\Theta$ and feasible region $\Phi$")
+    _legend_right(ax, handles + ax.get_legend_handles_labels()[0])
+
+
+def _draw_votes(fig: Figure, ax: Axes, result: LearningResult) -> None:
+    """Panel (b), Fig. 10: the vote grid and the consensus point."""
+    grid = result.grid
+    rows, columns = grid.counts.shape
+    x0, y0 = np.degrees(grid.origin_rad)
+    cell = float(np.degrees(grid.cell_rad))
+    extent = (x0, x0 + columns * cell, y0, y0 + rows * cell)
+    image = ax.imshow(
+        grid.counts,
+        origin="lower",
+        extent=extent,
+        cmap="inferno",
+        interpolation="nearest",
+        aspect="equal",
+    )
+    fig.colorbar(image, ax=ax, label="polygons containing the cell", shrink=0.85)
+    phi = np.degrees(np.vstack([result.phi_rad, result.phi_rad[:1]]))
+    ax.plot(phi[:, 0], phi[:, 1], color="cyan", linewidth=1.0, label=r"$\Phi$")
+    consensus = np.degrees(result.consensus_rad)
+    ax.plot(
+        *consensus,
+        marker="+",
+        markersize=16,
+        markeredgewidth=2.5,
+        color="lime",
+        linestyle="none",
+        label=f"consensus (vector median), {int(grid.counts.max())} votes",
+    )
+    ax.set_facecolor(image.cmap(0))  # outside the grid no polygon votes
+    _angular_axes(ax, r"\theta", _square_limits(result))
+    ax.grid(visible=False)
+    ax.set_title(
+        f"(b) vote grid, {cell:g}° cells\n{int(result.inliers.sum())} of "
+        f"{len(result.inliers)} polygons contain the consensus"
+    )
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize=10)
+
+
+def _draw_compliance(ax: Axes, result: LearningResult, labels: list[str]) -> None:
+    """Panel (c), Fig. 9: ``phi_a``, the line ``u`` and the compliant direction."""
+    model = result.compliance
+    phi = np.degrees(model.phi_rad)
+    turn = np.linspace(0.0, 2.0 * np.pi, 361)
+    ax.plot(
+        90.0 * np.cos(turn),
+        90.0 * np.sin(turn),
+        color="black",
+        linewidth=1.2,
+        label="90°: perpendicular to the direction",
+    )
+    line: FloatArray = 90.0 * model.line_rad
+    ax.plot(
+        [-line[0], line[0]],
+        [-line[1], line[1]],
+        color="blue",
+        linewidth=1.8,
+        label=r"fitted line $u$",
+    )
+    ax.plot(
+        0.0,
+        0.0,
+        marker="o",
+        markersize=8,
+        markerfacecolor="none",
+        markeredgecolor="black",
+        markeredgewidth=1.5,
+        linestyle="none",
+        label=r"desired direction $\hat v_d^*$ (origin)",
+    )
+    ax.plot(
+        phi[:, 0],
+        phi[:, 1],
+        marker="x",
+        markersize=11,
+        markeredgewidth=2.2,
+        color="green",
+        linestyle="none",
+        label=r"$\phi_a$ of each demonstration",
+    )
+    if len(labels) <= 2 * _MAX_NAMED:
+        for (x, y), label in zip(phi, labels, strict=True):
+            ax.annotate(
+                label,
+                (x, y),
+                xytext=(6, 6),
+                textcoords="offset points",
+                fontsize=9,
+                color="darkgreen",
+            )
+    if model.n_axes == 1:
+        ax.plot(
+            line[0],
+            line[1],
+            marker="x",
+            markersize=16,
+            markeredgewidth=3.0,
+            color="red",
+            linestyle="none",
+            label="compliant direction",
+        )
+    view = np.array([-105.0, 105.0])
+    _angular_axes(ax, r"\phi", (view, view))
+    ax.set_xticks(np.arange(-90, 91, 45))
+    ax.set_yticks(np.arange(-90, 91, 45))
+    ax.set_title(f"(c) compliance plane: {_axes_text(model.n_axes)} chosen")
+    _legend_right(ax)
+
+
+def _axes_text(n_axes: int) -> str:
+    return f"{n_axes} compliant {'axis' if n_axes == 1 else 'axes'}"
+
+
+def _draw_bic(ax: Axes, result: LearningResult) -> None:
+    """Panel (d): BIC of the 0-, 1- and 2-axis models, the chosen (lowest) one highlighted."""
+    bic = result.compliance.bic
+    chosen = result.compliance.n_axes
+    colours = ["tab:blue" if i == chosen else "0.75" for i in range(len(bic))]
+    names = [f"{i} {'axis' if i == 1 else 'axes'} (k={k})" for i, k in enumerate(BIC_PARAMETERS)]
+    bars = ax.bar(names, bic, color=colours, edgecolor="black", linewidth=1.0)
+    bars[chosen].set_linewidth(2.5)
+    ax.bar_label(bars, labels=[f"{value:.2f}" for value in bic], padding=4, fontsize=11)
+    ax.axhline(0.0, color="black", linewidth=0.8)
+    low, high = float(min(bic.min(), 0.0)), float(max(bic.max(), 0.0))
+    pad = 0.15 * max(high - low, 1.0)
+    ax.set_ylim(low - pad, high + pad)
+    ax.set_ylabel(r"BIC $= k \ln n - 2 \ln L$")
+    ax.grid(visible=True, axis="y", linewidth=0.4, alpha=0.5)
+    n = len(result.compliance.phi_rad)
+    ax.set_title(
+        f"(d) model choice, n = {n} demonstrations: lowest BIC wins ({_axes_text(chosen)})"
+    )
+
+
+def learning_figure(result: LearningResult, *, title: str | None = None) -> Figure:
+    """Build the four-panel figure of one learning run.
+
+    Parameters
+    ----------
+    result
+        What :func:`pipeline.learn.analyse` returned.
+    title
+        First line of the suptitle (e.g. the scene); the second states the result.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``FIGSIZE_IN`` at ``DPI``, on its own Agg canvas. Its panel axes carry the labels
+        ``"polygons"``, ``"votes"``, ``"compliance"`` and ``"bic"`` (``Axes.get_label``).
+    """
+    fig = Figure(figsize=FIGSIZE_IN, dpi=DPI, layout="compressed")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, 2).ravel()
+    for ax, name in zip(axes, _PANELS, strict=True):
+        ax.set_label(name)
+    labels = _labels(result)
+    _draw_polygons(axes[0], result, labels)
+    _draw_votes(fig, axes[1], result)
+    _draw_compliance(axes[2], result, labels)
+    _draw_bic(axes[3], result)
+    x, y, z = result.record.direction
+    summary = (
+        f"direction ({x:+.3f}, {y:+.3f}, {z:+.3f}) in '{result.record.frame_id}'   "
+        f"{_axes_text(result.compliance.n_axes)}   "
+        f"margin {np.degrees(result.margin_rad):.2f}°   "
+        f"{len(labels)} demonstrations, {len(result.polygons)} windows"
+    )
+    fig.suptitle(f"{title}\n{summary}" if title else summary, fontsize=15)
+    return fig
+
+
+def plot_learning(result: LearningResult, path: Path, *, title: str | None = None) -> Path:
+    """Write the figure of :func:`learning_figure` to ``path`` as a PNG.
+
+    Parameters
+    ----------
+    result
+        What :func:`pipeline.learn.analyse` returned.
+    path
+        The PNG to write; its parent directory is created.
+    title
+        First line of the suptitle.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    learning_figure(result, title=title).savefig(path, format="png", dpi=DPI)
+    return path

@@ -1,0 +1,93 @@
+"""Ready-made demonstration sets of the analytic scenes, with their ground truth.
+
+Used by the tests of the learning method and by ``cprim demo``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from pipeline.synthetic.scenes import Cone, FreeSpace, VGroove, Wall
+from pipeline.synthetic.teacher import Teacher, demonstrate
+from schemas import Demonstration
+from schemas.arrays import FloatArray
+
+#: Straight down: the ground truth of the funnel, the groove and the free-space sets.
+DOWN = np.array([0.0, 0.0, -1.0])
+
+#: Sliding along a vertical wall (normal -y, tool on the y < 0 side) in +x while pressing
+#: into it: the push is 40 degrees from the motion towards the wall.
+WALL_PUSH = np.array([np.cos(np.radians(40.0)), np.sin(np.radians(40.0)), 0.0])
+
+
+def funnel_set(
+    azimuths_deg: Sequence[float],
+    seed: int = 0,
+    teacher: Teacher | None = None,
+    radius_m: float = 0.06,
+) -> list[Demonstration]:
+    """Slide down a 45-degree straight funnel from ``radius_m``, one demonstration per azimuth."""
+    cone = Cone(slope_deg=45.0)
+    rng = np.random.default_rng(seed)
+    teacher = teacher or Teacher()
+    return [
+        demonstrate(
+            cone, cone.surface_point_m(radius_m, a), DOWN, teacher, rng, source=f"funnel-{a:g}deg"
+        )
+        for a in azimuths_deg
+    ]
+
+
+def groove_set(
+    seed: int = 0, teacher: Teacher | None = None, y_m: float = 0.05
+) -> list[Demonstration]:
+    """Slide down each wall of a 90-degree V-groove (groove line along x) to its bottom."""
+    scene = VGroove()
+    rng = np.random.default_rng(seed)
+    teacher = teacher or Teacher()
+    return [
+        demonstrate(
+            scene, scene.surface_point_m(0.0, y), DOWN, teacher, rng, source=f"groove-{side}"
+        )
+        for side, y in (("a", y_m), ("b", -y_m))
+    ]
+
+
+def free_space_set(
+    count: int = 2,
+    seed: int = 0,
+    teacher: Teacher | None = None,
+    direction: FloatArray = DOWN,
+) -> list[Demonstration]:
+    """Push through free space along ``direction`` for 3 s."""
+    rng = np.random.default_rng(seed)
+    teacher = teacher or Teacher()
+    return [
+        demonstrate(
+            FreeSpace(),
+            np.zeros(3),
+            direction,
+            teacher,
+            rng,
+            max_duration_s=3.0,
+            source=f"free-{i}",
+        )
+        for i in range(count)
+    ]
+
+
+def wall_slide_set(
+    count: int = 2, seed: int = 0, teacher: Teacher | None = None
+) -> list[Demonstration]:
+    """Slide along a vertical wall in +x while pressing into it (push :data:`WALL_PUSH`)."""
+    scene = Wall(point_m=(0.0, 0.0, 0.0), normal=(0.0, -1.0, 0.0))
+    rng = np.random.default_rng(seed)
+    teacher = teacher or Teacher()
+    return [
+        demonstrate(
+            scene, np.zeros(3), WALL_PUSH, teacher, rng, max_duration_s=3.0, source=f"wall-{i}"
+        )
+        for i in range(count)
+    ]
