@@ -69,7 +69,9 @@ def test_chebyshev_center_of_a_triangle_is_the_incentre():
 
 def test_chebyshev_tie_break_takes_the_middle_of_a_band():
     # A 0.6 x 0.2 rectangle: every point of the segment y = 0, |x| <= 0.2 is optimal.
-    vertices = np.array([[-0.3, -0.1], [0.3, -0.1], [0.3, 0.1], [-0.3, 0.1]]) + [0.05, 0.02]
+    vertices = np.array([[-0.3, -0.1], [0.3, -0.1], [0.3, 0.1], [-0.3, 0.1]]) + np.array(
+        [0.05, 0.02]
+    )
     center, radius = chebyshev_center(vertices)
     assert radius == pytest.approx(0.1, abs=1e-9)
     np.testing.assert_allclose(center, [0.05, 0.02], atol=1e-7)

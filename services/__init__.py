@@ -1,0 +1,1 @@
+"""The services around the learning pipeline, and the ``cprim`` command."""

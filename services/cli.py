@@ -1,0 +1,137 @@
+"""The ``cprim`` command."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from pydantic import ValidationError
+from rich.console import Console
+
+from pipeline.errors import InvalidParameterError, PipelineError
+from schemas import LearningParams, LearningWarning
+
+app = typer.Typer(
+    name="cprim",
+    help="Learn compliant motion primitives from kinesthetic demonstrations.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+class CliError(Exception):
+    """A usage error found by the command itself (exit 2, one line)."""
+
+
+@contextmanager
+def _one_line_errors() -> Iterator[None]:
+    # Bad input ends the command with one line on stderr and exit status 2.
+    try:
+        yield
+    except (PipelineError, CliError) as exc:
+        message = " ".join(str(exc).split())
+        print(f"cprim: error: {message}", file=sys.stderr)
+        raise typer.Exit(2) from None
+
+
+def _parse_params(items: list[str]) -> dict[str, str]:
+    values: dict[str, str] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise InvalidParameterError(f"--param {item!r}: expected NAME=VALUE")
+        values[name.strip()] = value.strip()
+    return values
+
+
+def learning_params(items: list[str]) -> LearningParams:
+    """Parse ``--param NAME=VALUE`` items into ``LearningParams`` (one-line errors)."""
+    values = _parse_params(items)
+    try:
+        return LearningParams.model_validate(values)
+    except ValidationError as exc:
+        error = exc.errors()[0]
+        name = ".".join(str(part) for part in error["loc"]) or "?"
+        given = values.get(name, "")
+        raise InvalidParameterError(f"--param {name}={given}: {error['msg']}") from None
+
+
+@app.command()
+def learn(
+    files: Annotated[
+        list[Path], typer.Argument(help="Demonstration files (.mcap or .csv), one each.")
+    ],
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the primitive record as JSON.")
+    ] = False,
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Write the learning figures to this PNG.")
+    ] = None,
+    param: Annotated[
+        list[str] | None,
+        typer.Option("--param", help="Learning parameter NAME=VALUE (repeatable)."),
+    ] = None,
+    wrench_topic: Annotated[
+        str | None, typer.Option(help="MCAP topic of the WrenchStamped.")
+    ] = None,
+    pose_topic: Annotated[str | None, typer.Option(help="MCAP topic of the PoseStamped.")] = None,
+) -> None:
+    """Learn a primitive from demonstrations and print it."""
+    from pipeline import analyse
+    from pipeline.logs import read_demonstration
+
+    console = Console(stderr=as_json)
+    with _one_line_errors():
+        params = learning_params(param or [])
+        loaded = [
+            read_demonstration(path, wrench_topic=wrench_topic, pose_topic=pose_topic)
+            for path in files
+        ]
+        result = analyse([item.demonstration for item in loaded], params)
+        record = result.record
+        read_warnings = [
+            LearningWarning(code="log_read", message=message)
+            for item in loaded
+            for message in item.warnings
+        ]
+        if read_warnings and record.evidence is not None:
+            evidence = record.evidence.model_copy(
+                update={"warnings": [*read_warnings, *record.evidence.warnings]}
+            )
+            record = record.model_copy(update={"evidence": evidence})
+        if plot is not None:
+            from pipeline.figures import plot_learning
+
+            plot_learning(result, plot)
+    if as_json:
+        print(record.model_dump_json())
+    else:
+        from services.summary import print_record
+
+        print_record(record, console)
+        if plot is not None:
+            console.print(f"figures written to {plot}")
+
+
+@app.command()
+def demo(
+    out: Annotated[
+        Path, typer.Option(help="Directory for demonstrations, records and figures.")
+    ] = Path("demo-out"),
+    seed: Annotated[int, typer.Option(help="Seed of the simulated teacher.")] = 7,
+) -> None:
+    """Generate demonstrations of simple scenes, learn from them and show the results."""
+    from services.demo import run_demo
+
+    with _one_line_errors():
+        run_demo(out, seed=seed, console=Console())
+
+
+def main() -> None:
+    """Entry point of the ``cprim`` console script."""
+    app()
