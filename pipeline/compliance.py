@@ -21,6 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from pipeline.geometry import rotation_to_z, vectors_to_angles
 from schemas.arrays import FloatArray
@@ -39,6 +40,8 @@ class ComplianceModel:
         Shape (n_axes, 3): unit compliant axes in the base frame, orthogonal to the direction.
     phi_rad
         Shape (n, 2): each demonstration's mean direction in the compliance plane, radians.
+    used
+        Shape (n,), bool: the demonstrations the models were fitted to.
     line_rad
         Shape (2,): unit direction ``u`` of the fitted line in that plane.
     bic, log_likelihood
@@ -47,6 +50,7 @@ class ComplianceModel:
 
     axes: FloatArray
     phi_rad: FloatArray
+    used: npt.NDArray[np.bool_]
     line_rad: FloatArray
     bic: FloatArray
     log_likelihood: FloatArray
@@ -99,7 +103,10 @@ def bic_scores(phi_rad: FloatArray, sigma_rad2: float) -> tuple[FloatArray, Floa
 
 
 def fit_compliance(
-    mean_directions: FloatArray, direction: FloatArray, sigma_rad2: float
+    mean_directions: FloatArray,
+    direction: FloatArray,
+    sigma_rad2: float,
+    used: npt.NDArray[np.bool_] | None = None,
 ) -> ComplianceModel:
     """Choose 0, 1 or 2 compliant axes for ``direction`` (Alg. 4).
 
@@ -111,6 +118,9 @@ def fit_compliance(
         Shape (3,): the learned desired direction, base frame.
     sigma_rad2
         Variance of the human error, rad^2.
+    used
+        Shape (n,), bool: the demonstrations the direction was learned from (Alg. 4 uses
+        those only); all by default. At least one.
 
     Returns
     -------
@@ -121,10 +131,11 @@ def fit_compliance(
     """
     to_z = rotation_to_z(direction)
     phi = vectors_to_angles(mean_directions @ to_z.T)
-    bic, log_likelihood, line = bic_scores(phi, sigma_rad2)
+    used = np.ones(len(phi), dtype=bool) if used is None else used
+    bic, log_likelihood, line = bic_scores(phi[used], sigma_rad2)
     n_axes = int(np.argmin(bic))
     first = to_z.T @ np.array([line[0], line[1], 0.0])
     axes = np.stack([first, np.cross(direction, first)])[:n_axes]
     return ComplianceModel(
-        axes=axes, phi_rad=phi, line_rad=line, bic=bic, log_likelihood=log_likelihood
+        axes=axes, phi_rad=phi, used=used, line_rad=line, bic=bic, log_likelihood=log_likelihood
     )

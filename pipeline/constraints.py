@@ -105,7 +105,7 @@ def _contact_outline(
 def _convex_rings(points_rad: FloatArray) -> FloatArray:
     # Convex hull of each (V, 2) point set -> (W, H, 2) closed counter-clockwise rings,
     # padded by repeating the first vertex.
-    hulls = shapely.orient_polygons(shapely.convex_hull(shapely.multipoints(points_rad)))
+    hulls = shapely.orient_polygons(shapely.convex_hull(shapely.linearrings(points_rad)))
     coords, owner = shapely.get_coordinates(shapely.get_exterior_ring(hulls), return_index=True)
     starts = np.searchsorted(owner, np.arange(len(points_rad) + 1))
     position = np.arange(len(coords)) - starts[owner]

@@ -1,9 +1,7 @@
 """The desired direction from the constraint polygons (Alg. 1 rows 6-22, DESIGN step 4).
 
-Voting counts, for every cell of a grid, the polygons containing the cell's centre. It is a
-scanline rasteriser: each convex polygon crosses a grid row in one interval, found for all
-polygons, edges and rows at once; intervals become +1/-1 marks that a cumulative sum turns
-into counts. No Python loop runs over cells (only over chunks of polygons, for memory).
+Voting counts, for every cell of a grid, the polygons containing the cell's centre, with a
+vectorised scanline rasteriser (:func:`vote`): no Python loop over cells.
 """
 
 from __future__ import annotations
@@ -19,11 +17,6 @@ from scipy.signal import fftconvolve
 from pipeline.constraints import Polygons
 from pipeline.errors import EmptyIntersectionError
 from schemas.arrays import FloatArray, IntArray
-
-#: Polygons rasterised together; bounds the (chunk, edges, rows) temporaries.
-_CHUNK = 256
-#: Relative slack defining the near-optimal set of Chebyshev centres.
-_CENTER_SLACK = 1e-9
 
 
 @dataclass(frozen=True)
@@ -51,31 +44,42 @@ class VoteGrid:
 
 
 def vote(polygons: Polygons, cell_rad: float) -> VoteGrid:
-    """Count, per grid cell, the polygons containing its centre (Alg. 1 rows 6-13)."""
+    """Count, per grid cell, the polygons containing its centre (Alg. 1 rows 6-13).
+
+    A scanline rasteriser with signed crossings: every edge crossing a row's centre line
+    marks +1 (an edge going down: the interior of a counter-clockwise ring starts there) or
+    -1 (going up: it ends) at the first cell centre right of the crossing; a cumulative sum
+    along the row gives the counts. Each edge's rows are found from its y-range, so the
+    work is proportional to the crossings, with no loop over cells, rows or polygons.
+    """
     vertices = polygons.vertices_rad
     low = vertices.reshape(-1, 2).min(axis=0)
     high = vertices.reshape(-1, 2).max(axis=0)
     columns, rows = np.maximum(np.ceil((high - low) / cell_rad).astype(int), 1)
-    row_y = low[1] + cell_rad * (np.arange(rows) + 0.5)
-    marks = np.zeros(rows * (columns + 1), dtype=np.int64)
-    for start in range(0, len(vertices), _CHUNK):
-        chunk = vertices[start : start + _CHUNK]
-        a, b = chunk[:, :-1, None, :], chunk[:, 1:, None, :]  # (P, E, 1, 2)
-        y = row_y[None, None, :]
-        crosses = (a[..., 1] <= y) != (b[..., 1] <= y)  # half-open rule, (P, E, R)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = a[..., 0] + (y - a[..., 1]) * (b[..., 0] - a[..., 0]) / (b[..., 1] - a[..., 1])
-        x_low = np.where(crosses, x, np.inf).min(axis=1)  # (P, R)
-        x_high = np.where(crosses, x, -np.inf).max(axis=1)
-        hit = x_low < x_high
-        # Cell j is covered when x_low <= centre_j < x_high.
-        j_low = np.clip(np.ceil((x_low[hit] - low[0]) / cell_rad - 0.5), 0, columns).astype(int)
-        j_high = np.clip(np.ceil((x_high[hit] - low[0]) / cell_rad - 0.5), 0, columns).astype(int)
-        row = np.nonzero(hit)[1]
-        marks += np.bincount(row * (columns + 1) + j_low, minlength=marks.size)
-        marks -= np.bincount(row * (columns + 1) + j_high, minlength=marks.size)
+    start, end = vertices[:, :-1].reshape(-1, 2), vertices[:, 1:].reshape(-1, 2)
+
+    def first_center_at_or_above(value: FloatArray, axis: int, size: int) -> IntArray:
+        # Index of the first cell whose centre is >= value along an axis, clipped.
+        index = np.ceil((value - low[axis]) / cell_rad - 0.5)
+        clipped: IntArray = np.clip(index, 0, size).astype(np.int64)
+        return clipped
+
+    # Half-open rule: an edge crosses the rows whose centre y is in [min y, max y).
+    row_begin = first_center_at_or_above(np.minimum(start[:, 1], end[:, 1]), 1, rows)
+    row_end = first_center_at_or_above(np.maximum(start[:, 1], end[:, 1]), 1, rows)
+    count = row_end - row_begin
+    edge = np.repeat(np.arange(len(start)), count)
+    offset = np.arange(len(edge)) - np.repeat(np.cumsum(count) - count, count)
+    row = row_begin[edge] + offset
+    a, b = start[edge], end[edge]
+    y = low[1] + cell_rad * (row + 0.5)
+    x = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
+    sign = np.where(b[:, 1] < a[:, 1], 1.0, -1.0)
+    # Cell j is inside when the crossing on its left is x <= centre_j: mark at that j.
+    column = first_center_at_or_above(x, 0, columns)
+    marks = np.bincount(row * (columns + 1) + column, weights=sign, minlength=rows * (columns + 1))
     counts = np.cumsum(marks.reshape(rows, columns + 1)[:, :columns], axis=1)
-    return VoteGrid(origin_rad=low, cell_rad=cell_rad, counts=counts)
+    return VoteGrid(origin_rad=low, cell_rad=cell_rad, counts=np.rint(counts).astype(np.int64))
 
 
 def vector_median_cell(mask: npt.NDArray[np.bool_]) -> tuple[int, int]:
@@ -169,21 +173,26 @@ def _centroid(vertices: FloatArray) -> tuple[FloatArray, float]:
     return origin + np.array([cx, cy]), area
 
 
-def chebyshev_center(vertices: FloatArray) -> tuple[FloatArray, float]:
+def chebyshev_center(vertices: FloatArray, tolerance_rad: float) -> tuple[FloatArray, float]:
     """Centre and radius of the largest circle inside the convex polygon Phi (an LP).
 
     The centre is not unique when Phi is elongated: in a band between two parallel edges
-    every point of a segment is optimal. The tie-break is the middle of the set of optimal
-    centres: the centroid of the centres whose radius is within a relative 1e-9 of the
-    optimum (the optimal set shrunk to by that slack, a point, a thin sliver around the
-    optimal segment, or a small polygon). It is unique, continuous in the data, and
-    equivariant under rotations and reflections, so a symmetric Phi gives the symmetric
-    answer.
+    every point of a segment is optimal, and when the edges are nearly parallel (noise) the
+    unique optimum jumps along the band with the slightest tilt. The tie-break is the middle
+    of the set of *near-optimal* centres: the centroid of the centres whose margin is within
+    ``tolerance_rad`` of the best one. Margins closer than the resolution of the
+    constraints are indistinguishable; the learning passes one vote-grid cell. The result
+    is unique, continuous in the data and equivariant under rotations and reflections, so a
+    symmetric Phi gives the symmetric answer; with a tiny tolerance it tends to the middle
+    of the exactly optimal set (a point or a segment). If the tolerance exceeds the radius,
+    every point of Phi qualifies and the centre is Phi's centroid.
 
     Parameters
     ----------
     vertices
         Shape (V, 2): counter-clockwise vertices of a convex polygon, radians.
+    tolerance_rad
+        Margins within this of the best count as optimal, radians (> 0).
 
     Returns
     -------
@@ -205,16 +214,15 @@ def chebyshev_center(vertices: FloatArray) -> tuple[FloatArray, float]:
     solution = np.asarray(result.x, dtype=np.float64)
     center_lp = solution[:2]
     # Polish the radius on the active constraints (n_i . x - r = c_i): the LP solver's own
-    # tolerance (~1e-7) is coarser than the slack that defines the near-optimal set.
+    # tolerance (~1e-7) is coarser than a tiny tolerance_rad.
     slack = normals @ center_lp - solution[2] - offsets
     active = slack <= 1e-6 * max(float(solution[2]), 1e-12)
     system = np.hstack([normals[active], -np.ones((int(active.sum()), 1))])
     polished = np.linalg.lstsq(system, offsets[active], rcond=None)[0]
     radius = float(polished[2]) if np.isfinite(polished).all() else float(solution[2])
-    for slack_share in (_CENTER_SLACK, 1e3 * _CENTER_SLACK, 1e6 * _CENTER_SLACK):
-        near_optimal = _clip(vertices, normals, offsets + radius * (1.0 - slack_share))
-        if len(near_optimal) >= 3:
-            center, area = _centroid(near_optimal)
-            if area > 0.0:
-                return center, radius
+    near_optimal = _clip(vertices, normals, offsets + max(radius - tolerance_rad, 0.0))
+    if len(near_optimal) >= 3:
+        center, area = _centroid(near_optimal)
+        if area > 0.0:
+            return center, radius
     return center_lp, radius

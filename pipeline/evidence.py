@@ -6,12 +6,10 @@ Execution parameters come from the demonstrations: travel, speed, force and time
 from __future__ import annotations
 
 from collections.abc import Sequence
-from itertools import combinations
 
 import numpy as np
 
 from pipeline.compliance import ComplianceModel
-from pipeline.geometry import angle_between_deg
 from pipeline.windows import Windows
 from schemas import DemonstrationEvidence, ExecutionParams, LearningParams, LearningWarning
 from schemas.arrays import FloatArray
@@ -48,10 +46,8 @@ def learning_warnings(
         )
     in_contact = sum(d.n_windows - d.n_free_space for d in demonstrations)
     if n >= 2 and in_contact > 0.5 * sum(d.n_windows for d in demonstrations):
-        spread = max(
-            float(angle_between_deg(mean_directions[i], mean_directions[j]))
-            for i, j in combinations(range(n), 2)
-        )
+        cosines = np.clip(mean_directions @ mean_directions.T, -1.0, 1.0)
+        spread = float(np.degrees(np.arccos(cosines.min())))
         if spread < params.alpha_deg:
             warnings.append(
                 LearningWarning(
@@ -67,8 +63,8 @@ def learning_warnings(
                 LearningWarning(
                     code="demonstration_disagrees",
                     message=f"{_name(demo, i)} disagrees with the rest: only {demo.n_inliers} of "
-                    f"its {demo.n_windows} windows admit the learned direction; check it or leave "
-                    "it out",
+                    f"its {demo.n_windows} windows admit the learned direction, and it was left "
+                    "out of the choice of axes; check it or remove it",
                 )
             )
         total = demo.n_windows + demo.n_dropped

@@ -15,6 +15,7 @@ is drawn on an Agg canvas of its own, so no global ``pyplot`` state is touched.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.artist import Artist
@@ -34,18 +35,7 @@ from schemas.arrays import FloatArray
 FIGSIZE_IN = (16.0, 12.0)
 DPI = 100
 #: One colour per demonstration (the paper draws red and blue), cycled.
-_COLOURS = (
-    "tab:red",
-    "tab:blue",
-    "tab:green",
-    "tab:orange",
-    "tab:purple",
-    "tab:brown",
-    "tab:pink",
-    "tab:olive",
-    "tab:cyan",
-    "tab:gray",
-)
+_COLOURS = ("tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple", "tab:brown")
 #: Demonstrations named one by one in legends and labels up to this many.
 _MAX_NAMED = 8
 _PANELS = ("polygons", "votes", "compliance", "bic")
@@ -54,8 +44,9 @@ _PANELS = ("polygons", "votes", "compliance", "bic")
 def _labels(result: LearningResult) -> list[str]:
     evidence = result.record.evidence
     sources = [d.source for d in evidence.demonstrations] if evidence else []
+    # File names, not paths: the figure has no room for directories.
     return [
-        (sources[i] if i < len(sources) and sources[i] else f"demo {i + 1}")
+        (Path(sources[i]).name if i < len(sources) and sources[i] else f"demo {i + 1}")
         for i in range(len(result.windows))
     ]
 
@@ -78,13 +69,16 @@ def _angular_axes(ax: Axes, symbol: str, limits: tuple[FloatArray, FloatArray]) 
 
 
 def _legend_right(ax: Axes, handles: list[Artist] | None = None) -> None:
-    ax.legend(
-        handles=handles or ax.get_legend_handles_labels()[0],
-        loc="upper left",
-        bbox_to_anchor=(1.02, 1.0),
-        fontsize=10,
-        framealpha=0.9,
-    )
+    handles = handles or ax.get_legend_handles_labels()[0]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=10)
+
+
+def _mark(ax: Axes, xy: FloatArray, style: str, size: float, label: str, **kwargs: Any) -> None:
+    """Markers at ``xy`` (2,) or (K, 2); ``style`` is marker then colour, e.g. ``"x red"``."""
+    marker, colour = style.split()
+    points = np.atleast_2d(xy)
+    kwargs.setdefault("markeredgewidth", size / 5.0)
+    ax.plot(*points.T, marker=marker, color=colour, ms=size, ls="none", label=label, **kwargs)
 
 
 def _draw_polygons(ax: Axes, result: LearningResult, labels: list[str]) -> None:
@@ -99,74 +93,26 @@ def _draw_polygons(ax: Axes, result: LearningResult, labels: list[str]) -> None:
         # Light fills that stay light where a demonstration's polygons pile up.
         fill = float(np.clip(0.5 / max(count, 1), 0.005, 0.15))
         edge = float(np.clip(8.0 / max(count, 1), 0.15, 0.9))
-        ax.add_collection(
-            PolyCollection(
-                list(rings[mine]),
-                facecolors=[to_rgba(colour, fill)],
-                edgecolors=[to_rgba(colour, edge)],
-                linewidths=0.8,
-            )
-        )
-        if named:
-            handles.append(
-                Patch(
-                    facecolor=to_rgba(colour, 0.25),
-                    edgecolor=colour,
-                    label=f"{label} ({count} inlier windows)",
-                )
-            )
+        face, line = to_rgba(colour, fill), to_rgba(colour, edge)
+        ax.add_collection(PolyCollection(list(rings[mine]), fc=[face], ec=[line], lw=0.8))
+        text = f"{label} ({count} inlier windows)"
+        handles += [Patch(fc=to_rgba(colour, 0.25), ec=colour, label=text)] if named else []
     if not named:
-        handles.append(
-            Patch(
-                facecolor="0.85",
-                edgecolor="0.4",
-                label=f"{len(labels)} demonstrations, one colour each",
-            )
-        )
+        text = f"{len(labels)} demonstrations, one colour each"
+        handles.append(Patch(fc="0.85", ec="0.4", label=text))
     outliers = ~result.inliers
     if outliers.any():
-        ax.add_collection(
-            PolyCollection(
-                list(rings[outliers]),
-                facecolors="none",
-                edgecolors="0.45",
-                linestyles="--",
-                linewidths=0.7,
-                label=f"outliers ({int(outliers.sum())})",
-            )
-        )
+        text = f"outliers ({int(outliers.sum())} windows)"
+        dashed = PolyCollection(list(rings[outliers]), fc="none", ec="0.45", ls="--", lw=0.7)
+        ax.add_collection(dashed).set_label(text)
     phi = np.degrees(result.phi_rad)
-    ax.add_patch(
-        PolygonPatch(
-            phi,
-            closed=True,
-            facecolor="0.05",
-            edgecolor="black",
-            alpha=0.85,
-            label=r"$\Phi$ (intersection of inliers)",
-        )
-    )
+    text = r"$\Phi$ (intersection of inliers)"
+    ax.add_patch(PolygonPatch(phi, closed=True, fc="0.05", ec="black", alpha=0.85, label=text))
     center = np.degrees(result.center_rad)
     margin = float(np.degrees(result.margin_rad))
-    ax.add_patch(
-        Circle(
-            (center[0], center[1]),
-            margin,
-            fill=False,
-            edgecolor="gold",
-            linewidth=1.8,
-            label=f"inscribed circle, margin {margin:.2f}°",
-        )
-    )
-    ax.plot(
-        *center,
-        marker="o",
-        markersize=7,
-        color="gold",
-        markeredgecolor="black",
-        linestyle="none",
-        label=r"Chebyshev centre $\phi^*$",
-    )
+    text = f"inscribed circle, margin {margin:.2f}°"
+    ax.add_patch(Circle((center[0], center[1]), margin, fill=False, ec="gold", lw=1.8, label=text))
+    _mark(ax, center, "o gold", 7, r"Chebyshev centre $\phi^*$", markeredgecolor="black")
     _angular_axes(ax, r"\theta", _square_limits(result))
     ax.set_title(r"(a) constraint polygons $\Theta$ and feasible region $\Phi$")
     _legend_right(ax, handles + ax.get_legend_handles_labels()[0])
@@ -179,27 +125,12 @@ def _draw_votes(fig: Figure, ax: Axes, result: LearningResult) -> None:
     x0, y0 = np.degrees(grid.origin_rad)
     cell = float(np.degrees(grid.cell_rad))
     extent = (x0, x0 + columns * cell, y0, y0 + rows * cell)
-    image = ax.imshow(
-        grid.counts,
-        origin="lower",
-        extent=extent,
-        cmap="inferno",
-        interpolation="nearest",
-        aspect="equal",
-    )
+    image = ax.imshow(grid.counts, "inferno", origin="lower", extent=extent, interpolation="none")
     fig.colorbar(image, ax=ax, label="polygons containing the cell", shrink=0.85)
     phi = np.degrees(np.vstack([result.phi_rad, result.phi_rad[:1]]))
     ax.plot(phi[:, 0], phi[:, 1], color="cyan", linewidth=1.0, label=r"$\Phi$")
-    consensus = np.degrees(result.consensus_rad)
-    ax.plot(
-        *consensus,
-        marker="+",
-        markersize=16,
-        markeredgewidth=2.5,
-        color="lime",
-        linestyle="none",
-        label=f"consensus (vector median), {int(grid.counts.max())} votes",
-    )
+    text = f"consensus (vector median), {int(grid.counts.max())} votes"
+    _mark(ax, np.degrees(result.consensus_rad), "+ lime", 16, text)
     ax.set_facecolor(image.cmap(0))  # outside the grid no polygon votes
     _angular_axes(ax, r"\theta", _square_limits(result))
     ax.grid(visible=False)
@@ -215,63 +146,21 @@ def _draw_compliance(ax: Axes, result: LearningResult, labels: list[str]) -> Non
     model = result.compliance
     phi = np.degrees(model.phi_rad)
     turn = np.linspace(0.0, 2.0 * np.pi, 361)
-    ax.plot(
-        90.0 * np.cos(turn),
-        90.0 * np.sin(turn),
-        color="black",
-        linewidth=1.2,
-        label="90°: perpendicular to the direction",
-    )
+    text = "90°: perpendicular to the direction"
+    ax.plot(90.0 * np.cos(turn), 90.0 * np.sin(turn), color="black", lw=1.2, label=text)
     line: FloatArray = 90.0 * model.line_rad
-    ax.plot(
-        [-line[0], line[0]],
-        [-line[1], line[1]],
-        color="blue",
-        linewidth=1.8,
-        label=r"fitted line $u$",
-    )
-    ax.plot(
-        0.0,
-        0.0,
-        marker="o",
-        markersize=8,
-        markerfacecolor="none",
-        markeredgecolor="black",
-        markeredgewidth=1.5,
-        linestyle="none",
-        label=r"desired direction $\hat v_d^*$ (origin)",
-    )
-    ax.plot(
-        phi[:, 0],
-        phi[:, 1],
-        marker="x",
-        markersize=11,
-        markeredgewidth=2.2,
-        color="green",
-        linestyle="none",
-        label=r"$\phi_a$ of each demonstration",
-    )
+    ax.plot(*np.outer([-1.0, 1.0], line).T, color="blue", lw=1.8, label=r"fitted line $u$")
+    text = r"desired direction $\hat v_d^*$ (origin)"
+    _mark(ax, np.zeros(2), "o black", 8, text, markerfacecolor="none", markeredgewidth=1.5)
+    used = model.used
+    _mark(ax, phi[used], "x green", 11, r"$\phi_a$ of each demonstration")
+    if not used.all():
+        _mark(ax, phi[~used], "x 0.5", 11, r"$\phi_a$ left out (disagrees)")
     if len(labels) <= 2 * _MAX_NAMED:
         for (x, y), label in zip(phi, labels, strict=True):
-            ax.annotate(
-                label,
-                (x, y),
-                xytext=(6, 6),
-                textcoords="offset points",
-                fontsize=9,
-                color="darkgreen",
-            )
+            ax.annotate(label, (x, y), (6, 6), textcoords="offset points", color="darkgreen")
     if model.n_axes == 1:
-        ax.plot(
-            line[0],
-            line[1],
-            marker="x",
-            markersize=16,
-            markeredgewidth=3.0,
-            color="red",
-            linestyle="none",
-            label="compliant direction",
-        )
+        _mark(ax, line, "x red", 16, "compliant direction")
     view = np.array([-105.0, 105.0])
     _angular_axes(ax, r"\phi", (view, view))
     ax.set_xticks(np.arange(-90, 91, 45))
@@ -299,7 +188,7 @@ def _draw_bic(ax: Axes, result: LearningResult) -> None:
     ax.set_ylim(low - pad, high + pad)
     ax.set_ylabel(r"BIC $= k \ln n - 2 \ln L$")
     ax.grid(visible=True, axis="y", linewidth=0.4, alpha=0.5)
-    n = len(result.compliance.phi_rad)
+    n = int(result.compliance.used.sum())
     ax.set_title(
         f"(d) model choice, n = {n} demonstrations: lowest BIC wins ({_axes_text(chosen)})"
     )

@@ -13,7 +13,7 @@ from pipeline.compliance import BIC_PARAMETERS, ComplianceModel, fit_compliance
 from pipeline.constraints import Polygons, project_regions
 from pipeline.direction import VoteGrid, chebyshev_center, consensus_point, intersection, vote
 from pipeline.errors import EmptyIntersectionError, InvalidDemonstrationError
-from pipeline.evidence import execution_params, learning_warnings
+from pipeline.evidence import DISAGREE_SHARE, execution_params, learning_warnings
 from pipeline.geometry import angles_to_vectors, normalize, rotation_to_z
 from pipeline.windows import Windows, make_windows
 from schemas import (
@@ -145,9 +145,13 @@ def analyse(
             f"{params.min_inlier_fraction}; the demonstrations contradict each other"
         )
     phi = intersection(polygons, inliers)
-    center_rad, margin_rad = chebyshev_center(phi)
+    center_rad, margin_rad = chebyshev_center(phi, np.radians(params.grid_deg))
     direction = projection_from_base.T @ angles_to_vectors(center_rad)
-    compliance = fit_compliance(mean_directions, direction, params.sigma_rad2)
+    # Alg. 4 uses the demonstrations the direction was learned from: not those that disagree.
+    inlier_share = np.bincount(owner, weights=inliers) / np.bincount(owner)
+    compliance = fit_compliance(
+        mean_directions, direction, params.sigma_rad2, inlier_share >= DISAGREE_SHARE
+    )
 
     per_demo = [
         DemonstrationEvidence(
@@ -158,6 +162,7 @@ def analyse(
             n_inliers=int(inliers[owner == i].sum()),
             mean_direction=tuple(mean_directions[i]),
             phi_rad=tuple(compliance.phi_rad[i]),
+            used_for_axes=bool(compliance.used[i]),
             travel_m=w.travel_m,
         )
         for i, (demo, w) in enumerate(zip(demonstrations, windows, strict=True))

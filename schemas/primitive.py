@@ -63,6 +63,7 @@ class DemonstrationEvidence(BaseModel):
     n_inliers: int = Field(ge=0)
     mean_direction: UnitVector3 = Field(description="mean motion direction, base frame")
     phi_rad: Point2 = Field(description="mean direction in the compliance plane (Alg. 4)")
+    used_for_axes: bool = Field(description="counted in the choice of compliant axes")
     travel_m: FiniteFloat = Field(ge=0.0)
 
 

@@ -95,7 +95,7 @@ def write_demonstration_mcap(
             stream,
             chunk_size=chunk_size,
             compression=_COMPRESSION[compression],
-            index_types=IndexType.CHUNK | IndexType.MESSAGE,
+            index_types=IndexType.CHUNK | IndexType.MESSAGE | IndexType.METADATA,
             enable_data_crcs=True,
         )
         writer.start(profile="ros2", library="compliant-primitives")

@@ -62,7 +62,7 @@ def test_vector_median_cell_is_the_pairwise_minimiser(rng_seed):
 
 def test_chebyshev_center_of_a_triangle_is_the_incentre():
     vertices = np.array([[0.0, 0.0], [3.0, 0.0], [0.0, 4.0]])
-    center, radius = chebyshev_center(vertices)
+    center, radius = chebyshev_center(vertices, 1e-9)
     assert radius == pytest.approx(1.0, abs=1e-9)
     np.testing.assert_allclose(center, [1.0, 1.0], atol=1e-6)
 
@@ -72,7 +72,7 @@ def test_chebyshev_tie_break_takes_the_middle_of_a_band():
     vertices = np.array([[-0.3, -0.1], [0.3, -0.1], [0.3, 0.1], [-0.3, 0.1]]) + np.array(
         [0.05, 0.02]
     )
-    center, radius = chebyshev_center(vertices)
+    center, radius = chebyshev_center(vertices, 1e-9)
     assert radius == pytest.approx(0.1, abs=1e-9)
     np.testing.assert_allclose(center, [0.05, 0.02], atol=1e-7)
 
@@ -80,15 +80,34 @@ def test_chebyshev_tie_break_takes_the_middle_of_a_band():
 def test_chebyshev_tie_break_is_symmetric_for_a_symmetric_trapezoid():
     # Mirror-symmetric about x = 0, elongated along y: the optimal set is a segment on x = 0.
     vertices = np.array([[-0.1, -0.5], [0.1, -0.5], [0.1, 0.4], [0.0, 0.55], [-0.1, 0.4]])
-    center, radius = chebyshev_center(vertices)
+    center, radius = chebyshev_center(vertices, 1e-9)
     assert radius == pytest.approx(0.1, abs=1e-9)
     assert center[0] == pytest.approx(0.0, abs=1e-9)
-    mirrored, _ = chebyshev_center((vertices * [-1, 1])[::-1])
+    mirrored, _ = chebyshev_center((vertices * [-1, 1])[::-1], 1e-9)
     # Equal up to the resolution that the 1e-9 slack gives the near-optimal set.
     np.testing.assert_allclose(mirrored, center * [-1, 1], atol=1e-7)
     # The optimal segment runs from y = -0.4 to y = 0.4 - (distance to the roof): its middle.
     lp_only_would_pick_an_end = abs(center[1]) > 0.2
     assert not lp_only_would_pick_an_end
+
+
+def test_near_optimal_tolerance_steadies_a_nearly_parallel_band():
+    # A band whose long sides converge slightly: the exact optimum sits at the wide end,
+    # the near-optimal middle moves towards the band's middle as the tolerance grows.
+    vertices = np.array([[-0.5, -0.1], [0.5, -0.098], [0.5, 0.098], [-0.5, 0.1]])
+    exact, radius = chebyshev_center(vertices, 1e-9)
+    assert exact[0] < -0.35
+    tolerant, same_radius = chebyshev_center(vertices, 0.01)
+    assert same_radius == radius
+    assert abs(tolerant[0]) < 0.2
+    assert tolerant[1] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_tolerance_beyond_the_radius_gives_the_centroid():
+    vertices = np.array([[0.0, 0.0], [3.0, 0.0], [0.0, 4.0]])
+    center, radius = chebyshev_center(vertices, 5.0)
+    assert radius == pytest.approx(1.0)
+    np.testing.assert_allclose(center, [1.0, 4.0 / 3.0])
 
 
 def test_intersection_of_disjoint_polygons_is_an_error():

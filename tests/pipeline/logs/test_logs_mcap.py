@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -134,9 +136,10 @@ def test_file_reads_with_make_reader_and_rosbags_deserialise(tmp_path: Path) -> 
             assert channel.message_encoding == "cdr"
             assert channel.metadata == {"offered_qos_profiles": ""}
         assert summary.chunk_indexes
-        # No metadata index is written (IndexType.CHUNK | MESSAGE), so the seeking
-        # reader's iter_metadata() finds nothing; the record is there for a stream reader.
-        assert list(reader.iter_metadata()) == []
+        # The metadata record is indexed, so a seeking reader finds it.
+        metadata = list(reader.iter_metadata())
+        assert [m.name for m in metadata] == ["cprim"]
+        assert metadata[0].metadata["recorder"] == "compliant-primitives"
         stamps: dict[str, list[int]] = {"/r/wrench": [], "/r/pose": []}
         sequences: dict[str, list[int]] = {"/r/wrench": [], "/r/pose": []}
         log_times = []
@@ -436,3 +439,21 @@ def test_missing_file_and_unknown_suffix(tmp_path: Path) -> None:
     assert type(caught.value) is LogReadError
     assert "run1.bag" in str(caught.value)
     assert ".mcap, .csv" in str(caught.value)
+
+
+def test_written_files_pass_mcap_doctor(tmp_path):
+    # pymcap-cli's doctor: an independent check of records, indexes and summary.
+    t = np.arange(200, dtype=np.int64) * 10_000_000
+    demo = Demonstration(
+        pose_t_ns=t,
+        position_m=np.outer(np.arange(200) * 3e-4, [0, 0, -1.0]),
+        wrench_t_ns=t,
+        force_n=np.ones((200, 3)),
+    )
+    path = write_demonstration_mcap(tmp_path / "doctor.mcap", demo, chunk_size=2048)
+    doctor = Path(sys.executable).parent / "pymcap-cli"
+    result = subprocess.run(
+        [str(doctor), "doctor", str(path)], capture_output=True, text=True, check=False
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "passed" in result.stdout
