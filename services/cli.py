@@ -132,6 +132,17 @@ def demo(
         run_demo(out, seed=seed, console=Console())
 
 
+def _register_services() -> None:
+    from services.ingest.cli import register as register_ingest
+    from services.sim.cli import register as register_sim
+
+    register_sim(app)
+    register_ingest(app)
+
+
+_register_services()
+
+
 def main() -> None:
     """Entry point of the ``cprim`` console script."""
     app()

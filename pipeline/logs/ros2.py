@@ -12,15 +12,18 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from pipeline.errors import CorruptLogError
+from schemas import msg
 from schemas.arrays import FloatArray, IntArray
 
 #: ROS 2 type name of the force/torque stream.
 WRENCH_STAMPED = "geometry_msgs/msg/WrenchStamped"
 #: ROS 2 type name of the tool-pose stream.
 POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
+#: ROS 2 type name of the teach events (the project's own type, ``schemas/msg``).
+TEACH_EVENT = msg.TEACH_EVENT
 #: MCAP schema encoding of ROS 2 ``.msg`` text (MCAP well-known encodings).
 SCHEMA_ENCODING = "ros2msg"
 #: MCAP message encoding of ROS 2 messages.
@@ -33,8 +36,10 @@ _INT32_MAX = 2**31 - 1
 
 @functools.cache
 def typestore() -> Any:
-    """Return the rosbags typestore of ROS 2 Humble message definitions (built once)."""
-    return get_typestore(Stores.ROS2_HUMBLE)
+    """Return the rosbags typestore of ROS 2 Humble plus the project's types (built once)."""
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    store.register(get_types_from_msg(msg.definition("TeachEvent"), TEACH_EVENT))
+    return store
 
 
 @functools.cache

@@ -1,0 +1,1 @@
+"""Fleet log ingestion: a Zenoh -> MCAP recorder, and import of existing logs."""
