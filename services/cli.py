@@ -14,6 +14,7 @@ from rich.console import Console
 
 from pipeline.errors import InvalidParameterError, PipelineError
 from schemas import LearningParams, LearningWarning
+from services.errors import ServiceError
 
 app = typer.Typer(
     name="cprim",
@@ -33,7 +34,7 @@ def _one_line_errors() -> Iterator[None]:
     # Bad input ends the command with one line on stderr and exit status 2.
     try:
         yield
-    except (PipelineError, CliError) as exc:
+    except (PipelineError, ServiceError, CliError) as exc:
         message = " ".join(str(exc).split())
         print(f"cprim: error: {message}", file=sys.stderr)
         raise typer.Exit(2) from None

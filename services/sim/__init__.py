@@ -1,1 +1,24 @@
-"""The MuJoCo robot cell: scenes, a simulated teacher and a simulated F/T sensor."""
+"""The MuJoCo robot cell: scenes, a simulated teacher and a simulated F/T sensor.
+
+What a caller (``cprim sim``, ``bench/paper``) uses; nothing here is imported by this
+package's ``__init__``, so importing ``services.sim.cli`` stays free of MuJoCo:
+
+- :func:`services.sim.scenes.build_scene` (``name, tool_radius_m``) -> :class:`~services.
+  sim.scene.Scene`; :data:`services.sim.scenes.SCENES` lists the names. A scene gives its
+  plates, its :class:`~services.sim.scene.Goal` (``goal.distance_m(position)``), the
+  teacher's push direction, and starts: ``tool_centre_m(surface_point)``,
+  ``random_starts_m(count, rng)``, ``demonstration_starts_m(count)``,
+  ``check_tool_centre(centre)``.
+- :class:`services.sim.cell.Cell` (``scene, CellParams``): the compiled model with
+  ``reset``, ``apply_force``, ``step`` and views ``position_m``, ``velocity_m_s``,
+  ``contact_force_n``.
+- :func:`services.sim.teacher.demonstrate` (``cell, start_m, rng``, teacher and sensor
+  parameters) -> :class:`~services.sim.teacher.DemonstrationRun` holding a
+  :class:`schemas.Demonstration`; :func:`services.sim.session.record_demonstrations`
+  writes a session of them as ROS 2 MCAP files.
+- Parameters: :mod:`services.sim.params` (``CellParams``, ``TeacherParams``,
+  ``SensorParams``).
+
+Reproduction lives in :mod:`services.executor` (:func:`services.executor.reproduce.
+reproduce`).
+"""

@@ -1,10 +1,175 @@
-"""``cprim sim ...``: the robot cell's commands (heavy imports stay inside the commands)."""
+"""``cprim sim ...``: the robot cell's commands (heavy imports stay inside the commands).
+
+``cprim sim scenes`` lists the scenes; ``cprim sim demonstrate`` lets the simulated teacher
+demonstrate in a scene and writes ROS 2 MCAP files; ``cprim sim reproduce`` runs a learned
+primitive record on the cell from many starts and reports how each run ended.
+"""
 
 from __future__ import annotations
 
+from contextlib import AbstractContextManager
+from pathlib import Path
+from typing import Annotated
+
 import typer
+from rich.console import Console
 
 sim_app = typer.Typer(help="The simulated robot cell (MuJoCo).", no_args_is_help=True)
+
+SceneOption = Annotated[str, typer.Option("--scene", help="Scene name (see `cprim sim scenes`).")]
+MuOption = Annotated[float | None, typer.Option("--mu", help="Coulomb friction (0.25).")]
+TimestepOption = Annotated[
+    float | None, typer.Option("--timestep-s", help="Physics time step, s (0.001).")
+]
+MassOption = Annotated[float | None, typer.Option("--tool-mass-kg", help="Tool mass, kg (0.5).")]
+RadiusOption = Annotated[
+    float | None, typer.Option("--tool-radius-m", help="Tool radius, m (0.005).")
+]
+StartOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--start",
+        help="A start point X,Y,Z on the scene's surfaces, m (repeatable; used first).",
+    ),
+]
+ChosenStartOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--start",
+        help="A start point X,Y,Z on the scene's surfaces, m (repeatable; replaces --starts).",
+    ),
+]
+
+
+def _errors() -> AbstractContextManager[None]:
+    # services.cli imports this module to register it: import it back lazily.
+    from services.cli import _one_line_errors  # noqa: PLC0415
+
+    return _one_line_errors()
+
+
+@sim_app.command("scenes")
+def scenes() -> None:
+    """List the scenes of the robot cell."""
+    from services.sim.commands import list_scenes  # noqa: PLC0415
+
+    list_scenes(Console())
+
+
+@sim_app.command("demonstrate")
+def demonstrate(
+    *,
+    scene: SceneOption,
+    out: Annotated[Path, typer.Option("--out", help="Directory for the MCAP files.")],
+    count: Annotated[int, typer.Option("--count", help="Number of demonstrations.")] = 2,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of starts, push and noise.")] = 0,
+    mu: MuOption = None,
+    timestep_s: TimestepOption = None,
+    tool_mass_kg: MassOption = None,
+    tool_radius_m: RadiusOption = None,
+    push_n: Annotated[float | None, typer.Option("--push-n", help="Push, N (7).")] = None,
+    speed_m_s: Annotated[
+        float | None, typer.Option("--speed-m-s", help="Free-space speed of the push, m/s (0.05).")
+    ] = None,
+    deviation_deg: Annotated[
+        float | None, typer.Option("--deviation-deg", help="Peak slow deviation, deg (3).")
+    ] = None,
+    bias_deg: Annotated[
+        float | None, typer.Option("--bias-deg", help="Per-demonstration bias, deg (1).")
+    ] = None,
+    duration_s: Annotated[
+        float | None, typer.Option("--duration-s", help="Time limit, s (the scene's).")
+    ] = None,
+    force_noise_n: Annotated[
+        float | None, typer.Option("--force-noise-n", help="Force noise std, N (0.1).")
+    ] = None,
+    position_noise_m: Annotated[
+        float | None, typer.Option("--position-noise-m", help="Position noise std, m (5e-5).")
+    ] = None,
+    rate_hz: Annotated[
+        float | None, typer.Option("--rate-hz", help="Sensor and pose rate, Hz (100).")
+    ] = None,
+    start: StartOption = None,
+    random_starts: Annotated[
+        bool, typer.Option("--random-starts", help="Random starts instead of spread-out ones.")
+    ] = False,
+    direction: Annotated[
+        str | None, typer.Option("--direction", help="Desired push direction X,Y,Z.")
+    ] = None,
+    robot: Annotated[str, typer.Option("--robot", help="Robot name (topic namespace).")] = "sim",
+) -> None:
+    """Let the simulated teacher demonstrate in a scene; write one MCAP file each."""
+    with _errors():
+        from services.sim.commands import run_demonstrate  # noqa: PLC0415
+
+        run_demonstrate(
+            scene=scene,
+            out=out,
+            count=count,
+            seed=seed,
+            cell_values={
+                "mu": mu,
+                "timestep_s": timestep_s,
+                "tool_mass_kg": tool_mass_kg,
+                "tool_radius_m": tool_radius_m,
+            },
+            teacher_values={
+                "push_n": push_n,
+                "speed_m_s": speed_m_s,
+                "deviation_deg": deviation_deg,
+                "bias_deg": bias_deg,
+                "max_duration_s": duration_s,
+            },
+            sensor_values={
+                "force_noise_n": force_noise_n,
+                "position_noise_m": position_noise_m,
+                "rate_hz": rate_hz,
+            },
+            starts=start or [],
+            random_starts=random_starts,
+            direction=direction,
+            robot=robot,
+            console=Console(),
+        )
+
+
+@sim_app.command("reproduce")
+def reproduce(
+    record: Annotated[Path, typer.Argument(help="The primitive record (JSON).")],
+    *,
+    scene: SceneOption,
+    starts: Annotated[int, typer.Option("--starts", help="Number of random starts.")] = 20,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the random starts.")] = 0,
+    axes: Annotated[
+        int | None, typer.Option("--axes", help="Override the number of compliant axes (0-2).")
+    ] = None,
+    start: ChosenStartOption = None,
+    mu: MuOption = None,
+    timestep_s: TimestepOption = None,
+    tool_mass_kg: MassOption = None,
+    tool_radius_m: RadiusOption = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Run a primitive record on the cell from many starts and report each run."""
+    with _errors():
+        from services.sim.commands import run_reproduce  # noqa: PLC0415
+
+        run_reproduce(
+            record_path=record,
+            scene=scene,
+            starts=starts,
+            seed=seed,
+            axes=axes,
+            chosen=start or [],
+            cell_values={
+                "mu": mu,
+                "timestep_s": timestep_s,
+                "tool_mass_kg": tool_mass_kg,
+                "tool_radius_m": tool_radius_m,
+            },
+            as_json=as_json,
+            console=Console(),
+        )
 
 
 def register(app: typer.Typer) -> None:

@@ -1,0 +1,307 @@
+"""The control core of the executor: the impedance law of DESIGN step 7 and its stop rules.
+
+Pure numpy and Python floats; no simulator. Given a primitive record and the tool's mass:
+
+- **Stiffness** ``K = R V R^T``. ``R``'s columns are the compliant axes, then the remaining
+  axes orthogonal to them and to the direction, then the direction (:func:`frame_basis`);
+  ``V`` holds ``compliant_stiffness_n_m`` for compliant axes and ``stiffness_n_m`` for the
+  others (paper eq. 7: 0 and 500 N/m).
+- **Damping** ``D = R diag(d) R^T`` with ``d_i = 2 zeta sqrt(k_i m)`` on the stiff axes
+  (``zeta = damping_ratio``, the paper's 0.7 read as the KUKA controller's dimensionless
+  ratio). A compliant axis gets ``compliant_damping_share`` times the *stiff* axes'
+  damping (1 by default: the same ``2 zeta sqrt(k_stiff m)``). A limp axis with none
+  carries the tool's sideways momentum past the bottom: measured in the cell at a set-point
+  speed of 8 cm/s, a tool coming down a funnel wall rides 4-5 mm up the opposite wall
+  before friction settles it; with the default it arrives without overshoot. The damping
+  adds no stiffness, so the geometry still decides where the tool ends.
+- **Set-point** ``x*_t = x*_{t-1} + d v dt`` (eq. 8) from the start position, with
+  ``v = speed_m_s``; it does not run away: a step that would make the spring force
+  ``|K (x* - x)|`` exceed ``setpoint_force_cap_share * force_limit_n`` is not taken (the
+  set-point waits for the tool).
+- **Force** ``F = K (x* - x) - D xdot`` (eq. 6; gravity and the robot's dynamics are
+  compensated by the backend).
+- **Stop rules**, checked every control period in this order: the measured contact force
+  above ``force_limit_n``; ``time_limit_s`` elapsed; the tool's net displacement from its
+  start at least ``travel_m * (1 + travel_margin)``; the tool slower than ``stall_speed_m_s``
+  for ``stall_time_s``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+import numpy.typing as npt
+from pydantic import BaseModel, ConfigDict, Field
+
+from schemas import ExecutionParams, PrimitiveRecord
+
+FloatArray = npt.NDArray[np.float64]
+Vec3 = tuple[float, float, float]
+
+
+class StopReason(StrEnum):
+    """Which stop rule ended a motion."""
+
+    FORCE_LIMIT = "force_limit"
+    TIME_LIMIT = "time_limit"
+    TRAVEL = "travel"
+    STALL = "stall"
+
+
+class ControllerOptions(BaseModel):
+    """Choices of the executor that the primitive record does not make.
+
+    Attributes
+    ----------
+    setpoint_force_cap_share
+        The set-point stops advancing while its spring force would exceed this share of
+        the record's ``force_limit_n``; so the spring alone never reaches the force limit,
+        which stays a safety stop for forces the controller did not command.
+    compliant_damping_share
+        Damping of a compliant axis as a share of the stiff axes' ``2 zeta sqrt(k m)``.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    setpoint_force_cap_share: float = Field(0.5, gt=0.0, le=1.0)
+    compliant_damping_share: float = Field(1.0, ge=0.0, le=10.0)
+
+
+def frame_basis(direction: npt.ArrayLike, compliant_axes: npt.ArrayLike) -> FloatArray:
+    """The rotation ``R`` whose columns are the compliant axes, the rest, and the direction.
+
+    Parameters
+    ----------
+    direction
+        Shape (3,): unit desired direction.
+    compliant_axes
+        Shape (n, 3), n in {0, 1, 2}: unit axes orthogonal to the direction.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (3, 3), orthonormal; column 2 is the direction, columns ``0..n-1`` the
+        compliant axes (the first one as given, the second one as ``direction x first``,
+        which spans the same line as the record's), the others complete a right-handed
+        frame.
+    """
+    d = np.asarray(direction, dtype=np.float64).reshape(3)
+    d = d / np.linalg.norm(d)
+    axes = np.asarray(compliant_axes, dtype=np.float64).reshape(-1, 3)
+    if len(axes) >= 1:
+        first = axes[0] - (axes[0] @ d) * d
+    else:
+        first = np.cross(d, np.eye(3)[int(np.argmin(np.abs(d)))])
+    first = first / np.linalg.norm(first)
+    second = np.cross(d, first)  # spans the second compliant axis up to its sign
+    basis: FloatArray = np.column_stack([first, second, d])
+    return basis
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Stiffness and damping of the impedance law, base frame.
+
+    Attributes
+    ----------
+    basis
+        Shape (3, 3): ``R`` (see :func:`frame_basis`).
+    stiffness_diag_n_m, damping_diag_n_s_m
+        Shape (3,): ``V`` and the per-axis damping, along ``R``'s columns.
+    """
+
+    basis: FloatArray
+    stiffness_diag_n_m: FloatArray
+    damping_diag_n_s_m: FloatArray
+
+    @property
+    def stiffness_n_m(self) -> FloatArray:
+        """``K = R V R^T``, shape (3, 3), N/m."""
+        k: FloatArray = self.basis @ np.diag(self.stiffness_diag_n_m) @ self.basis.T
+        return k
+
+    @property
+    def damping_n_s_m(self) -> FloatArray:
+        """``D = R diag(d) R^T``, shape (3, 3), N s/m."""
+        d: FloatArray = self.basis @ np.diag(self.damping_diag_n_s_m) @ self.basis.T
+        return d
+
+
+def impedance_gains(
+    record: PrimitiveRecord, mass_kg: float, options: ControllerOptions | None = None
+) -> Gains:
+    """The stiffness and damping of ``record`` for a tool of ``mass_kg`` (module docstring)."""
+    options = options or ControllerOptions()
+    execution = record.execution
+    n_axes = record.n_compliant_axes
+    stiff = execution.stiffness_n_m
+    stiffness = np.array(
+        [execution.compliant_stiffness_n_m if i < n_axes else stiff for i in (0, 1, 2)]
+    )
+    stiff_damping = 2.0 * execution.damping_ratio * math.sqrt(stiff * mass_kg)
+    damping = np.array(
+        [
+            options.compliant_damping_share * stiff_damping if i < n_axes else stiff_damping
+            for i in (0, 1, 2)
+        ]
+    )
+    return Gains(frame_basis(record.direction, record.compliant_axes), stiffness, damping)
+
+
+def _flat(matrix: FloatArray) -> tuple[float, ...]:
+    return tuple(float(v) for v in matrix.reshape(9))
+
+
+class ImpedanceController:
+    """The impedance law and stop rules of one primitive (see the module docstring).
+
+    Call :meth:`start` with the tool's first state, then :meth:`update` once per control
+    period with the measured state; it returns the force to command and sets
+    :attr:`stop_reason` when a stop rule fires (the force is then zero).
+
+    Parameters
+    ----------
+    record
+        The primitive (validated by its schema).
+    mass_kg
+        Mass the damping is computed for (the tool's, or the robot's apparent mass).
+    period_s
+        Control period, seconds: the set-point advances ``speed_m_s * period_s`` per call.
+    options
+        Executor choices (set-point cap, compliant damping).
+    """
+
+    def __init__(
+        self,
+        record: PrimitiveRecord,
+        *,
+        mass_kg: float,
+        period_s: float,
+        options: ControllerOptions | None = None,
+    ) -> None:
+        self.options = options or ControllerOptions()
+        self.execution: ExecutionParams = record.execution
+        self.gains = impedance_gains(record, mass_kg, self.options)
+        self.period_s = period_s
+        execution = self.execution
+        self._k = _flat(self.gains.stiffness_n_m)
+        self._d = _flat(self.gains.damping_n_s_m)
+        step = np.asarray(record.direction) * execution.speed_m_s * period_s
+        self._step = (float(step[0]), float(step[1]), float(step[2]))
+        k_step = self.gains.stiffness_n_m @ step
+        self._k_step = (float(k_step[0]), float(k_step[1]), float(k_step[2]))
+        self._cap2 = (self.options.setpoint_force_cap_share * execution.force_limit_n) ** 2
+        self._force_limit2 = execution.force_limit_n**2
+        self._travel2 = (execution.travel_m * (1.0 + execution.travel_margin)) ** 2
+        self._stall2 = execution.stall_speed_m_s**2
+        self.stop_reason: StopReason | None = None
+        self._setpoint: list[float] = [0.0, 0.0, 0.0]
+        self._start: Vec3 = (0.0, 0.0, 0.0)
+        self._t0 = 0.0
+        self._slow_since: float | None = None
+        self.peak_force_n = 0.0
+        self.held_periods = 0
+
+    @property
+    def time_limit_s(self) -> float:
+        """The record's time limit, seconds."""
+        return self.execution.time_limit_s
+
+    @property
+    def travel_limit_m(self) -> float:
+        """Net displacement that ends the motion, ``travel_m * (1 + travel_margin)``, metres."""
+        return math.sqrt(self._travel2)
+
+    @property
+    def setpoint_m(self) -> FloatArray:
+        """The current set-point ``x*``, shape (3,), metres."""
+        return np.array(self._setpoint)
+
+    def start(self, time_s: float, position_m: npt.ArrayLike) -> None:
+        """Begin the motion at the tool's current position: ``x*_0 = x_0``."""
+        x, y, z = (float(v) for v in np.asarray(position_m, dtype=np.float64).reshape(3))
+        self._setpoint = [x, y, z]
+        self._start = (x, y, z)
+        self._t0 = time_s
+        self._slow_since = None
+        self.stop_reason = None
+        self.peak_force_n = 0.0
+        self.held_periods = 0
+
+    def update(
+        self,
+        time_s: float,
+        position_m: FloatArray,
+        velocity_m_s: FloatArray,
+        force_n: FloatArray,
+    ) -> Vec3:
+        """One control period: check the stop rules, advance the set-point, return the force.
+
+        Parameters
+        ----------
+        time_s
+            Time of the measurement, seconds.
+        position_m, velocity_m_s, force_n
+            Shape (3,) each: tool position, velocity and the measured contact force (the
+            environment's on the tool), base frame.
+
+        Returns
+        -------
+        tuple of float
+            The force to command, newtons, base frame; ``(0, 0, 0)`` once stopped.
+        """
+        px, py, pz = position_m.tolist()
+        vx, vy, vz = velocity_m_s.tolist()
+        fx, fy, fz = force_n.tolist()
+        force2 = fx * fx + fy * fy + fz * fz
+        if force2 > self.peak_force_n * self.peak_force_n:
+            self.peak_force_n = math.sqrt(force2)
+        reason = self._stop_rule(time_s, (px, py, pz), vx * vx + vy * vy + vz * vz, force2)
+        if reason is not None:
+            self.stop_reason = reason
+            return (0.0, 0.0, 0.0)
+        sp = self._setpoint
+        lx, ly, lz = sp[0] - px, sp[1] - py, sp[2] - pz
+        k = self._k
+        sx = k[0] * lx + k[1] * ly + k[2] * lz
+        sy = k[3] * lx + k[4] * ly + k[5] * lz
+        sz = k[6] * lx + k[7] * ly + k[8] * lz
+        ks = self._k_step
+        cx, cy, cz = sx + ks[0], sy + ks[1], sz + ks[2]
+        if cx * cx + cy * cy + cz * cz <= self._cap2:
+            step = self._step
+            sp[0] += step[0]
+            sp[1] += step[1]
+            sp[2] += step[2]
+            sx, sy, sz = cx, cy, cz
+        else:
+            self.held_periods += 1
+        d = self._d
+        return (
+            sx - (d[0] * vx + d[1] * vy + d[2] * vz),
+            sy - (d[3] * vx + d[4] * vy + d[5] * vz),
+            sz - (d[6] * vx + d[7] * vy + d[8] * vz),
+        )
+
+    def _stop_rule(
+        self, time_s: float, position: Vec3, speed2: float, force2: float
+    ) -> StopReason | None:
+        if force2 > self._force_limit2:
+            return StopReason.FORCE_LIMIT
+        if time_s - self._t0 >= self.execution.time_limit_s:
+            return StopReason.TIME_LIMIT
+        px, py, pz = position
+        x0, y0, z0 = self._start
+        if (px - x0) ** 2 + (py - y0) ** 2 + (pz - z0) ** 2 >= self._travel2:
+            return StopReason.TRAVEL
+        if speed2 < self._stall2:
+            if self._slow_since is None:
+                self._slow_since = time_s
+            elif time_s - self._slow_since >= self.execution.stall_time_s:
+                return StopReason.STALL
+        else:
+            self._slow_since = None
+        return None

@@ -1,0 +1,140 @@
+"""The simulated F/T sensor and tool-pose stream of the cell.
+
+:class:`FtSensor` samples the cell at ``rate_hz``: the pose is the tool centre at the
+sample instant, the force the mean of ``qfrc_constraint`` of the three slide joints over the
+physics steps since the previous sample (a box anti-aliasing filter, as a real sensor's
+decimation filter). That is the force of the environment on the tool, in the base frame,
+and gravity-compensated by construction (``gravcomp="1"``) — the project's convention:
+while sliding, ``|F_t| = mu |F_n|`` and ``F_t`` opposes the motion.
+:meth:`FtSensor.demonstration` adds the configured bias and white noise and returns a
+:class:`schemas.Demonstration` on one clock, integer nanoseconds from 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from schemas import Demonstration
+from services.errors import InvalidParameterError
+from services.sim.cell import Cell
+from services.sim.params import SensorParams
+from services.sim.plates import FloatArray
+
+
+def steps_per_sample(rate_hz: float, timestep_s: float) -> int:
+    """Physics steps in one sample period.
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``1 / rate_hz`` is not a whole number (at least 1) of time steps.
+    """
+    ratio = 1.0 / (rate_hz * timestep_s)
+    steps = round(ratio)
+    if steps < 1 or abs(ratio - steps) > 1e-6 * max(1.0, ratio):
+        raise InvalidParameterError(
+            f"invalid sensor parameter rate_hz={rate_hz:g}: the sample period "
+            f"{1e3 / rate_hz:g} ms must be a whole number of time steps of "
+            f"{1e3 * timestep_s:g} ms"
+        )
+    return steps
+
+
+class FtSensor:
+    """Records the pose and the contact force of a cell's tool (see the module docstring).
+
+    Parameters
+    ----------
+    cell
+        The cell to read.
+    params
+        Rate, noise and bias.
+    capacity
+        Most samples that will be taken.
+    """
+
+    def __init__(self, cell: Cell, params: SensorParams, capacity: int) -> None:
+        self.cell = cell
+        self.params = params
+        self.steps_per_sample = steps_per_sample(params.rate_hz, cell.timestep_s)
+        self._time_s = np.empty(capacity)
+        self._position_m = np.empty((capacity, 3))
+        self._force_n = np.empty((capacity, 3))
+        self._force_sum_n = np.zeros(3)
+        self._steps = 0
+        self.count = 0
+
+    def accumulate(self) -> None:
+        """Add the current contact force to the running mean (call after every step)."""
+        self._force_sum_n += self.cell.contact_force_n
+        self._steps += 1
+
+    def take_sample(self) -> None:
+        """Store one sample: the pose now and the mean force since the previous sample."""
+        index = self.count
+        self._time_s[index] = self.cell.time_s
+        self._position_m[index] = self.cell.position_m
+        if self._steps:
+            self._force_n[index] = self._force_sum_n / self._steps
+        else:
+            self._force_n[index] = self.cell.contact_force_n
+        self._force_sum_n[:] = 0.0
+        self._steps = 0
+        self.count += 1
+
+    @property
+    def position_m(self) -> FloatArray:
+        """Noise-free tool centres of the samples so far, (K, 3), metres."""
+        return self._position_m[: self.count]
+
+    @property
+    def force_n(self) -> FloatArray:
+        """Noise-free contact forces of the samples so far, (K, 3), newtons."""
+        return self._force_n[: self.count]
+
+    def demonstration(
+        self, rng: np.random.Generator, *, source: str, frame_id: str
+    ) -> Demonstration:
+        """The samples so far as a demonstration, with the sensor's bias and noise.
+
+        Parameters
+        ----------
+        rng
+            Source of the noise: position noise first, then force noise.
+        source, frame_id
+            Labels of the demonstration.
+        """
+        count = self.count
+        position = self.position_m + rng.normal(0.0, self.params.position_noise_m, (count, 3))
+        force = (
+            self.force_n
+            + np.asarray(self.params.force_bias_n)
+            + rng.normal(0.0, self.params.force_noise_n, (count, 3))
+        )
+        t_ns = np.round(self._time_s[:count] * 1e9).astype(np.int64)
+        t_ns -= t_ns[0]
+        return Demonstration(
+            frame_id=frame_id,
+            source=source,
+            pose_t_ns=t_ns,
+            position_m=position,
+            wrench_t_ns=t_ns.copy(),
+            force_n=force,
+        )
+
+
+def mean_force_n(force_n: FloatArray) -> float:
+    """Mean magnitude of a force stream, newtons (0 for an empty one)."""
+    if len(force_n) == 0:
+        return 0.0
+    return float(np.mean(np.linalg.norm(force_n, axis=1)))
+
+
+def path_length_m(position_m: FloatArray) -> float:
+    """Length of a polyline of positions, metres."""
+    if len(position_m) < 2:
+        return 0.0
+    return float(np.sum(np.linalg.norm(np.diff(position_m, axis=0), axis=1)))
+
+
+__all__ = ["FtSensor", "mean_force_n", "path_length_m", "steps_per_sample"]

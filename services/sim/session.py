@@ -1,0 +1,162 @@
+"""A demonstration session in the cell: several demonstrations of one scene, as MCAP files.
+
+:func:`record_demonstrations` builds the scene and the cell, picks the starts (chosen
+surface points, the scene's spread-out defaults, or random ones), lets the simulated
+teacher demonstrate from each, and writes every demonstration as a ROS 2 MCAP file with
+``/<robot>/ft_sensor/wrench`` (WrenchStamped) and ``/<robot>/tcp_pose`` (PoseStamped), the
+layout a robot recorded by ``services/ingest`` has.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from pipeline.logs import write_demonstration_mcap
+from services.errors import InvalidParameterError
+from services.sim.cell import Cell
+from services.sim.params import CellParams, SensorParams, TeacherParams
+from services.sim.plates import FloatArray
+from services.sim.scene import Scene
+from services.sim.scenes import build_scene
+from services.sim.teacher import DemonstrationRun, demonstrate
+
+
+@dataclass(frozen=True)
+class WrittenDemonstration:
+    """A demonstration of the session and the file it was written to.
+
+    Attributes
+    ----------
+    path
+        The MCAP file.
+    run
+        The demonstration and what happened in it.
+    """
+
+    path: Path
+    run: DemonstrationRun
+
+
+def wrench_topic(robot: str) -> str:
+    """The F/T topic of a robot, ``/<robot>/ft_sensor/wrench``."""
+    return f"/{robot}/ft_sensor/wrench"
+
+
+def pose_topic(robot: str) -> str:
+    """The tool-pose topic of a robot, ``/<robot>/tcp_pose``."""
+    return f"/{robot}/tcp_pose"
+
+
+def session_starts_m(
+    scene: Scene,
+    count: int,
+    rng: np.random.Generator,
+    *,
+    surface_points_m: Sequence[npt.ArrayLike] = (),
+    random_starts: bool = False,
+) -> FloatArray:
+    """Tool centres of the session's starts, shape (count, 3).
+
+    Chosen surface points come first (converted with :meth:`Scene.tool_centre_m`, which
+    rejects points off the surfaces); the rest are random (``random_starts``) or the
+    scene's spread-out defaults (perpendicular sides of a funnel, both walls of a groove).
+    """
+    chosen = [scene.tool_centre_m(point) for point in surface_points_m]
+    if len(chosen) > count:
+        raise InvalidParameterError(
+            f"invalid count={count}: fewer than the {len(chosen)} chosen starts"
+        )
+    rest = count - len(chosen)
+    extra = (
+        scene.random_starts_m(rest, rng) if random_starts else scene.demonstration_starts_m(rest)
+    )
+    return np.vstack([np.array(chosen).reshape(-1, 3), extra]).reshape(count, 3)
+
+
+def record_demonstrations(
+    scene_name: str,
+    out_dir: str | Path,
+    *,
+    count: int = 2,
+    seed: int = 0,
+    cell_params: CellParams | None = None,
+    teacher: TeacherParams | None = None,
+    sensor: SensorParams | None = None,
+    surface_points_m: Sequence[npt.ArrayLike] = (),
+    random_starts: bool = False,
+    direction: npt.ArrayLike | None = None,
+    robot: str = "sim",
+) -> list[WrittenDemonstration]:
+    """Demonstrate ``count`` times in a scene and write ``<out_dir>/<scene>-NN.mcap``.
+
+    Parameters
+    ----------
+    scene_name
+        A name of :data:`services.sim.scenes.SCENES`.
+    out_dir
+        Directory for the files (created if missing; files of the same name are replaced).
+    count
+        Number of demonstrations, at least 1.
+    seed
+        Seeds the random starts and each demonstration's own generator (push deviation,
+        bias, sensor noise): the same seed gives the same files' data.
+    cell_params, teacher, sensor
+        The cell, the teacher and the sensor (defaults if ``None``).
+    surface_points_m
+        Chosen start points on the scene's surfaces, used first.
+    random_starts
+        Draw the remaining starts at random instead of the scene's spread-out defaults.
+    direction
+        Shape (3,): the teacher's desired direction; the scene's if ``None``.
+    robot
+        The robot's name: the topics' namespace and the file's metadata.
+
+    Raises
+    ------
+    ServiceError
+        An unknown scene, a start off the surfaces, a non-physical parameter, diverged
+        physics (subclasses of :class:`~services.errors.ServiceError`).
+    """
+    if count < 1:
+        raise InvalidParameterError(f"invalid count={count}: must be at least 1")
+    if not robot or "/" in robot:
+        raise InvalidParameterError(f"invalid robot={robot!r}: a non-empty name without '/'")
+    params = cell_params or CellParams()
+    scene = build_scene(scene_name, params.tool_radius_m)
+    cell = Cell(scene, params)
+    seeds = np.random.SeedSequence(seed).spawn(count + 1)
+    starts = session_starts_m(
+        scene,
+        count,
+        np.random.default_rng(seeds[0]),
+        surface_points_m=surface_points_m,
+        random_starts=random_starts,
+    )
+    directory = Path(out_dir)
+    directory.mkdir(parents=True, exist_ok=True)
+    written = []
+    for index, start in enumerate(starts):
+        path = directory / f"{scene.name}-{index:02d}.mcap"
+        run = demonstrate(
+            cell,
+            start,
+            np.random.default_rng(seeds[index + 1]),
+            teacher=teacher,
+            sensor=sensor,
+            direction=direction,
+            source=str(path),
+        )
+        write_demonstration_mcap(
+            path,
+            run.demonstration,
+            wrench_topic=wrench_topic(robot),
+            pose_topic=pose_topic(robot),
+            robot=robot,
+        )
+        written.append(WrittenDemonstration(path, run))
+    return written

@@ -1,0 +1,190 @@
+"""The simulated teacher: pushes the tool along a scene, as a person demonstrating would.
+
+The teacher holds the tool and applies, on the three slide joints, the force
+``F = push(t) - c v``: ``push(t)`` has magnitude ``push_n`` and a direction that wanders
+slowly around the desired one (a sum of sinusoids with periods of 1-3 s and a peak of
+``deviation_deg``, plus a constant per-demonstration ``bias_deg``; the same generator as
+:meth:`pipeline.synthetic.Teacher.push_directions`), held over each sample period;
+``c = push_n / speed_m_s`` is the damping of the hand, which keeps the speed at a few cm/s
+(DESIGN: above about 0.1 m/s the soft contact lifts off). The tool starts at rest, touching
+the scene; the demonstration ends at the scene's goal (the tool centre within
+``goal_radius_m`` of it), when the tool has been slower than ``stall_speed_m_s`` for
+``stall_time_s``, or at the time limit. The simulated sensor (:mod:`services.sim.sensor`)
+records it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+import numpy.typing as npt
+
+from pipeline.synthetic import Teacher
+from schemas import Demonstration
+from services.errors import InvalidParameterError, InvalidStartError
+from services.sim.cell import Cell
+from services.sim.params import SensorParams, TeacherParams
+from services.sim.plates import FloatArray
+from services.sim.sensor import FtSensor, mean_force_n
+
+
+class DemonstrationEnd(StrEnum):
+    """Why a simulated demonstration ended."""
+
+    GOAL = "goal"
+    STALL = "stall"
+    TIME = "time"
+
+
+@dataclass(frozen=True)
+class DemonstrationRun:
+    """One simulated demonstration and what happened in it.
+
+    Attributes
+    ----------
+    demonstration
+        What the sensor recorded (with noise), base frame.
+    start_m, end_m
+        Shape (3,): true tool centre at the first and last sample, metres.
+    end
+        Why it ended.
+    distance_to_goal_m
+        Distance of ``end_m`` to the scene's goal (``nan`` without one), metres.
+    travel_m
+        Net displacement ``|end_m - start_m|``, metres.
+    mean_force_n
+        Mean magnitude of the recorded force, newtons.
+    duration_s
+        Time from the first to the last sample, seconds.
+    """
+
+    demonstration: Demonstration
+    start_m: FloatArray
+    end_m: FloatArray
+    end: DemonstrationEnd
+    distance_to_goal_m: float
+    travel_m: float
+    mean_force_n: float
+    duration_s: float
+
+
+def _unit(direction: npt.ArrayLike) -> FloatArray:
+    vector = np.asarray(direction, dtype=np.float64).reshape(-1)
+    norm = float(np.linalg.norm(vector)) if vector.shape == (3,) else 0.0
+    if not (math.isfinite(norm) and norm > 1e-9):
+        raise InvalidParameterError(
+            f"invalid teacher direction {vector.tolist()}: needs 3 finite numbers, not all 0"
+        )
+    unit: FloatArray = vector / norm
+    return unit
+
+
+def demonstrate(
+    cell: Cell,
+    start_m: npt.ArrayLike,
+    rng: np.random.Generator,
+    *,
+    teacher: TeacherParams | None = None,
+    sensor: SensorParams | None = None,
+    direction: npt.ArrayLike | None = None,
+    source: str = "sim",
+) -> DemonstrationRun:
+    """Give one demonstration in the cell's scene from a tool centre ``start_m``.
+
+    Parameters
+    ----------
+    cell
+        The cell (its scene gives the goal, the push direction and the time limit).
+    start_m
+        Shape (3,): the tool centre at the start, touching the scene; see
+        :meth:`services.sim.scene.Scene.tool_centre_m`.
+    rng
+        Source of every random draw: the push's deviation and bias first, then the
+        position noise, then the force noise. The same seed gives identical arrays.
+    teacher, sensor
+        How the teacher pushes and how the sensor measures (defaults if ``None``).
+    direction
+        Shape (3,): the desired direction of the push; the scene's if ``None``.
+    source
+        The demonstration's ``source`` label.
+
+    Raises
+    ------
+    StartOffSurfaceError
+        If the start does not touch the scene's surfaces.
+    InvalidStartError
+        If the start is already within ``goal_radius_m`` of the goal.
+    InvalidParameterError
+        If the direction is zero or the sensor rate does not fit the time step.
+    SimulationError
+        If the physics diverged.
+    """
+    teacher = teacher or TeacherParams()
+    sensor_params = sensor or SensorParams()
+    scene = cell.scene
+    start = scene.check_tool_centre(start_m)
+    desired = _unit(scene.push_direction if direction is None else direction)
+    start_distance = scene.goal.distance_m(start)
+    if start_distance < teacher.goal_radius_m:
+        raise InvalidStartError(
+            f"start {np.round(start, 5).tolist()} is already at the goal of scene "
+            f"{scene.name!r} ({1e3 * start_distance:.2f} mm < goal_radius_m "
+            f"{1e3 * teacher.goal_radius_m:g} mm)"
+        )
+    duration_s = teacher.max_duration_s or scene.duration_s
+    samples = math.floor(duration_s * sensor_params.rate_hz + 1e-9) + 1
+    log = FtSensor(cell, sensor_params, samples)
+    times_s = np.arange(samples) / sensor_params.rate_hz
+    wander = Teacher(deviation_deg=teacher.deviation_deg, bias_deg=teacher.bias_deg)
+    push_n = teacher.push_n * wander.push_directions(desired, times_s, rng)
+    end = _run(cell, log, push_n.tolist(), teacher, start)
+    cell.check()
+    demo = log.demonstration(rng, source=source, frame_id=cell.params.frame_id)
+    end_m = log.position_m[-1].copy()
+    return DemonstrationRun(
+        demonstration=demo,
+        start_m=log.position_m[0].copy(),
+        end_m=end_m,
+        end=end,
+        distance_to_goal_m=scene.goal.distance_m(end_m),
+        travel_m=float(np.linalg.norm(end_m - log.position_m[0])),
+        mean_force_n=mean_force_n(demo.force_n),
+        duration_s=float(demo.duration_s),
+    )
+
+
+def _run(
+    cell: Cell,
+    log: FtSensor,
+    pushes: list[list[float]],
+    teacher: TeacherParams,
+    start_m: FloatArray,
+) -> DemonstrationEnd:
+    """The physics loop: one sample period of steps per push sample; returns why it ended."""
+    cell.reset(start_m)
+    goal = cell.scene.goal
+    damping = teacher.push_n / teacher.speed_m_s
+    stall_speed2 = teacher.stall_speed_m_s**2
+    stall_samples = math.ceil(teacher.stall_time_s * log.params.rate_hz - 1e-9)
+    velocity, command = cell.velocity_m_s, cell.force_command_n
+    step = cell.step
+    accumulate = log.accumulate
+    log.take_sample()
+    slow_for = 0
+    for px, py, pz in pushes[:-1]:
+        for _ in range(log.steps_per_sample):
+            vx, vy, vz = velocity.tolist()
+            command[:] = (px - damping * vx, py - damping * vy, pz - damping * vz)
+            step()
+            accumulate()
+        log.take_sample()
+        if goal.distance_m(cell.position_m) < teacher.goal_radius_m:
+            return DemonstrationEnd.GOAL
+        vx, vy, vz = velocity.tolist()
+        slow_for = slow_for + 1 if vx * vx + vy * vy + vz * vz < stall_speed2 else 0
+        if slow_for >= stall_samples:
+            return DemonstrationEnd.STALL
+    return DemonstrationEnd.TIME
