@@ -48,3 +48,15 @@ class CorruptLogError(LogReadError):
 
 class CsvFormatError(LogReadError):
     """A CSV file lacks columns or holds a value that is not a number."""
+
+
+class DatFormatError(LogReadError):
+    """A ``.dat`` (invariants_mat) file lacks columns or holds a value that is not a number."""
+
+
+class ToolConfigError(PipelineError):
+    """A tool file is unreadable or invalid, or a tool configuration is unknown."""
+
+
+class SegmentationError(PipelineError):
+    """Teach events or segmentation input cannot be interpreted."""

@@ -1,7 +1,9 @@
-"""Demonstration logs: read one demonstration from an MCAP or CSV file, and write them.
+"""Demonstration logs: read them (MCAP, CSV, ``.dat``, rosbag2), write them, read recordings.
 
-:func:`read_demonstration` is the one entry point for reading; it picks the format by the
-file's suffix. Every failure is a :class:`~pipeline.errors.LogReadError` (file problems) or
+:func:`read_demonstration` is the one entry point for reading one demonstration; it picks
+the format by the file's suffix (a folder is a rosbag2 bag). :func:`read_recording` reads a
+whole log with its teach events, for segmentation. Every failure is a
+:class:`~pipeline.errors.LogReadError` (file problems) or
 an :class:`~pipeline.errors.InvalidDemonstrationError` (the data do not make a
 demonstration), with a one-line message that names the file.
 """
@@ -10,29 +12,44 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from pipeline.compensation import compensate_demonstration
 from pipeline.errors import LogReadError
 from pipeline.logs._common import LoadedDemonstration
 from pipeline.logs.csv_io import read_demonstration_csv, write_demonstration_csv
+from pipeline.logs.invariants import read_demonstration_invariants
 from pipeline.logs.mcap_reader import read_demonstration_mcap
 from pipeline.logs.mcap_writer import write_demonstration_mcap
+from pipeline.logs.recording import read_recording
+from pipeline.logs.rosbag2 import read_demonstration_rosbag2
+from pipeline.logs.teach_events import Recording
+from schemas.tool import ToolModel
 
-#: File suffixes :func:`read_demonstration` accepts (compared case-insensitively).
-SUFFIXES = (".mcap", ".csv")
+#: File suffixes :func:`read_demonstration` accepts (compared case-insensitively); a folder
+#: is read as a rosbag2 bag.
+SUFFIXES = (".mcap", ".csv", ".dat")
 
 
 def read_demonstration(
-    path: str | Path, *, wrench_topic: str | None = None, pose_topic: str | None = None
+    path: str | Path,
+    *,
+    wrench_topic: str | None = None,
+    pose_topic: str | None = None,
+    tool: ToolModel | None = None,
 ) -> LoadedDemonstration:
-    """Read the one demonstration held in ``path`` (``.mcap`` or ``.csv``).
+    """Read the one demonstration held in ``path`` (``.mcap``, ``.csv``, ``.dat``, a bag).
 
     Parameters
     ----------
     path
         The file. ``.mcap``: ROS 2 MCAP with ``WrenchStamped`` and ``PoseStamped``
         channels. ``.csv``: columns ``t`` (s), ``px..pz`` (m), ``fx..fz`` (N), optional
-        ``qx..qw`` and ``tx..tz`` (N m).
+        ``qx..qw`` and ``tx..tz`` (N m). ``.dat``: an invariants_mat recording, compensated
+        with the tool of its configuration. A folder: a rosbag2 bag (``metadata.yaml``).
     wrench_topic, pose_topic
-        MCAP only: the channel to use when the file has several of that type.
+        MCAP and rosbag2: the channel to use when the file has several of that type.
+    tool
+        ``.dat``, MCAP and rosbag2: compensate the raw streams with this tool model (for
+        ``.dat`` it replaces the configuration's tool).
 
     Returns
     -------
@@ -50,25 +67,41 @@ def read_demonstration(
     source = Path(path)
     if not source.exists():
         raise LogReadError(f"{source}: no such file")
+    if source.is_dir():
+        return read_demonstration_rosbag2(
+            source, wrench_topic=wrench_topic, pose_topic=pose_topic, tool=tool
+        )
     if not source.is_file():
         raise LogReadError(f"{source}: not a file")
     suffix = source.suffix.lower()
+    if suffix == ".dat":
+        return read_demonstration_invariants(source, tool=tool)
     if suffix == ".mcap":
-        return read_demonstration_mcap(source, wrench_topic=wrench_topic, pose_topic=pose_topic)
-    if suffix == ".csv":
-        return read_demonstration_csv(source)
-    raise LogReadError(
-        f"{source}: unknown log format {source.suffix or '(no suffix)'!r}; "
-        f"accepted suffixes are {', '.join(SUFFIXES)}"
+        loaded = read_demonstration_mcap(source, wrench_topic=wrench_topic, pose_topic=pose_topic)
+    elif suffix == ".csv":
+        loaded = read_demonstration_csv(source)
+    else:
+        raise LogReadError(
+            f"{source}: unknown log format {source.suffix or '(no suffix)'!r}; "
+            f"accepted suffixes are {', '.join(SUFFIXES)}, or a rosbag2 folder"
+        )
+    if tool is None:
+        return loaded
+    return LoadedDemonstration(
+        compensate_demonstration(loaded.demonstration, tool), loaded.warnings
     )
 
 
 __all__ = [
     "SUFFIXES",
     "LoadedDemonstration",
+    "Recording",
     "read_demonstration",
     "read_demonstration_csv",
+    "read_demonstration_invariants",
     "read_demonstration_mcap",
+    "read_demonstration_rosbag2",
+    "read_recording",
     "write_demonstration_csv",
     "write_demonstration_mcap",
 ]

@@ -1,0 +1,153 @@
+"""Teach events (``cprim_msgs/msg/TeachEvent``) and the whole-recording type.
+
+A :class:`Recording` is everything a log holds for segmentation: its streams as one
+``Demonstration`` covering the whole log, and the teacher's start / stop / discard marks.
+Events are read from MCAP files here (front to back, so that a file cut short still gives
+its complete chunks) and from rosbag2 folders in :mod:`pipeline.logs.rosbag2`.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from mcap.exceptions import EndOfFile, RecordLengthLimitExceeded
+from mcap.reader import NonSeekingReader
+
+from pipeline.errors import CorruptLogError, LogReadError, MissingChannelError
+from pipeline.logs import ros2
+from schemas.demonstration import Demonstration
+from schemas.segmentation import TeachEvent, TeachEventKind
+
+_NS_PER_S = 1_000_000_000
+_OUT_OF_DATA = (EndOfFile, struct.error, RecordLengthLimitExceeded)
+_KINDS = {kind.value: kind for kind in TeachEventKind}
+
+
+@dataclass(frozen=True)
+class Recording:
+    """A whole log, for cutting into demonstrations.
+
+    Attributes
+    ----------
+    demonstration
+        Both streams over the whole log, in the base frame (compensated if a tool was
+        given); ``source`` is the path.
+    events
+        The teach events in time order (empty if the log has none).
+    warnings
+        One-line messages about what was recovered or assumed.
+    """
+
+    demonstration: Demonstration
+    events: tuple[TeachEvent, ...] = ()
+    warnings: tuple[str, ...] = ()
+
+
+def decode_teach_events(
+    payloads: Sequence[bytes], log_time_ns: Sequence[int], where: str
+) -> tuple[TeachEvent, ...]:
+    """Decode CDR ``TeachEvent`` payloads; sorted by time (stable).
+
+    Parameters
+    ----------
+    payloads
+        Length K: CDR payloads with their encapsulation header.
+    log_time_ns
+        Length K: the log's receive times, used where a header stamp is zero.
+    where
+        ``<file>: topic <topic>``, the prefix of messages.
+
+    Raises
+    ------
+    CorruptLogError
+        If a payload does not decode or its ``event`` is not start, stop or discard; names
+        the message index.
+    """
+    deserialize = ros2.typestore().deserialize_cdr
+    events: list[TeachEvent] = []
+    for index, (payload, log_time) in enumerate(zip(payloads, log_time_ns, strict=True)):
+        try:
+            message: Any = deserialize(payload, ros2.TEACH_EVENT)
+            stamp = message.header.stamp
+            t_ns = int(stamp.sec) * _NS_PER_S + int(stamp.nanosec)
+            name = str(message.event).strip().lower()
+            label = str(message.label)
+        except Exception as exc:
+            raise CorruptLogError(
+                f"{where}: message {index}: not a valid {ros2.TEACH_EVENT} ({exc})"
+            ) from exc
+        if name not in _KINDS:
+            raise CorruptLogError(
+                f"{where}: message {index}: unknown teach event {message.event!r} "
+                f"(expected {', '.join(_KINDS)})"
+            )
+        events.append(TeachEvent(t_ns=t_ns or int(log_time), event=_KINDS[name], label=label))
+    return tuple(sorted(events, key=lambda event: event.t_ns))
+
+
+def pick_events_topic(where: str, topics: Sequence[str], topic: str | None) -> str | None:
+    """The teach-event topic among ``topics`` (all of the TeachEvent type).
+
+    Returns ``None`` if there is none and none was asked for.
+
+    Raises
+    ------
+    MissingChannelError
+        If ``topic`` is given but not among them, or there are several and none is given.
+    """
+    if topic is not None:
+        if topic not in topics:
+            raise MissingChannelError(f"{where}: no {ros2.TEACH_EVENT} channel {topic!r}")
+        return topic
+    if len(set(topics)) > 1:
+        raise MissingChannelError(
+            f"{where}: several {ros2.TEACH_EVENT} channels ({', '.join(sorted(set(topics)))}); "
+            "name the one to use"
+        )
+    return topics[0] if topics else None
+
+
+def read_teach_events_mcap(path: str | Path, topic: str | None = None) -> tuple[TeachEvent, ...]:
+    """The teach events of a ROS 2 MCAP file (none if it has no TeachEvent channel).
+
+    Parameters
+    ----------
+    path
+        The ``.mcap`` file.
+    topic
+        The channel, if the file has several of the type.
+
+    Raises
+    ------
+    LogReadError
+        If the file cannot be read.
+    MissingChannelError, CorruptLogError
+        If the channel choice is ambiguous or missing, or a message does not decode.
+    """
+    source = Path(path)
+    found: dict[str, tuple[list[bytes], list[int]]] = {}
+    try:
+        size = source.stat().st_size
+        with source.open("rb") as stream:
+            reader = NonSeekingReader(stream, validate_crcs=True, record_size_limit=size)
+            try:
+                for schema, channel, message in reader.iter_messages(log_time_order=False):
+                    if schema is not None and schema.name == ros2.TEACH_EVENT:
+                        payloads, times = found.setdefault(channel.topic, ([], []))
+                        payloads.append(message.data)
+                        times.append(message.log_time)
+            except _OUT_OF_DATA:
+                pass  # cut short: keep the events of the complete chunks
+    except OSError as exc:
+        raise LogReadError(f"{source}: cannot read ({exc.strerror or exc})") from exc
+    except Exception as exc:
+        raise CorruptLogError(f"{source}: corrupt MCAP file ({type(exc).__name__}: {exc})") from exc
+    chosen = pick_events_topic(str(source), list(found), topic)
+    if chosen is None:
+        return ()
+    payloads, times = found[chosen]
+    return decode_teach_events(payloads, times, f"{source}: topic {chosen}")
