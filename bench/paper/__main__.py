@@ -1,0 +1,139 @@
+"""``python -m bench.paper [--quick] [--out DIR]``: regenerate every table and figure.
+
+Runs E1-E4 and the speed measurement with fixed seeds, shows progress bars, prints the
+tables and writes ``report.md`` with the PNG figures into ``--out`` (default
+``bench/results/paper``, which git ignores). ``--quick`` is a smoke test of the same code
+with small counts (under a minute); its numbers are not the report's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from bench.paper import (
+    Advance,
+    Claim,
+    Outcome,
+    Settings,
+    TableData,
+    e1_direction,
+    e2_axes,
+    e3_side,
+    e4_figure,
+    e4_reproduce,
+    report,
+)
+from bench.sim_speed import GOAL_RT, controller_run, rt_factors
+from services.sim.scenes import build_scene
+
+DEFAULT_OUT = Path(__file__).resolve().parents[1] / "results" / "paper"
+SPEED_STARTS = 5
+
+
+def speed(settings: Settings, data: e4_reproduce.E4Data, advance: Advance) -> Outcome:
+    """Real-time factor: ``bench.sim_speed``'s measurement, and E4's runs as they went."""
+    began = time.perf_counter()
+    starts = build_scene("funnel").random_starts_m(SPEED_STARTS, np.random.default_rng(1))
+    factors = rt_factors(controller_run("funnel", starts, 1), settings.speed_reps)
+    advance()
+    kinds: dict[str, list[e4_reproduce.Runs]] = {"primitive / stiff": [], "DMP": []}
+    for run in data.runs:
+        kinds["DMP" if run.controller.startswith("DMP") else "primitive / stiff"].append(run)
+    rows = [
+        [
+            "bench.sim_speed: impedance controller, funnel, 1 ms step",
+            f"{len(factors)} reps x {SPEED_STARTS} starts",
+            (
+                f"{np.median(factors):.0f}x (p10 {np.percentile(factors, 10):.0f}x, "
+                f"p90 {np.percentile(factors, 90):.0f}x)"
+            ),
+        ]
+    ]
+    for kind, runs in kinds.items():
+        simulated = sum(float(r.duration_s.sum()) for r in runs)
+        wall = sum(r.wall_s for r in runs)
+        rows.append(
+            [
+                f"E4 as run: {kind} (incl. building the cell per scene)",
+                f"{sum(len(r.success) for r in runs)} runs, {simulated:.0f} s simulated",
+                f"{simulated / wall:.0f}x",
+            ]
+        )
+    median = float(np.median(factors))
+    outcome = Outcome("speed", "Speed of the simulation")
+    outcome.tables.append(
+        TableData("Real-time factor (simulated s / wall s)", ["loop", "work", "factor"], rows)
+    )
+    outcome.claims.append(
+        Claim(
+            "speed",
+            "DESIGN: roughly 45-90x real time with a Python controller at a 1 ms step",
+            f"{median:.0f}x (bench.sim_speed), E4 primitive runs "
+            + rows[1][2]
+            + f", DMP runs {rows[2][2]}",
+            f">= {GOAL_RT:.0f}x (bench.sim_speed's goal)",
+            median >= GOAL_RT,
+        )
+    )
+    outcome.seconds = time.perf_counter() - began
+    return outcome
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="small counts, a smoke test")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output directory")
+    args = parser.parse_args(argv)
+    settings = Settings.quick_run() if args.quick else Settings.full()
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    console = Console()
+    began = time.perf_counter()
+    outcomes: list[Outcome] = []
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+    )
+    with Progress(*columns, console=console, transient=False) as progress:
+
+        def task(label: str, total: int) -> Advance:
+            handle = progress.add_task(label, total=total)
+            advance: Callable[[], None] = lambda: progress.advance(handle)  # noqa: E731
+            return advance
+
+        step = task("E1 funnel sessions, groups", e1_direction.work_units(settings))
+        outcomes.append(e1_direction.run(settings, out, step))
+        step = task("E2 free/groove/funnel, pairs", e2_axes.work_units(settings))
+        outcomes.append(e2_axes.run(settings, out, step))
+        step = task("E3 groove side, pairs", e3_side.work_units(settings))
+        outcomes.append(e3_side.run(settings, out, step))
+        step = task("E4 reproductions", e4_reproduce.work_units(settings))
+        e4_began = time.perf_counter()
+        data = e4_reproduce.collect(settings, step)
+        figures = [
+            (e4_figure.trajectories_figure(data, out / "e4_fig12_trajectories.png"), "Fig. 12"),
+            (e4_figure.distance_figure(data, out / "e4_final_distance.png"), "final distances"),
+        ]
+        outcomes.append(e4_reproduce.outcome(data, figures, time.perf_counter() - e4_began))
+        outcomes.append(speed(settings, data, task("speed (bench.sim_speed)", 1)))
+    runtime = time.perf_counter() - began
+    path = report.write(out, outcomes, settings, runtime)
+    report.show(console, outcomes)
+    console.print(
+        f"wrote {path} and {sum(len(o.figures) for o in outcomes)} figures in {runtime:.0f} s"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
