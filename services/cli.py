@@ -124,21 +124,26 @@ def demo(
     out: Annotated[
         Path, typer.Option(help="Directory for demonstrations, records and figures.")
     ] = Path("demo-out"),
-    seed: Annotated[int, typer.Option(help="Seed of the simulated teacher.")] = 7,
+    seed: Annotated[int, typer.Option(help="Seed of the teacher and the starts.")] = 7,
+    starts: Annotated[int, typer.Option(min=1, help="Random starts per execution.")] = 10,
 ) -> None:
-    """Generate demonstrations of simple scenes, learn from them and show the results."""
+    """Teach the robot cell, learn primitives from the recordings and execute them."""
     from services.demo import run_demo
 
     with _one_line_errors():
-        run_demo(out, seed=seed, console=Console())
+        run_demo(out, seed=seed, starts=starts, console=Console())
 
 
 def _register_services() -> None:
+    from services.api.cli import register as register_api
     from services.ingest.cli import register as register_ingest
     from services.sim.cli import register as register_sim
+    from services.worker.cli import register as register_worker
 
     register_sim(app)
     register_ingest(app)
+    register_api(app)
+    register_worker(app)
 
 
 _register_services()

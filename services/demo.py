@@ -1,150 +1,128 @@
-"""``cprim demo``: teach simple scenes, learn from the recorded files, show the results.
+"""``cprim demo``: teach the robot cell, learn from the recorded files, run what was learned.
 
-Until the robot cell and the services exist, the demonstrations come from the analytic
-Coulomb-friction scenes of ``pipeline.synthetic``. They are written as ROS 2 MCAP and CSV
-files and read back through the same readers ``cprim learn`` uses.
+The simulated teacher demonstrates in the MuJoCo cell (2 perpendicular funnel sides, both
+groove walls, straight down in free space); each demonstration is written as a ROS 2 MCAP
+file and read back through the readers ``cprim learn`` uses; each primitive is learned and
+then executed by the impedance executor from random starts on changed workpieces (the
+funnel shifted and tilted, the groove) to show that the geometry does the aligning.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from rich import box
 from rich.console import Console
 from rich.progress import Progress
 from rich.table import Table
 
 from pipeline import analyse
 from pipeline.figures import plot_learning
-from pipeline.geometry import angle_between_deg
-from pipeline.logs import read_demonstration, write_demonstration_csv, write_demonstration_mcap
-from pipeline.synthetic.sets import (
-    DOWN,
-    WALL_PUSH,
-    free_space_set,
-    funnel_set,
-    groove_set,
-    wall_slide_set,
-)
-from schemas import Demonstration
-from schemas.arrays import FloatArray
+from pipeline.logs import read_demonstration
+from services.executor.reproduce import reproduce, summarize
+from services.sim.session import record_demonstrations
 
 
 @dataclass(frozen=True)
-class Scenario:
-    """A demonstration set, the file format it is stored in, and what should be learned."""
+class Lesson:
+    """What the teacher shows, where the learned primitive is then run, what to expect."""
 
     name: str
-    describe: str
-    make: Callable[[int], list[Demonstration]]
-    suffix: str
-    truth: FloatArray
+    taught_on: str
+    run_on: tuple[str, ...]
     expected_axes: int
 
 
-SCENARIOS = (
-    Scenario(
-        "funnel",
-        "funnel, 2 perpendicular sides",
-        lambda s: funnel_set([0, 90], s),
-        ".mcap",
-        DOWN,
-        2,
-    ),
-    Scenario(
-        "funnel-4", "funnel, 4 sides", lambda s: funnel_set([0, 90, 180, 270], s), ".mcap", DOWN, 2
-    ),
-    Scenario("groove", "V-groove, both walls", groove_set, ".mcap", DOWN, 1),
-    Scenario(
-        "free-space", "free space, straight down", lambda s: free_space_set(2, s), ".csv", DOWN, 0
-    ),
-    Scenario(
-        "wall-slide", "along a wall, pressing", lambda s: wall_slide_set(2, s), ".csv", WALL_PUSH, 1
-    ),
+LESSONS = (
+    Lesson("funnel", "funnel", ("funnel-shifted", "funnel-tilted"), 2),
+    Lesson("groove", "groove", ("groove",), 1),
+    Lesson("free", "free", ("free",), 0),
 )
-
-
-_COLUMNS = ("scene", "input", "direction", "err°", "axes", "margin°", "inliers", "ms")
-_LEGEND = (
-    "err: angle to the ground truth (straight down; for wall-slide the teacher's push, though "
-    "any direction in the feasible set is as good). axes: learned (expected). margin: "
-    "Chebyshev radius of Phi. inliers: windows in the consensus. ms: learning time."
-)
-
-
-def _write(demos: list[Demonstration], directory: Path, suffix: str) -> list[Path]:
-    directory.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for demo in demos:
-        path = directory / f"{demo.source}{suffix}"
-        if suffix == ".mcap":
-            write_demonstration_mcap(path, demo)
-        else:
-            write_demonstration_csv(path, demo)
-        paths.append(path)
-    return paths
+_COLUMNS = ("primitive", "direction", "axes", "margin°", "run on", "ok", "mm", "peak N")
+_TERMINAL_COLUMNS = ("primitive", "direction", "axes", "run on", "ok", "mm", "peak N")
 
 
 def _vector(values: tuple[float, ...]) -> str:
     return " ".join(f"{v:+.2f}" for v in values)
 
 
-def run_demo(out: Path, *, seed: int, console: Console) -> None:
-    """Run every scenario into ``out``: files, records, figures, a report and a table."""
-    table = Table(title="learned primitives (analytic scenes, mu = 0.25)")
-    for column in _COLUMNS:
-        left = column in {"scene", "direction"}
-        table.add_column(
-            column, justify="left" if left else "right", no_wrap=column in {"scene", "direction"}
-        )
+def run_demo(out: Path, *, seed: int, starts: int, console: Console) -> None:
+    """Teach, learn and execute every lesson into ``out``; print a table, write a report."""
+    began = time.perf_counter()
+    table = Table(
+        title=f"taught in the MuJoCo cell, learned, executed from {starts} starts",
+        box=box.SIMPLE_HEAD,
+        padding=(0, 1),
+        show_edge=False,
+    )
+    for column in _TERMINAL_COLUMNS:
+        left = column in {"primitive", "direction", "run on"}
+        table.add_column(column, justify="left" if left else "right", no_wrap=True)
     rows: list[list[str]] = []
+    steps = sum(1 + len(lesson.run_on) for lesson in LESSONS)
     with Progress(console=console, transient=True) as progress:
-        task = progress.add_task("teaching and learning", total=len(SCENARIOS))
-        for scenario in SCENARIOS:
-            progress.update(task, description=f"{scenario.describe}")
-            paths = _write(
-                scenario.make(seed), out / "demonstrations" / scenario.name, scenario.suffix
+        task = progress.add_task("teaching", total=steps)
+        for lesson in LESSONS:
+            progress.update(task, description=f"teaching {lesson.name}")
+            written = record_demonstrations(
+                lesson.taught_on, out / "demonstrations" / lesson.name, count=2, seed=seed
             )
-            demos = [read_demonstration(path).demonstration for path in paths]
-            begin = time.perf_counter()
+            demos = [read_demonstration(item.path).demonstration for item in written]
             result = analyse(demos)
-            learn_ms = (time.perf_counter() - begin) * 1e3
             record = result.record
             (out / "records").mkdir(parents=True, exist_ok=True)
-            (out / "records" / f"{scenario.name}.json").write_text(record.model_dump_json(indent=2))
-            plot_learning(result, out / "figures" / f"{scenario.name}.png", title=scenario.describe)
-            error = float(angle_between_deg(np.asarray(record.direction), scenario.truth))
-            axes_ok = record.n_compliant_axes == scenario.expected_axes
-            evidence = record.evidence
-            assert evidence is not None
-            row = [
-                scenario.name,
-                f"{len(paths)}x{scenario.suffix}",
-                _vector(record.direction),
-                f"{error:.1f}",
-                f"{record.n_compliant_axes} ({scenario.expected_axes})",
-                f"{np.degrees(evidence.margin_rad):.1f}",
-                f"{evidence.n_inliers}/{evidence.n_windows}",
-                f"{learn_ms:.0f}",
-            ]
-            rows.append(row)
-            table.add_row(*row, style="" if axes_ok else "red")
+            (out / "records" / f"{lesson.name}.json").write_text(record.model_dump_json(indent=2))
+            plot_learning(result, out / "figures" / f"{lesson.name}.png", title=lesson.name)
             progress.advance(task)
+            evidence = record.evidence
+            margin = f"{np.degrees(evidence.margin_rad):.1f}" if evidence else "-"
+            for scene in lesson.run_on:
+                progress.update(task, description=f"running {lesson.name} on {scene}")
+                summary = summarize(reproduce(record, scene, count=starts, seed=seed))
+                distance = summary.median_distance_m
+                row = [
+                    lesson.name,
+                    _vector(record.direction),
+                    f"{record.n_compliant_axes} ({lesson.expected_axes})",
+                    margin,
+                    scene,
+                    f"{summary.n_success}/{summary.n_starts}",
+                    "-" if np.isnan(distance) else f"{distance * 1e3:.2f}",
+                    f"{summary.max_peak_force_n:.1f}",
+                ]
+                rows.append(row)
+                ok = record.n_compliant_axes == lesson.expected_axes
+                shown = [row[_COLUMNS.index(column)] for column in _TERMINAL_COLUMNS]
+                table.add_row(*shown, style="" if ok and summary.n_success == starts else "red")
+                progress.advance(task)
     console.print(table)
-    _write_report(out, rows)
     console.print(_LEGEND, style="dim")
-    console.print(f"demonstrations, records (JSON), figures (PNG) and report.md in {out}/")
+    elapsed = time.perf_counter() - began
+    _write_report(out, rows, elapsed)
+    console.print(
+        f"{elapsed:.0f} s; demonstrations (MCAP), records (JSON), figures (PNG) and "
+        f"report.md in {out}/"
+    )
 
 
-def _write_report(out: Path, rows: list[list[str]]) -> None:
+_LEGEND = (
+    "axes: learned (expected). margin: Chebyshev radius of Phi (in the report). ok: runs "
+    "that stopped within 2 mm of the goal (the funnel's bottom, the groove's line; in free "
+    "space: the learned travel reached). mm: median final distance to the goal. peak: "
+    "largest contact force."
+)
+
+
+def _write_report(out: Path, rows: list[list[str]], elapsed_s: float) -> None:
     lines = [
         "# cprim demo",
         "",
-        "Demonstrations generated from analytic Coulomb-friction scenes (mu = 0.25), written",
-        "as ROS 2 MCAP or CSV, read back and learned with the paper's default parameters.",
+        "The simulated teacher demonstrated twice per lesson in the MuJoCo cell (mu = 0.25);",
+        "the files were read back, learned with the paper's default parameters, and each",
+        "primitive was executed by the impedance executor from random starts.",
         "",
         "| " + " | ".join(_COLUMNS) + " |",
         "|" + "---|" * len(_COLUMNS),
@@ -152,7 +130,9 @@ def _write_report(out: Path, rows: list[list[str]]) -> None:
         "",
         _LEGEND,
         "",
-        *(f"![{s.name}](figures/{s.name}.png)" for s in SCENARIOS),
+        f"Wall time: {elapsed_s:.0f} s.",
+        "",
+        *(f"![{lesson.name}](figures/{lesson.name}.png)" for lesson in LESSONS),
         "",
     ]
     (out / "report.md").write_text("\n".join(lines))

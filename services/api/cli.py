@@ -1,0 +1,175 @@
+"""``cprim serve`` (the REST API) and ``cprim token create|list|revoke`` (heavy imports inside).
+
+``cprim serve --data-dir DIR [--host 127.0.0.1] [--port 8000] [--database-url URL]
+[--no-worker]`` runs the API with uvicorn, one process, and an embedded learning worker
+unless ``--no-worker``. ``cprim token create --scope primitives:read`` prints a new token
+on stdout, once (its record goes to stderr); only its hash is stored.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+if TYPE_CHECKING:
+    from services.registry.connect import Registry
+
+token_app = typer.Typer(help="Make, list and revoke API tokens.", no_args_is_help=True)
+
+DataDirOption = Annotated[
+    Path | None, typer.Option(help="Data directory (its SQLite database is the default).")
+]
+DatabaseUrlOption = Annotated[
+    str | None, typer.Option(help="Database URL (default: SQLite in the data directory).")
+]
+
+
+def _fail(message: str) -> typer.Exit:
+    print(f"cprim: error: {' '.join(message.split())}", file=sys.stderr)
+    return typer.Exit(2)
+
+
+def _serve(overrides: dict[str, object]) -> None:
+    import uvicorn  # noqa: PLC0415 - keep `cprim --help` fast
+
+    from services.api.app import create_app  # noqa: PLC0415
+    from services.api.settings import load_settings, uvicorn_options  # noqa: PLC0415
+    from services.errors import ServiceError  # noqa: PLC0415
+
+    try:
+        settings = load_settings(**overrides)
+        logging.basicConfig(
+            level=settings.log_level.upper(),
+            stream=sys.stderr,
+            format="%(asctime)s %(levelname)s %(name)s %(message)s",
+        )
+        app = create_app(settings)
+    except ServiceError as exc:
+        raise _fail(str(exc)) from None
+    uvicorn.run(app, **uvicorn_options(settings))
+
+
+def _registry(data_dir: Path | None, database_url: str | None) -> Registry:
+    from services.registry.connect import open_registry  # noqa: PLC0415
+
+    if data_dir is None and os.environ.get("CPRIM_DATA_DIR"):
+        data_dir = Path(os.environ["CPRIM_DATA_DIR"])
+    database_url = database_url or os.environ.get("CPRIM_DATABASE_URL")
+    if data_dir is None and database_url is None:
+        raise _fail("give --data-dir or --database-url (or CPRIM_DATA_DIR / CPRIM_DATABASE_URL)")
+    return open_registry(data_dir or Path.cwd(), database_url)
+
+
+@token_app.command("create")
+def token_create(
+    scope: Annotated[
+        list[str],
+        typer.Option(
+            help="A scope (repeatable): primitives:read, "
+            "primitives:write, logs:read, logs:write, admin."
+        ),
+    ],
+    label: Annotated[str, typer.Option(help="Who or what the token is for.")] = "",
+    data_dir: DataDirOption = None,
+    database_url: DatabaseUrlOption = None,
+) -> None:
+    """Make a token and print it (it is shown this once; only its hash is stored)."""
+    from services.errors import ServiceError  # noqa: PLC0415
+    from services.registry.tokens import create_token  # noqa: PLC0415
+
+    try:
+        registry = _registry(data_dir, database_url)
+        try:
+            token, info = create_token(registry.database, scope, label)
+        finally:
+            registry.close()
+    except ServiceError as exc:
+        raise _fail(str(exc)) from None
+    print(
+        f"token {info.id} ({', '.join(info.scopes)}): store it now, it is not shown again",
+        file=sys.stderr,
+    )
+    print(token)
+
+
+@token_app.command("list")
+def token_list(data_dir: DataDirOption = None, database_url: DatabaseUrlOption = None) -> None:
+    """List tokens (ids, scopes, labels; never the tokens)."""
+    from services.errors import ServiceError  # noqa: PLC0415
+    from services.registry.tokens import list_tokens  # noqa: PLC0415
+
+    try:
+        registry = _registry(data_dir, database_url)
+        try:
+            tokens = list_tokens(registry.database)
+        finally:
+            registry.close()
+    except ServiceError as exc:
+        raise _fail(str(exc)) from None
+    for info in tokens:
+        state = f"revoked {info.revoked_at.isoformat()}" if info.revoked_at else "active"
+        print(f"{info.id}\t{','.join(info.scopes)}\t{state}\t{info.label}")
+
+
+@token_app.command("revoke")
+def token_revoke(
+    token_id: Annotated[str, typer.Argument(help="The token's id (from `cprim token list`).")],
+    data_dir: DataDirOption = None,
+    database_url: DatabaseUrlOption = None,
+) -> None:
+    """Revoke a token."""
+    from services.errors import ServiceError  # noqa: PLC0415
+    from services.registry.tokens import revoke_token  # noqa: PLC0415
+
+    try:
+        registry = _registry(data_dir, database_url)
+        try:
+            revoke_token(registry.database, token_id)
+        finally:
+            registry.close()
+    except ServiceError as exc:
+        raise _fail(str(exc)) from None
+    print(f"token {token_id} revoked", file=sys.stderr)
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``cprim serve`` and ``cprim token`` to ``app``."""
+
+    @app.command()
+    def serve(
+        *,
+        data_dir: DataDirOption = None,
+        host: Annotated[str | None, typer.Option(help="Address (default 127.0.0.1).")] = None,
+        port: Annotated[int | None, typer.Option(help="Port (default 8000).")] = None,
+        database_url: DatabaseUrlOption = None,
+        worker: Annotated[
+            bool | None, typer.Option("--worker/--no-worker", help="Embedded learning worker.")
+        ] = None,
+        max_upload_bytes: Annotated[
+            int | None, typer.Option(help="Largest POST /logs body (default 256 MiB).")
+        ] = None,
+        access_log: Annotated[
+            bool | None, typer.Option("--access-log/--no-access-log", help="uvicorn access log.")
+        ] = None,
+        log_level: Annotated[str | None, typer.Option(help="critical ... debug.")] = None,
+    ) -> None:
+        """Serve the REST API (primitives, logs, jobs) with an embedded learning worker."""
+        _serve(
+            {
+                "data_dir": data_dir,
+                "host": host,
+                "port": port,
+                "database_url": database_url,
+                "worker": worker,
+                "max_upload_bytes": max_upload_bytes,
+                "access_log": access_log,
+                "log_level": log_level,
+            }
+        )
+
+    app.add_typer(token_app, name="token")

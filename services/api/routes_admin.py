@@ -1,0 +1,112 @@
+"""Admin routes (scope ``admin``): move and remove aliases, make, list and revoke tokens.
+
+``PUT /primitives/{name}/aliases/{alias}`` with ``{"version": n}`` points ``alias`` at version
+``n`` (creating it or moving it, as MLflow's registry moves a model alias); ``latest`` is
+kept by the registry and cannot be set. ``POST /tokens`` answers the new token once; only
+its hash is stored.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Depends, Path, Request, Response
+
+from schemas.api import (
+    ID_PATTERN,
+    NAME_PATTERN,
+    AliasRequest,
+    AliasView,
+    ErrorBody,
+    TokenList,
+    TokenRequest,
+    TokenView,
+)
+from services.api.auth import Principal, require
+from services.api.state import app_state
+from services.api.views import json_response, token_view
+from services.registry.tokens import create_token, list_tokens, revoke_token
+from services.registry.versions import delete_alias, set_alias
+
+router = APIRouter(tags=["admin"])
+_ADMIN = Depends(require("admin"))
+_ERRORS: dict[int | str, dict[str, Any]] = {
+    code: {"model": ErrorBody} for code in (401, 403, 404, 409, 422, 503)
+}
+NameParam = Annotated[str, Path(pattern=NAME_PATTERN, description="The primitive's name.")]
+AliasParam = Annotated[str, Path(pattern=NAME_PATTERN, description="The alias.")]
+
+
+@router.put(
+    "/primitives/{name}/aliases/{alias}",
+    response_model=AliasView,
+    responses=_ERRORS,
+    summary="Point an alias at a version (create or move it)",
+)
+def put_alias(
+    request: Request,
+    name: NameParam,
+    alias: AliasParam,
+    body: AliasRequest,
+    _principal: Principal = _ADMIN,
+) -> AliasView:
+    key = set_alias(app_state(request).database, name, alias, body.version)
+    return AliasView(name=name, alias=alias, version=key.number)
+
+
+@router.delete(
+    "/primitives/{name}/aliases/{alias}",
+    status_code=204,
+    response_class=Response,
+    responses=_ERRORS,
+    summary="Remove an alias",
+)
+def remove_alias(
+    request: Request, name: NameParam, alias: AliasParam, _principal: Principal = _ADMIN
+) -> Response:
+    delete_alias(app_state(request).database, name, alias)
+    return Response(status_code=204)
+
+
+@router.post(
+    "/tokens",
+    status_code=201,
+    response_model=TokenView,
+    responses=_ERRORS,
+    summary="Make a token (the answer is the only time it is shown)",
+)
+def post_token(request: Request, body: TokenRequest, _principal: Principal = _ADMIN) -> Response:
+    token, info = create_token(app_state(request).database, body.scopes, body.label)
+    view = token_view(info, token).model_dump_json().encode()
+    return Response(
+        view,
+        status_code=201,
+        media_type="application/json",
+        headers={"Cache-Control": "no-store"},
+    )
+
+
+@router.get("/tokens", response_model=TokenList, responses=_ERRORS, summary="List tokens")
+def get_tokens(request: Request, _principal: Principal = _ADMIN) -> Response:
+    views = [token_view(info) for info in list_tokens(app_state(request).database)]
+    return json_response(request, TokenList(tokens=views).model_dump_json().encode())
+
+
+@router.delete(
+    "/tokens/{token_id}",
+    response_model=TokenView,
+    responses=_ERRORS,
+    summary="Revoke a token (within the token cache time)",
+)
+def delete_token(
+    request: Request,
+    token_id: Annotated[str, Path(pattern=ID_PATTERN)],
+    _principal: Principal = _ADMIN,
+) -> TokenView:
+    state = app_state(request)
+    info = revoke_token(state.database, token_id)
+    state.authenticator.forget()
+    return token_view(info)
+
+
+__all__ = ["router"]

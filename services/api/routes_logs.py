@@ -1,0 +1,145 @@
+"""``/logs``: the catalogued logs, their segments, and uploading a log recorded on a robot.
+
+Reading takes ``logs:read`` (granted by ``logs:write``, ``primitives:write`` and ``admin``);
+uploading takes ``logs:write``. ``GET /logs/{id}/segments`` cuts the log into
+demonstrations the first time it is asked (by the teach events, else automatically) and
+stores them; their ids go into ``POST /primitives`` as ``{"segment_id": ...}``.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Depends, Path, Query, Request, Response
+from starlette.concurrency import run_in_threadpool
+
+from schemas.api import ID_PATTERN, ErrorBody, LogList, LogView, SegmentList
+from services.api.auth import Principal, require
+from services.api.errors import ApiError
+from services.api.state import app_state
+from services.api.upload import RAW_TYPES, read_events, receive, store, summarise
+from services.api.views import json_response, log_view, segment_view
+from services.errors import LogNotFoundError, NotFoundError
+from services.registry.catalog import LogRecord
+from services.registry.models import LOG_STATUSES
+from services.registry.segments import ensure_segments
+
+router = APIRouter(tags=["logs"])
+_READ = Depends(require("logs:read"))
+_WRITE = Depends(require("logs:write"))
+_ERRORS: dict[int | str, dict[str, Any]] = {
+    code: {"model": ErrorBody} for code in (401, 403, 404, 422, 503)
+}
+_ID = re.compile(ID_PATTERN)
+_ROBOT_PATTERN = r"^[A-Za-z0-9._/-]{1,255}$"
+LogIdParam = Annotated[str, Path(max_length=64, description="The log's id.")]
+_UPLOAD_BODY = {
+    "requestBody": {
+        "required": True,
+        "content": {
+            "multipart/form-data": {
+                "schema": {
+                    "type": "object",
+                    "required": ["file"],
+                    "properties": {"file": {"type": "string", "format": "binary"}},
+                }
+            },
+            **{media: {"schema": {"type": "string", "format": "binary"}} for media in RAW_TYPES},
+        },
+    }
+}
+
+
+def _log(request: Request, log_id: str) -> LogRecord:
+    if not _ID.match(log_id):
+        raise NotFoundError(f"no log {log_id!r}", field="log_id")
+    try:
+        return app_state(request).catalog.get(log_id)
+    except LogNotFoundError:
+        raise NotFoundError(f"no log {log_id!r}", field="log_id") from None
+
+
+@router.get("/logs", response_model=LogList, responses=_ERRORS, summary="Catalogued logs")
+def list_logs(
+    request: Request,
+    robot: Annotated[str | None, Query(pattern=_ROBOT_PATTERN)] = None,
+    status: Annotated[str | None, Query(pattern="^(" + "|".join(LOG_STATUSES) + ")$")] = None,
+    limit: Annotated[int, Query(ge=1, le=10_000)] = 1000,
+    _principal: Principal = _READ,
+) -> Response:
+    logs = app_state(request).catalog.list(robot=robot, status=status, limit=limit)
+    body = LogList(logs=[log_view(log) for log in logs]).model_dump_json().encode()
+    return json_response(request, body)
+
+
+@router.get("/logs/{log_id}", response_model=LogView, responses=_ERRORS, summary="A log")
+def get_log(request: Request, log_id: LogIdParam, _principal: Principal = _READ) -> Response:
+    return json_response(request, log_view(_log(request, log_id)).model_dump_json().encode())
+
+
+@router.get(
+    "/logs/{log_id}/segments",
+    response_model=SegmentList,
+    responses=_ERRORS,
+    summary="The demonstrations found in a log",
+)
+def get_segments(request: Request, log_id: LogIdParam, _principal: Principal = _READ) -> Response:
+    from pipeline.errors import PipelineError  # noqa: PLC0415 - numpy/scipy on first use
+
+    log = _log(request, log_id)
+    try:
+        segments = ensure_segments(app_state(request).database, log.id, log.path)
+    except PipelineError as exc:
+        message = " ".join(str(exc).replace(log.path, f"log {log.id}").split())
+        raise ApiError(
+            422, "cannot_segment", f"log {log.id!r} cannot be segmented: {message}", "log_id"
+        ) from None
+    body = SegmentList(log_id=log.id, segments=[segment_view(s) for s in segments])
+    return json_response(request, body.model_dump_json().encode())
+
+
+@router.post(
+    "/logs",
+    status_code=201,
+    response_model=LogView,
+    responses={400: {"model": ErrorBody}, 413: {"model": ErrorBody}, **_ERRORS},
+    openapi_extra=_UPLOAD_BODY,
+    summary="Upload an MCAP log recorded on a robot",
+)
+async def upload_log(
+    request: Request,
+    robot: Annotated[
+        str | None, Query(pattern=_ROBOT_PATTERN, description="Default: the file's metadata.")
+    ] = None,
+    _principal: Principal = _WRITE,
+) -> Response:
+    state = app_state(request)
+    incoming = state.settings.data_dir / "uploads" / ".incoming"
+    path, sha256, name = await receive(request, incoming, state.settings.max_upload_bytes)
+    try:
+        summary = await run_in_threadpool(summarise, path, name)
+        events = await run_in_threadpool(read_events, path, name)
+        record = await run_in_threadpool(
+            store,
+            state.catalog,
+            state.settings.data_dir / "uploads",
+            path,
+            sha256=sha256,
+            robot=robot or summary.robot or "upload",
+            summary=summary,
+            events=events,
+        )
+    finally:
+        shutil.rmtree(path.parent, ignore_errors=True)
+    body = log_view(record).model_dump_json().encode()
+    return Response(
+        body,
+        status_code=201,
+        media_type="application/json",
+        headers={"Location": f"/logs/{record.id}"},
+    )
+
+
+__all__ = ["router"]

@@ -1,0 +1,251 @@
+"""``/primitives``: submit learning, list primitives, pull versions (by number or alias).
+
+``POST /primitives`` checks everything it can before queuing (the name, every log and
+segment exists, logs are finished) and answers 202 with the job; with ``?wait=SECONDS`` it
+waits for the job and answers 201 with the version if learning finishes in time (422 with
+the reason if it fails, 202 with the job if it is still running).
+
+``GET /primitives/{name}`` is the primitive with its versions' metadata;
+``GET /primitives/{name}@{alias}`` (``latest`` always exists once there is a version) and
+``GET /primitives/{name}/versions/{n}`` are the version's body (:mod:`services.api.views`).
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Depends, Path, Query, Request, Response
+from starlette.concurrency import run_in_threadpool
+
+from schemas.api import (
+    MAX_VERSION,
+    NAME_PATTERN,
+    ErrorBody,
+    JobView,
+    PrimitiveList,
+    PrimitiveRequest,
+    PrimitiveSummaryView,
+    PrimitiveView,
+)
+from services.api.auth import Principal, authorize, require
+from services.api.errors import ApiError
+from services.api.etag import conditional
+from services.api.state import AppState, app_state, on_database
+from services.api.views import (
+    IMMUTABLE,
+    REVALIDATE,
+    job_view,
+    json_response,
+    primitive_view,
+    version_response,
+    version_url,
+)
+from services.errors import ConflictError, LogNotFoundError, NotFoundError
+from services.registry.jobs import get_job, submit_job
+from services.registry.segments import get_segment
+from services.registry.versions import figure_png, get_primitive, list_primitives
+from services.registry.versions import version_key as find_version
+
+router = APIRouter(tags=["primitives"])
+_NAME = re.compile(NAME_PATTERN)
+_READ = Depends(require("primitives:read"))
+_WRITE = Depends(require("primitives:write"))
+#: Poll interval of ``?wait=``, seconds.
+_WAIT_POLL_S = 0.05
+#: Log states a job may learn from.
+_LEARNABLE = ("closed", "recovered")
+_ERRORS: dict[int | str, dict[str, Any]] = {
+    code: {"model": ErrorBody} for code in (401, 403, 404, 422, 503)
+}
+NameParam = Annotated[str, Path(pattern=NAME_PATTERN, description="The primitive's name.")]
+NumberParam = Annotated[int, Path(ge=1, le=MAX_VERSION, description="Version number.")]
+
+
+def _resolve_demonstrations(state: AppState, body: PrimitiveRequest) -> list[dict[str, Any]]:
+    resolved = []
+    for index, item in enumerate(body.demonstrations):
+        where = f"demonstrations[{index}]"
+        if item.segment_id is not None:
+            try:
+                segment = get_segment(state.database, item.segment_id)
+            except NotFoundError as exc:
+                raise NotFoundError(str(exc), field=f"{where}.segment_id") from None
+            log_id = segment.log_id
+            start_ns: int | None = segment.start_ns
+            end_ns: int | None = segment.end_ns
+        else:
+            log_id, start_ns, end_ns = str(item.log_id), item.start_ns, item.end_ns
+        try:
+            log = state.catalog.get(log_id)
+        except LogNotFoundError:
+            raise NotFoundError(f"no log {log_id!r}", field=f"{where}.log_id") from None
+        if log.status not in _LEARNABLE:
+            raise ConflictError(
+                f"log {log_id!r} is {log.status}: only closed or recovered logs can be learned",
+                field=f"{where}.log_id",
+            )
+        resolved.append(
+            {
+                "log_id": log_id,
+                "segment_id": item.segment_id,
+                "start_ns": start_ns,
+                "end_ns": end_ns,
+            }
+        )
+    return resolved
+
+
+@router.post(
+    "/primitives",
+    status_code=202,
+    response_model=JobView,
+    responses={
+        201: {"description": "The version (with ?wait=)"},
+        409: {"model": ErrorBody},
+        **_ERRORS,
+    },
+    summary="Learn a new version of a primitive from demonstrations",
+)
+def create_primitive(
+    request: Request,
+    body: PrimitiveRequest,
+    wait: Annotated[
+        float | None,
+        Query(ge=0.0, le=3600.0, allow_inf_nan=False, description="Wait this long, seconds."),
+    ] = None,
+    _principal: Principal = _WRITE,
+) -> Response:
+    state = app_state(request)
+    job_request = {
+        "demonstrations": _resolve_demonstrations(state, body),
+        "params": (body.params.model_dump(mode="json") if body.params else {}),
+        "tool": body.tool.model_dump(mode="json") if body.tool else None,
+    }
+    job = submit_job(state.database, body.name, job_request)
+    state.wake_worker()
+    deadline_s = time.monotonic() + min(wait or 0.0, state.settings.max_wait_s)
+    while job.state in ("queued", "running") and time.monotonic() < deadline_s:
+        time.sleep(_WAIT_POLL_S)
+        job = get_job(state.database, job.id)
+    if job.state == "done" and job.version is not None:
+        key = find_version(state.database, job.name, job.version)
+        return version_response(request, state, key, cache_control=IMMUTABLE, status=201)
+    if job.state == "failed":
+        raise ApiError(
+            422,
+            job.error_code or "learning_failed",
+            f"learning failed (job {job.id}): {job.error_message}",
+            headers={"Location": f"/jobs/{job.id}"},
+        )
+    view = job_view(job).model_dump_json().encode()
+    return Response(
+        view,
+        status_code=202,
+        media_type="application/json",
+        headers={"Location": f"/jobs/{job.id}"},
+    )
+
+
+@router.get(
+    "/primitives", response_model=PrimitiveList, responses=_ERRORS, summary="List primitives"
+)
+def list_all(
+    request: Request,
+    limit: Annotated[int, Query(ge=1, le=1000)] = 1000,
+    _principal: Principal = _READ,
+) -> Response:
+    state = app_state(request)
+    summaries = [
+        PrimitiveSummaryView(
+            name=s.name,
+            created_at=s.created_at,
+            updated_at=s.updated_at,
+            latest=s.latest,
+            n_versions=s.n_versions,
+            links={"self": f"/primitives/{s.name}", "latest": f"/primitives/{s.name}@latest"},
+        )
+        for s in list_primitives(state.database, limit)
+    ]
+    return json_response(request, PrimitiveList(primitives=summaries).model_dump_json().encode())
+
+
+@router.get(
+    "/primitives/{ref}",
+    responses={
+        200: {
+            "model": PrimitiveView,
+            "description": "name: the primitive; name@alias: the version's primitive record",
+        },
+        304: {"description": "Not modified"},
+        **_ERRORS,
+    },
+    summary="A primitive (name) or the version an alias names (name@alias)",
+)
+async def get_by_ref(
+    request: Request,
+    ref: Annotated[str, Path(max_length=129, description="`name` or `name@alias`")],
+) -> Response:
+    # The robots' hot path: authorised inline rather than through a dependency (cheaper).
+    await authorize(request, "primitives:read")
+    state = app_state(request)
+    name, at, alias = ref.partition("@")
+    if not _NAME.match(name):
+        raise ApiError(422, "invalid_request", f"name {name!r} must match {NAME_PATTERN}", "name")
+    if not at:
+        info = await run_in_threadpool(get_primitive, state.database, name)
+        return json_response(request, primitive_view(info).model_dump_json().encode())
+    if not _NAME.match(alias):
+        raise ApiError(
+            422, "invalid_request", f"alias {alias!r} must match {NAME_PATTERN}", "alias"
+        )
+    return await on_database(state, _by_alias, request, state, name, alias)
+
+
+def _by_alias(request: Request, state: AppState, name: str, alias: str) -> Response:
+    key = state.hot.by_alias(name, alias)
+    return version_response(request, state, key, cache_control=REVALIDATE)
+
+
+def _by_number(request: Request, state: AppState, name: str, number: int) -> Response:
+    key = state.hot.by_number(name, number)
+    return version_response(request, state, key, cache_control=IMMUTABLE)
+
+
+@router.get(
+    "/primitives/{name}/versions/{number}",
+    responses={
+        200: {"description": "The version's primitive record"},
+        304: {"description": "Not modified"},
+        **_ERRORS,
+    },
+    summary="A version's primitive record",
+)
+async def get_version(request: Request, name: NameParam, number: NumberParam) -> Response:
+    await authorize(request, "primitives:read")
+    state = app_state(request)
+    return await on_database(state, _by_number, request, state, name, number)
+
+
+@router.get(
+    "/primitives/{name}/versions/{number}/figure.png",
+    response_class=Response,
+    responses={
+        200: {"content": {"image/png": {}}, "description": "The learning figures"},
+        304: {"description": "Not modified"},
+        **_ERRORS,
+    },
+    summary="The learning figures of a version (PNG)",
+)
+def get_figure(
+    request: Request, name: NameParam, number: NumberParam, _principal: Principal = _READ
+) -> Response:
+    state = app_state(request)
+    key, png = figure_png(state.database, name, number)
+    etag = key.etag[:-1] + '-png"'
+    headers = {"Cache-Control": IMMUTABLE, "Content-Location": version_url(name, number)}
+    return conditional(request, png, "image/png", etag=etag, headers=headers)
+
+
+__all__ = ["router"]

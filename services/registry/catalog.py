@@ -1,0 +1,331 @@
+"""The catalog of recorded logs: the API the ingest, the import command and the REST API use.
+
+>>> catalog = Catalog("sqlite:///data/catalog.sqlite")   # or Catalog.for_data_dir(dir)
+>>> log = catalog.register(robot="robot_7", path="/data/robot_7/a.mcap")
+>>> catalog.update(log.id, status="closed", end_ns=..., message_counts={...})
+>>> catalog.add_teach_events(log.id, [TeachEvent(t_ns=..., event="start", label="funnel")])
+>>> catalog.list(robot="robot_7", status="closed"); catalog.teach_events(log.id)
+
+Every method opens its own short transaction, so one ``Catalog`` may be shared by threads.
+Results are plain frozen dataclasses (:class:`LogRecord`, :class:`TeachEvent`), never ORM
+objects. SQLite (the default, WAL journal, 5 s busy timeout) and PostgreSQL
+(``postgresql://...``, needs the ``psycopg`` driver) work alike. Every database failure is a
+:class:`~services.errors.CatalogError` with a one-line message.
+"""
+
+from __future__ import annotations
+
+import builtins
+import uuid
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from sqlalchemy import create_engine, delete, event, select
+from sqlalchemy.engine import Engine
+from sqlalchemy.exc import SQLAlchemyError
+from sqlalchemy.orm import Session, sessionmaker
+from sqlalchemy.pool import StaticPool
+
+from services.errors import CatalogError, LogNotFoundError
+from services.registry.models import LOG_STATUSES, TEACH_EVENTS, Base, LogRow, TeachEventRow
+
+_UPDATABLE = frozenset(
+    {"path", "status", "start_ns", "end_ns", "topics", "message_counts", "sha256", "size_bytes"}
+)
+
+
+@dataclass(frozen=True)
+class TeachEvent:
+    """A teach event of a log: ``t_ns`` (header stamp, ns), ``event``, ``label``."""
+
+    t_ns: int
+    event: str
+    label: str = ""
+
+
+@dataclass(frozen=True)
+class LogRecord:
+    """One catalogued log file (a row of ``logs``).
+
+    ``topics`` maps MCAP topic -> ROS type, ``message_counts`` MCAP topic -> messages;
+    ``start_ns``/``end_ns`` are the first/last log times (receive times, ns since the
+    epoch); ``status`` is one of ``recording``, ``closed``, ``recovered``, ``failed``.
+    """
+
+    id: str
+    robot: str
+    path: str
+    status: str
+    created_at: datetime
+    start_ns: int | None = None
+    end_ns: int | None = None
+    topics: dict[str, str] = field(default_factory=dict)
+    message_counts: dict[str, int] = field(default_factory=dict)
+    sha256: str | None = None
+    size_bytes: int | None = None
+
+
+def _record(row: LogRow) -> LogRecord:
+    created_at = row.created_at
+    if created_at.tzinfo is None:  # SQLite keeps no zone; the value was written as UTC
+        created_at = created_at.replace(tzinfo=UTC)
+    return LogRecord(
+        id=row.id,
+        robot=row.robot,
+        path=row.path,
+        status=row.status,
+        created_at=created_at,
+        start_ns=row.start_ns,
+        end_ns=row.end_ns,
+        topics=dict(row.topics or {}),
+        message_counts={key: int(value) for key, value in (row.message_counts or {}).items()},
+        sha256=row.sha256,
+        size_bytes=row.size_bytes,
+    )
+
+
+def _normalise_url(url: str) -> str:
+    # SQLAlchemy's default PostgreSQL driver is psycopg2; the project uses psycopg 3.
+    if url.startswith(("postgresql://", "postgres://")):
+        return "postgresql+psycopg://" + url.split("://", 1)[1]
+    return url
+
+
+def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:
+    cursor = dbapi_connection.cursor()
+    cursor.execute("PRAGMA journal_mode=WAL")
+    cursor.execute("PRAGMA busy_timeout=5000")
+    cursor.execute("PRAGMA foreign_keys=ON")
+    cursor.close()
+
+
+def _make_engine(url: str) -> Engine:
+    url = _normalise_url(url)
+    try:
+        if url.startswith("sqlite"):
+            memory = url in ("sqlite://", "sqlite:///:memory:")
+            engine = create_engine(
+                url,
+                connect_args={"check_same_thread": False},
+                poolclass=StaticPool if memory else None,
+            )
+            event.listen(engine, "connect", _sqlite_pragmas)
+            return engine
+        return create_engine(url, pool_pre_ping=True)
+    except ModuleNotFoundError as exc:
+        raise CatalogError(f"catalog {url}: database driver not installed ({exc.name})") from None
+    except SQLAlchemyError as exc:
+        raise CatalogError(f"catalog {url}: {exc}") from None
+
+
+class Catalog:
+    """The catalog of logs on one database.
+
+    Parameters
+    ----------
+    url
+        SQLAlchemy URL: ``sqlite:///path/catalog.sqlite`` or ``postgresql://host/db``.
+    create
+        Create missing tables (the default).
+
+    Raises
+    ------
+    CatalogError
+        If the database cannot be reached or its driver is missing.
+    """
+
+    def __init__(self, url: str, *, create: bool = True) -> None:
+        self.url = url
+        self._engine = _make_engine(url)
+        self._sessions = sessionmaker(self._engine, expire_on_commit=False)
+        if create:
+            try:
+                Base.metadata.create_all(self._engine)
+            except SQLAlchemyError as exc:
+                self._engine.dispose()
+                message = " ".join(str(exc.orig if hasattr(exc, "orig") else exc).split())
+                raise CatalogError(f"catalog {url}: {message}") from None
+
+    @classmethod
+    def for_data_dir(cls, data_dir: Path, url: str | None = None) -> Catalog:
+        """The catalog at ``url``, or the SQLite file ``<data_dir>/catalog.sqlite``."""
+        return cls(url or f"sqlite:///{Path(data_dir) / 'catalog.sqlite'}")
+
+    def close(self) -> None:
+        """Release the database connections."""
+        self._engine.dispose()
+
+    def __enter__(self) -> Catalog:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self.close()
+
+    @contextmanager
+    def _session(self) -> Iterator[Session]:
+        session = self._sessions()
+        try:
+            yield session
+            session.commit()
+        except CatalogError:
+            session.rollback()
+            raise
+        except SQLAlchemyError as exc:
+            session.rollback()
+            orig = getattr(exc, "orig", None) or exc
+            raise CatalogError(f"catalog: {' '.join(str(orig).split())}") from None
+        finally:
+            session.close()
+
+    def register(
+        self,
+        *,
+        robot: str,
+        path: str | Path,
+        status: str = "recording",
+        log_id: str | None = None,
+        **fields: Any,
+    ) -> LogRecord:
+        """Add a log; return its record. ``fields``: any of :meth:`update`'s.
+
+        Raises
+        ------
+        CatalogError
+            If the path is already registered or a field is unknown or invalid.
+        """
+        _check(status=status, **fields)
+        row = LogRow(
+            id=log_id or str(uuid.uuid4()),
+            robot=robot,
+            path=str(path),
+            status=status,
+            topics=fields.pop("topics", None) or {},
+            message_counts=fields.pop("message_counts", None) or {},
+            **fields,
+        )
+        with self._session() as session:
+            taken = session.scalars(select(LogRow.id).where(LogRow.path == row.path)).first()
+            if taken is not None:
+                raise CatalogError(f"catalog: {path} is already registered (log {taken})")
+            session.add(row)
+            session.flush()
+            return _record(row)
+
+    def update(self, log_id: str, **changes: Any) -> LogRecord:
+        """Change fields of a log; return the new record.
+
+        Fields: path, status, start_ns, end_ns, topics, message_counts, sha256, size_bytes.
+
+        Raises
+        ------
+        LogNotFoundError
+            If there is no such log.
+        CatalogError
+            If a field is unknown or a status invalid.
+        """
+        _check(**changes)
+        with self._session() as session:
+            row = session.get(LogRow, log_id)
+            if row is None:
+                raise LogNotFoundError(f"catalog: no log {log_id}")
+            for name, value in changes.items():
+                setattr(row, name, value)
+            session.flush()
+            return _record(row)
+
+    def get(self, log_id: str) -> LogRecord:
+        """The log ``log_id``. Raises :class:`LogNotFoundError` if there is none."""
+        with self._session() as session:
+            row = session.get(LogRow, log_id)
+            if row is None:
+                raise LogNotFoundError(f"catalog: no log {log_id}")
+            return _record(row)
+
+    def find_by_path(self, path: str | Path) -> LogRecord | None:
+        """The log stored at ``path``, or ``None``."""
+        with self._session() as session:
+            row = session.scalars(select(LogRow).where(LogRow.path == str(path))).first()
+            return None if row is None else _record(row)
+
+    def list(
+        self, *, robot: str | None = None, status: str | None = None, limit: int | None = None
+    ) -> builtins.list[LogRecord]:
+        """Logs, oldest first, optionally of one robot and/or one status."""
+        query = select(LogRow).order_by(LogRow.created_at, LogRow.path)
+        if robot is not None:
+            query = query.where(LogRow.robot == robot)
+        if status is not None:
+            query = query.where(LogRow.status == status)
+        if limit is not None:
+            query = query.limit(limit)
+        with self._session() as session:
+            return [_record(row) for row in session.scalars(query)]
+
+    def add_teach_events(self, log_id: str, events: Iterable[TeachEvent]) -> int:
+        """Store teach events of a log; return how many.
+
+        Raises
+        ------
+        LogNotFoundError
+            If there is no such log.
+        CatalogError
+            If an event is not start, stop or discard.
+        """
+        rows = _event_rows(log_id, events)
+        with self._session() as session:
+            if session.get(LogRow, log_id) is None:
+                raise LogNotFoundError(f"catalog: no log {log_id}")
+            session.add_all(rows)
+        return len(rows)
+
+    def set_teach_events(self, log_id: str, events: Iterable[TeachEvent]) -> int:
+        """Replace the teach events of a log (after recovery re-read them); return how many.
+
+        Raises
+        ------
+        LogNotFoundError
+            If there is no such log.
+        CatalogError
+            If an event is not start, stop or discard.
+        """
+        rows = _event_rows(log_id, events)
+        with self._session() as session:
+            if session.get(LogRow, log_id) is None:
+                raise LogNotFoundError(f"catalog: no log {log_id}")
+            session.execute(delete(TeachEventRow).where(TeachEventRow.log_id == log_id))
+            session.add_all(rows)
+        return len(rows)
+
+    def teach_events(self, log_id: str) -> builtins.list[TeachEvent]:
+        """The teach events of a log in time order (empty if none)."""
+        query = (
+            select(TeachEventRow)
+            .where(TeachEventRow.log_id == log_id)
+            .order_by(TeachEventRow.t_ns, TeachEventRow.id)
+        )
+        with self._session() as session:
+            return [TeachEvent(row.t_ns, row.event, row.label) for row in session.scalars(query)]
+
+
+def _event_rows(log_id: str, events: Iterable[TeachEvent]) -> list[TeachEventRow]:
+    rows = []
+    for item in events:
+        if item.event not in TEACH_EVENTS:
+            raise CatalogError(f"catalog: teach event {item.event!r} is not one of {TEACH_EVENTS}")
+        rows.append(
+            TeachEventRow(log_id=log_id, t_ns=item.t_ns, event=item.event, label=item.label)
+        )
+    return rows
+
+
+def _check(**changes: Any) -> None:
+    unknown = set(changes) - _UPDATABLE
+    if unknown:
+        raise CatalogError(f"catalog: unknown log field(s) {', '.join(sorted(unknown))}")
+    status = changes.get("status")
+    if status is not None and status not in LOG_STATUSES:
+        raise CatalogError(f"catalog: status {status!r} is not one of {LOG_STATUSES}")

@@ -1,0 +1,1 @@
+"""Alembic environment of the registry (``env.py``, ``versions/``); run by :mod:`..migrate`."""

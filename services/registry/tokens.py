@@ -1,0 +1,179 @@
+"""API bearer tokens with scopes, stored as SHA-256 hashes.
+
+A token is ``cprim_`` + 32 random bytes (URL-safe base64), shown once when made. The table
+holds ``sha256(token)`` only; a token is looked up by its hash (an equality lookup on a
+unique index: the hash, not the secret, is what the database compares) and the stored hash
+is then compared to the computed one with :func:`hmac.compare_digest`.
+
+Scopes: ``primitives:read`` (robots: pull primitives, report executions),
+``primitives:write`` (teachers and pipelines: submit jobs, read jobs and logs),
+``logs:read``, ``logs:write`` (upload logs), ``admin`` (aliases, tokens; implies every
+scope). :func:`granted` expands what a token's scopes imply.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+import secrets
+import uuid
+from collections.abc import Iterable
+from dataclasses import dataclass
+from datetime import datetime
+from typing import Any, cast
+
+from sqlalchemy import Table, select, update
+
+from services.errors import ConfigError, NotFoundError
+from services.registry.database import Database, aware
+from services.registry.models import utc_now
+from services.registry.primitives import TokenRow
+
+_T = cast("Table", TokenRow.__table__)
+#: Every scope a token may hold.
+SCOPES = ("primitives:read", "primitives:write", "logs:read", "logs:write", "admin")
+#: What each scope implies besides itself.
+IMPLIED: dict[str, frozenset[str]] = {
+    "primitives:read": frozenset(),
+    "primitives:write": frozenset({"primitives:read", "logs:read"}),
+    "logs:read": frozenset(),
+    "logs:write": frozenset({"logs:read"}),
+    "admin": frozenset(SCOPES),
+}
+#: Prefix of generated tokens (makes a leaked token easy to recognise and scan for).
+TOKEN_PREFIX = "cprim_"  # noqa: S105 - a prefix, not a secret
+#: Shortest token accepted from an operator (``CPRIM_ADMIN_TOKEN``), characters.
+MIN_TOKEN_LENGTH = 16
+
+
+@dataclass(frozen=True)
+class TokenInfo:
+    """A stored token, without its secret: ``id`` is public, for listing and revoking."""
+
+    id: str
+    scopes: tuple[str, ...]
+    label: str
+    created_at: datetime
+    revoked_at: datetime | None = None
+
+
+def token_hash(token: str) -> str:
+    """The SHA-256 (hex) that is stored for ``token``."""
+    return hashlib.sha256(token.encode("utf-8")).hexdigest()
+
+
+def check_scopes(scopes: Iterable[str]) -> tuple[str, ...]:
+    """``scopes`` sorted and de-duplicated. Raises :class:`ConfigError` naming an unknown one."""
+    chosen = sorted(set(scopes))
+    if not chosen:
+        raise ConfigError(f"a token needs at least one scope, of: {', '.join(SCOPES)}")
+    unknown = [scope for scope in chosen if scope not in SCOPES]
+    if unknown:
+        raise ConfigError(f"unknown scope {unknown[0]!r}; scopes are {', '.join(SCOPES)}")
+    return tuple(chosen)
+
+
+def granted(scopes: Iterable[str]) -> frozenset[str]:
+    """Every scope that ``scopes`` grant, implications included."""
+    result: set[str] = set()
+    for scope in scopes:
+        result |= {scope, *IMPLIED.get(scope, frozenset())}
+    return frozenset(result)
+
+
+def _info(row: Any) -> TokenInfo:
+    return TokenInfo(
+        id=row.id,
+        scopes=tuple(row.scopes),
+        label=row.label,
+        created_at=aware(row.created_at) or utc_now(),
+        revoked_at=aware(row.revoked_at),
+    )
+
+
+def _insert(database: Database, token: str, scopes: tuple[str, ...], label: str) -> TokenInfo:
+    info = TokenInfo(id=uuid.uuid4().hex[:12], scopes=scopes, label=label, created_at=utc_now())
+    with database.write() as connection:
+        connection.execute(
+            _T.insert().values(
+                id=info.id,
+                token_sha256=token_hash(token),
+                scopes=list(scopes),
+                label=label,
+                created_at=info.created_at,
+                revoked_at=None,
+            )
+        )
+    return info
+
+
+def create_token(
+    database: Database, scopes: Iterable[str], label: str = ""
+) -> tuple[str, TokenInfo]:
+    """Make a new token; return it (the only time it is seen) and its stored record."""
+    chosen = check_scopes(scopes)
+    token = TOKEN_PREFIX + secrets.token_urlsafe(32)
+    return token, _insert(database, token, chosen, label)
+
+
+def ensure_token(database: Database, token: str, scopes: Iterable[str], label: str) -> TokenInfo:
+    """Store an operator-chosen token (e.g. ``CPRIM_ADMIN_TOKEN``) unless it is stored already.
+
+    Raises
+    ------
+    ConfigError
+        If the token is shorter than ``MIN_TOKEN_LENGTH`` or a scope is unknown.
+    """
+    if len(token) < MIN_TOKEN_LENGTH:
+        raise ConfigError(f"the admin token must be at least {MIN_TOKEN_LENGTH} characters long")
+    chosen = check_scopes(scopes)
+    existing = lookup_token(database, token)
+    if existing is not None:
+        return existing
+    return _insert(database, token, chosen, label)
+
+
+def lookup_token(database: Database, token: str) -> TokenInfo | None:
+    """The live (not revoked) token ``token``, or ``None``."""
+    digest = token_hash(token)
+    with database.read() as connection:
+        row = connection.execute(select(_T).where(_T.c.token_sha256 == digest)).first()
+    if row is None or not hmac.compare_digest(row.token_sha256, digest):
+        return None
+    if row.revoked_at is not None:
+        return None
+    return _info(row)
+
+
+def list_tokens(database: Database) -> list[TokenInfo]:
+    """Every token record, oldest first (no secrets: there are none stored)."""
+    with database.read() as connection:
+        rows = connection.execute(select(_T).order_by(_T.c.created_at)).all()
+    return [_info(row) for row in rows]
+
+
+def revoke_token(database: Database, token_id: str) -> TokenInfo:
+    """Revoke the token with public id ``token_id``; return its record."""
+    with database.write() as connection:
+        result = connection.execute(
+            update(_T).where(_T.c.id == token_id).values(revoked_at=utc_now())
+        )
+        if result.rowcount == 0:
+            raise NotFoundError(f"no token {token_id!r}", field="token_id")
+        row = connection.execute(select(_T).where(_T.c.id == token_id)).one()
+    return _info(row)
+
+
+__all__ = [
+    "IMPLIED",
+    "SCOPES",
+    "TokenInfo",
+    "check_scopes",
+    "create_token",
+    "ensure_token",
+    "granted",
+    "list_tokens",
+    "lookup_token",
+    "revoke_token",
+    "token_hash",
+]

@@ -1,0 +1,116 @@
+"""``cprim worker``: run learning jobs from the registry until stopped (heavy imports inside).
+
+Settings: flags over ``CPRIM_*`` variables (``CPRIM_DATA_DIR``, ``CPRIM_DATABASE_URL``,
+``CPRIM_LEASE_S``, ``CPRIM_POLL_S``). Start as many as there are cores to spare; on
+PostgreSQL they may run on several hosts (the logs' files must be readable at the paths the
+catalog names).
+"""
+
+from __future__ import annotations
+
+import logging
+import signal
+import sys
+import threading
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class WorkerSettings(BaseSettings):
+    """What ``cprim worker`` can be told (flags override ``CPRIM_*`` variables)."""
+
+    model_config = SettingsConfigDict(env_prefix="CPRIM_", extra="ignore", frozen=True)
+
+    data_dir: Path | None = Field(None, description="Data directory (logs, SQLite database).")
+    database_url: str | None = Field(None, description="Database URL (default: SQLite).")
+    lease_s: float = Field(30.0, gt=0.0, le=3600.0, description="Claim lease, seconds.")
+    poll_s: float = Field(0.5, gt=0.0, le=60.0, description="Idle poll interval, seconds.")
+    max_attempts: int = Field(3, ge=1, le=100, description="Claims before a job fails.")
+    figures: bool = Field(True, description="Draw each version's learning figures.")
+
+
+def _run_worker(overrides: dict[str, Any], once: bool) -> int:
+    from pydantic import ValidationError  # noqa: PLC0415 - keep `cprim --help` fast
+
+    from services.errors import ServiceError  # noqa: PLC0415
+    from services.registry.connect import open_registry  # noqa: PLC0415
+    from services.worker.run import Worker, WorkerOptions  # noqa: PLC0415
+
+    logging.basicConfig(
+        level=logging.INFO, stream=sys.stderr, format="%(asctime)s %(levelname)s %(message)s"
+    )
+    try:
+        settings = WorkerSettings(**{k: v for k, v in overrides.items() if v is not None})
+    except ValidationError as exc:
+        error = exc.errors()[0]
+        where = ".".join(str(part) for part in error["loc"])
+        print(f"cprim: error: {where}: {error['msg']}", file=sys.stderr)
+        return 2
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_args: stop.set())
+    try:
+        if settings.data_dir is None and settings.database_url is None:
+            print("cprim: error: give --data-dir or --database-url", file=sys.stderr)
+            return 2
+        registry = open_registry(
+            settings.data_dir or Path.cwd(), settings.database_url, wait_s=3600.0, stop=stop
+        )
+    except ServiceError as exc:
+        print(f"cprim: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    options = WorkerOptions(
+        lease_s=settings.lease_s,
+        poll_s=settings.poll_s,
+        max_attempts=settings.max_attempts,
+        figures=settings.figures,
+    )
+    worker = Worker(registry.database, registry.catalog, options)
+    logging.getLogger("cprim.worker").info("worker %s: started", worker.id)
+    try:
+        if once:
+            while not stop.is_set() and worker.run_once() is not None:
+                pass
+        else:
+            worker.run(stop)
+    finally:
+        registry.close()
+    return 0
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``cprim worker`` to ``app``."""
+
+    @app.command()
+    def worker(
+        *,
+        data_dir: Annotated[
+            Path | None, typer.Option(help="Data directory (logs; the SQLite database).")
+        ] = None,
+        database_url: Annotated[
+            str | None, typer.Option(help="Database URL (default SQLite in the data dir).")
+        ] = None,
+        lease_s: Annotated[
+            float | None, typer.Option(help="Claim lease in seconds (renewed while running).")
+        ] = None,
+        poll_s: Annotated[float | None, typer.Option(help="Idle poll interval, seconds.")] = None,
+        once: Annotated[bool, typer.Option(help="Run the queued jobs, then exit.")] = False,
+        figures: Annotated[
+            bool | None, typer.Option(help="Draw the learning figures of each version.")
+        ] = None,
+    ) -> None:
+        """Claim learning jobs, learn, and write primitive versions."""
+        overrides = {
+            "data_dir": data_dir,
+            "database_url": database_url,
+            "lease_s": lease_s,
+            "poll_s": poll_s,
+            "figures": figures,
+        }
+        code = _run_worker(overrides, once)
+        if code:
+            raise typer.Exit(code)

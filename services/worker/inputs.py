@@ -1,0 +1,128 @@
+"""A job's demonstrations: read the catalogued logs, cut them to spans, compensate them.
+
+Each demonstration of a job request names a log (and, for a segment, its span, resolved at
+submission). The log is read with ``pipeline.logs.read_demonstration`` (an MCAP file cut
+short by a crash gives every complete message, with a warning), once per job however many
+spans it gives; a span keeps the samples with header stamps in ``[start_ns, end_ns]``.
+
+**Compensation seam.** A request may carry a ``tool`` (the fields of
+:class:`schemas.tool.ToolModel`): the log then holds the raw sensor wrench and the tracked
+frame's pose, and :func:`compensate` turns them into the contact force on the tool in the
+base frame with ``pipeline.compensation.compensate_demonstration`` (gravity, bias, sensor ->
+tool -> base). Without a tool the log is taken as already compensated, as ``cprim learn``
+takes its files, and :func:`compensate` returns the demonstration unchanged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from pipeline.compensation import compensate_demonstration
+from pipeline.errors import InvalidDemonstrationError
+from pipeline.logs import read_demonstration
+from schemas import Demonstration
+from schemas.tool import ToolModel
+from services.registry.catalog import Catalog
+
+
+@dataclass(frozen=True)
+class JobInputs:
+    """The demonstrations of a job, warnings from reading them, and each one's provenance.
+
+    ``sources`` holds ``log_id``, ``segment_id``, ``start_ns``, ``end_ns`` and ``source``.
+    """
+
+    demonstrations: list[Demonstration]
+    warnings: list[str]
+    sources: list[dict[str, Any]]
+
+
+def cut(demo: Demonstration, start_ns: int | None, end_ns: int | None) -> Demonstration:
+    """The samples of ``demo`` with stamps in ``[start_ns, end_ns]`` (open ends: all).
+
+    Raises
+    ------
+    InvalidDemonstrationError
+        If either stream keeps fewer than 2 samples; names the span.
+    """
+    if start_ns is None and end_ns is None:
+        return demo
+    low = start_ns if start_ns is not None else int(min(demo.pose_t_ns[0], demo.wrench_t_ns[0]))
+    high = end_ns if end_ns is not None else int(max(demo.pose_t_ns[-1], demo.wrench_t_ns[-1]))
+    pose = (demo.pose_t_ns >= low) & (demo.pose_t_ns <= high)
+    wrench = (demo.wrench_t_ns >= low) & (demo.wrench_t_ns <= high)
+    if pose.sum() < 2 or wrench.sum() < 2:
+        raise InvalidDemonstrationError(
+            f"{demo.source}: span {low}-{high} ns holds {int(pose.sum())} pose and "
+            f"{int(wrench.sum())} wrench samples (needs 2 of each); the log's stamps run "
+            f"{int(demo.pose_t_ns[0])}-{int(demo.pose_t_ns[-1])} ns"
+        )
+    return Demonstration(
+        frame_id=demo.frame_id,
+        source=demo.source,
+        pose_t_ns=demo.pose_t_ns[pose],
+        position_m=demo.position_m[pose],
+        orientation_xyzw=None if demo.orientation_xyzw is None else demo.orientation_xyzw[pose],
+        wrench_t_ns=demo.wrench_t_ns[wrench],
+        force_n=demo.force_n[wrench],
+        torque_nm=None if demo.torque_nm is None else demo.torque_nm[wrench],
+    )
+
+
+def compensate(demo: Demonstration, tool: ToolModel | None) -> Demonstration:
+    """The compensation seam (module docstring): with a tool, compensate; else as it is."""
+    if tool is None:
+        return demo
+    return compensate_demonstration(demo, tool)
+
+
+def _describe(item: dict[str, Any]) -> str:
+    where = f"log:{item['log_id']}"
+    if item.get("segment_id"):
+        return f"{where}/segment:{item['segment_id']}"
+    if item.get("start_ns") is not None or item.get("end_ns") is not None:
+        return f"{where}[{item.get('start_ns', '')}..{item.get('end_ns', '')}]"
+    return where
+
+
+def load_inputs(catalog: Catalog, request: dict[str, Any]) -> JobInputs:
+    """Read, cut and compensate the demonstrations of a job ``request``.
+
+    Raises
+    ------
+    services.errors.LogNotFoundError
+        If a log is no longer in the catalog.
+    pipeline.errors.PipelineError
+        If a log cannot be read, or a span or the compensation fails.
+    """
+    tool_fields = request.get("tool")
+    tool = ToolModel.model_validate(tool_fields) if tool_fields else None
+    logs: dict[str, Demonstration] = {}
+    demonstrations: list[Demonstration] = []
+    warnings: list[str] = []
+    sources: list[dict[str, Any]] = []
+    for item in request.get("demonstrations", []):
+        log_id = str(item["log_id"])
+        if log_id not in logs:
+            path = catalog.get(log_id).path
+            loaded = read_demonstration(path)
+            warnings.extend(f"log {log_id}: {message}" for message in loaded.warnings)
+            logs[log_id] = loaded.demonstration
+        name = _describe(item)
+        named = logs[log_id].model_copy(update={"source": name})
+        demo = compensate(cut(named, item.get("start_ns"), item.get("end_ns")), tool)
+        demonstrations.append(demo)
+        sources.append(
+            {
+                "log_id": log_id,
+                "segment_id": item.get("segment_id"),
+                "start_ns": item.get("start_ns"),
+                "end_ns": item.get("end_ns"),
+                "source": name,
+            }
+        )
+    return JobInputs(demonstrations, warnings, sources)
+
+
+__all__ = ["JobInputs", "compensate", "cut", "load_inputs"]

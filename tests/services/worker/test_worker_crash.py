@@ -1,0 +1,77 @@
+"""`kill -9` of a worker mid-job: the job is claimed again after its lease; one version results.
+
+A real ``cprim serve --no-worker`` takes the upload and the job; real ``cprim worker``
+processes run it: the first is killed with SIGKILL while the job is ``running``, the second
+takes the job over once the lease has run out.
+"""
+
+import time
+
+import httpx
+import pytest
+
+from pipeline.logs import write_demonstration_mcap
+from pipeline.synthetic.sets import funnel_set
+from services.api.launch import ServerProcess, worker_process
+
+TOKEN = "worker-test-admin-token-0123456789"  # noqa: S105 - a test server's
+HEADERS = {"Authorization": f"Bearer {TOKEN}"}
+LEASE_S = 2.0
+
+
+def wait_for(client, job_id, states, timeout_s=60.0, poll_s=0.02):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        job = client.get(f"/jobs/{job_id}").json()
+        if job["state"] in states:
+            return job
+        time.sleep(poll_s)
+    raise AssertionError(f"job {job_id} never reached {states}: {job}")
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def database_flags(request):
+    if request.param == "sqlite":
+        return []
+    return ["--database-url", request.getfixturevalue("postgres_url")]
+
+
+def test_a_killed_worker_leaves_exactly_one_version(tmp_path, database_flags):
+    env = {"CPRIM_ADMIN_TOKEN": TOKEN}
+    server = ServerProcess(tmp_path, flags=["--no-worker", *database_flags], env=env).start()
+    flags = [*database_flags, "--lease-s", str(LEASE_S), "--poll-s", "0.05"]
+    doomed = worker_process(tmp_path, flags, name="worker-doomed")
+    rescuer = worker_process(tmp_path, flags, name="worker-rescuer")
+    try:
+        with httpx.Client(base_url=server.url, headers=HEADERS, timeout=60.0) as client:
+            ids = []
+            for index, demo in enumerate(funnel_set([0.0, 90.0])):
+                path = write_demonstration_mcap(tmp_path / f"funnel-{index}.mcap", demo)
+                answer = client.post("/logs", files={"file": (path.name, path.read_bytes())})
+                ids.append(answer.json()["id"])
+            job = client.post(
+                "/primitives",
+                json={"name": "funnel", "demonstrations": [{"log_id": i} for i in ids]},
+            ).json()
+            assert job["state"] == "queued"
+            doomed.spawn()
+            running = wait_for(client, job["id"], ("running", "done", "failed"))
+            doomed.kill()
+            assert running["state"] == "running", "the worker finished before it could be killed"
+            assert running["attempts"] == 1
+            time.sleep(0.2)
+            assert client.get(f"/jobs/{job['id']}").json()["state"] == "running"  # orphaned
+            rescuer.spawn()
+            done = wait_for(client, job["id"], ("done", "failed"), poll_s=0.1)
+            assert done["state"] == "done", done
+            assert done["attempts"] == 2
+            versions = client.get("/primitives/funnel").json()["versions"]
+            assert [v["number"] for v in versions] == [1]
+            assert versions[0]["job_id"] == job["id"]
+            assert client.get("/primitives/funnel@latest").status_code == 200
+            assert done["finished_at"] >= done["started_at"]
+    finally:
+        rescuer.stop()
+        doomed.kill()
+        server.stop()
+    assert "-> funnel version 1" in rescuer.output()
