@@ -1,1 +1,7 @@
-"""Fleet log ingestion: a Zenoh -> MCAP recorder, and import of existing logs."""
+"""Fleet log ingestion: a Zenoh -> MCAP recorder, and import of existing logs.
+
+Kept free of imports so that ``cprim --help`` stays fast; the API is in the modules:
+``services.ingest.service.Ingest`` (start/stop the recorder), ``services.ingest.settings``
+(``IngestSettings``, ``load_settings``), ``services.ingest.keys`` (key expressions) and
+``services.ingest.attachment`` (rmw_zenoh's attachment).
+"""

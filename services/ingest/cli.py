@@ -1,9 +1,103 @@
-"""``cprim ingest`` and ``cprim import`` (heavy imports stay inside the commands)."""
+"""``cprim ingest``: record robots' Zenoh topics into MCAP files (heavy imports inside)."""
 
 from __future__ import annotations
+
+import logging
+import signal
+import sys
+import threading
+from pathlib import Path
+from typing import Annotated
 
 import typer
 
 
+def _run_ingest(
+    *,
+    data_dir: Path | None,
+    listen: list[str] | None,
+    connect: list[str] | None,
+    key: list[str] | None,
+    config: Path | None,
+    database_url: str | None,
+    mode: str | None,
+) -> int:
+    from services.errors import ServiceError  # noqa: PLC0415 - keep `cprim --help` fast
+    from services.ingest.service import Ingest  # noqa: PLC0415
+    from services.ingest.settings import load_settings  # noqa: PLC0415
+    from services.ingest.status import StatusReporter  # noqa: PLC0415
+
+    logging.basicConfig(
+        level=logging.INFO, stream=sys.stderr, format="%(asctime)s %(levelname)s %(message)s"
+    )
+    stop = threading.Event()
+    try:
+        settings = load_settings(
+            config,
+            data_dir=data_dir,
+            listen=listen if listen else ([] if connect else None),
+            connect=connect or None,
+            keys=key or None,
+            database_url=database_url,
+            mode=mode,
+        )
+        ingest = Ingest(settings)
+        ingest.start()
+    except ServiceError as exc:
+        print(f"cprim: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_args: stop.set())
+    status = StatusReporter(ingest.stats, settings.status_interval_s)
+    status.start()
+    try:
+        while not stop.wait(0.2):
+            pass
+    finally:
+        status.stop()
+        ingest.stop()
+    stats = ingest.stats()
+    problems = ", ".join(f"{kind} {count}" for kind, count in sorted(stats.problems.items()))
+    logging.getLogger("cprim.ingest").info(
+        "ingest: stopped; %d messages recorded%s", stats.total, f"; {problems}" if problems else ""
+    )
+    return 0
+
+
 def register(app: typer.Typer) -> None:
     """Add the ingest commands to ``app``."""
+
+    @app.command()
+    def ingest(
+        *,
+        data_dir: Annotated[
+            Path | None, typer.Option(help="Directory of the MCAP files and the catalog.")
+        ] = None,
+        listen: Annotated[
+            list[str] | None,
+            typer.Option(help="Zenoh endpoint to listen on (default tcp/127.0.0.1:7447)."),
+        ] = None,
+        connect: Annotated[
+            list[str] | None, typer.Option(help="Zenoh endpoint to connect to (a router).")
+        ] = None,
+        key: Annotated[
+            list[str] | None, typer.Option(help="Key expression to record (repeatable).")
+        ] = None,
+        config: Annotated[Path | None, typer.Option(help="Settings file (.toml or .json).")] = None,
+        database_url: Annotated[
+            str | None, typer.Option(help="Catalog database URL (default SQLite in data dir).")
+        ] = None,
+        mode: Annotated[str | None, typer.Option(help="Zenoh mode: peer or client.")] = None,
+    ) -> None:
+        """Record robots' force/torque, tool pose and teach events from Zenoh into MCAP."""
+        code = _run_ingest(
+            data_dir=data_dir,
+            listen=listen,
+            connect=connect,
+            key=key,
+            config=config,
+            database_url=database_url,
+            mode=mode,
+        )
+        if code:
+            raise typer.Exit(code)

@@ -1,0 +1,65 @@
+"""Rotation by size and by duration; every part finished, catalogued and continuous."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+from mcap.reader import make_reader
+from rosbags.highlevel import AnyReader
+
+from pipeline.logs import ros2
+from services.ingest.recorder import Recorder
+from services.ingest.settings import load_settings
+from services.registry import Catalog
+
+KEY = "0/robot_3/ft_sensor/wrench/geometry_msgs::msg::dds_::WrenchStamped_/RIHS01_x"
+POSE_KEY = "0/robot_3/tcp_pose/geometry_msgs::msg::dds_::PoseStamped_/RIHS01_x"
+
+
+def payload(k: int) -> bytes:
+    return ros2.serialize_wrench_stamped(k + 1, "base", [k, 0, 0], [0, 0, 0])
+
+
+def messages(path):
+    with path.open("rb") as stream:
+        return [message for _s, _c, message in make_reader(stream).iter_messages()]
+
+
+@pytest.mark.parametrize("by", ["size", "duration"])
+def test_rotation_splits_the_session_into_finished_parts(tmp_path, by, tools):
+    data_dir = tmp_path / "data"
+    data_dir.mkdir()
+    limits = {"rotate_bytes": 40_000} if by == "size" else {"rotate_s": 0.15}
+    settings = load_settings(data_dir=data_dir, listen=[], chunk_bytes=4096, **limits)
+    with Catalog(settings.catalog_url) as catalog:
+        recorder = Recorder(settings, catalog)
+        pose = ros2.serialize_pose_stamped(1, "base", [0, 0, 0], [0, 0, 0, 1])
+        for k in range(3000):
+            assert recorder.record(KEY, payload(k), None, time.time_ns())
+            if k == 10:
+                assert recorder.record(POSE_KEY, pose, None, time.time_ns())
+            if k % 200 == 0:
+                recorder.flush_pass()
+                if by == "duration":
+                    time.sleep(0.05)
+        recorder.close()
+        logs = catalog.list()
+    files = sorted(data_dir.glob("robot_3/*.mcap"))
+    assert len(files) >= 3
+    assert [f.name.rsplit("_", 1)[1] for f in files] == [f"{n:03d}.mcap" for n in range(len(files))]
+    assert sorted(log.path for log in logs) == [str(f) for f in files]
+    assert {log.status for log in logs} == {"closed"}
+    sequences = []
+    for path in files:
+        wrenches = [m for m in messages(path) if m.channel_id and len(m.data) == len(payload(0))]
+        sequences += [m.sequence for m in wrenches]
+    assert sequences == list(range(3000))  # one counter across parts: nothing lost or doubled
+    assert sum(log.message_counts.get("/robot_3/ft_sensor/wrench", 0) for log in logs) == 3000
+    assert sum(log.message_counts.get("/robot_3/tcp_pose", 0) for log in logs) == 1
+    if by == "size":
+        assert all(f.stat().st_size < 40_000 + 30_000 for f in files)  # checked every pass
+    for path in (files[0], files[-1]):
+        assert tools.doctor(path).returncode == 0
+    with AnyReader(files, default_typestore=ros2.typestore()) as reader:
+        assert sum(1 for _ in reader.messages()) == 3001
