@@ -101,3 +101,28 @@ def register(app: typer.Typer) -> None:
         )
         if code:
             raise typer.Exit(code)
+
+    @app.command("import")
+    def import_command(
+        path: Annotated[Path, typer.Argument(help="MCAP or CSV file, rosbag2 folder, .dat file.")],
+        *,
+        data_dir: Annotated[Path, typer.Option(help="Directory of the logs and the catalog.")],
+        tool: Annotated[
+            Path | None, typer.Option(help="Tool file (JSON or TOML) for compensation.")
+        ] = None,
+        robot: Annotated[str, typer.Option(help="Robot the logs belong to.")] = "imported",
+    ) -> None:
+        """Import logs recorded elsewhere; print the new log ids."""
+        from pipeline.errors import PipelineError  # noqa: PLC0415
+        from services.errors import ServiceError  # noqa: PLC0415
+        from services.ingest.importer import import_logs  # noqa: PLC0415
+
+        try:
+            imported = import_logs(path, data_dir, robot=robot, tool_file=tool)
+        except (PipelineError, ServiceError) as exc:
+            print(f"cprim: error: {' '.join(str(exc).split())}", file=sys.stderr)
+            raise typer.Exit(2) from None
+        for item in imported:
+            for warning in item.warnings:
+                print(f"warning: {warning}", file=sys.stderr)
+            print(item.log_id)

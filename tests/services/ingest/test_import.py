@@ -1,0 +1,57 @@
+"""``cprim import`` as a user runs it: real files in, MCAP files and catalog rows out."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from pipeline.logs import read_demonstration, write_demonstration_csv
+from pipeline.synthetic.sets import funnel_set
+from services.registry.catalog import Catalog
+
+CPRIM = str(Path(sys.executable).parent / "cprim")
+REAL = Path(__file__).resolve().parents[4] / "shared" / "data" / "invariants_mat" / "contour"
+
+
+def cprim(*args):
+    return subprocess.run(
+        [CPRIM, *map(str, args)], capture_output=True, text=True, timeout=120, check=False
+    )
+
+
+def test_import_csv_gives_a_catalogued_mcap(tmp_path):
+    source = write_demonstration_csv(tmp_path / "demo.csv", funnel_set([0])[0])
+    result = cprim("import", source, "--data-dir", tmp_path / "data", "--robot", "r1")
+    assert result.returncode == 0, result.stderr
+    (log_id,) = result.stdout.split()
+    with Catalog.for_data_dir(tmp_path / "data") as catalog:
+        record = catalog.get(log_id)
+    assert record.status == "closed"
+    assert record.robot == "r1"
+    demo = read_demonstration(record.path).demonstration
+    assert len(demo.pose_t_ns) == record.message_counts["/r1/tcp_pose"]
+
+
+@pytest.mark.skipif(not REAL.exists(), reason=f"real recordings not found at {REAL}")
+def test_import_the_real_contour_recordings(tmp_path):
+    result = cprim("import", REAL, "--data-dir", tmp_path / "data")
+    assert result.returncode == 0, result.stderr
+    ids = result.stdout.split()
+    assert len(ids) == 12
+    with Catalog.for_data_dir(tmp_path / "data") as catalog:
+        assert {catalog.get(i).status for i in ids} == {"closed"}
+
+
+def test_a_corrupt_file_leaves_nothing_behind(tmp_path):
+    bad = tmp_path / "b.csv"
+    bad.write_text("t,px,py,pz,fx,fy,fz\n0,0,0,0,0,0,x\n")
+    result = cprim("import", bad, "--data-dir", tmp_path / "data")
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1
+    assert "b.csv" in lines[0]
+    assert "Traceback" not in result.stderr
+    with Catalog.for_data_dir(tmp_path / "data") as catalog:
+        assert catalog.list() == []
+    assert not list((tmp_path / "data").rglob("*.mcap*"))
