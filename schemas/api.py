@@ -9,7 +9,7 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import AliasChoices, BaseModel, ConfigDict, Field, model_validator
 
 from schemas.params import LearningParams
 from schemas.tool import ToolModel
@@ -48,14 +48,15 @@ class ErrorBody(BaseModel):
 class DemonstrationRef(BaseModel):
     """One demonstration: a log (all of it, or ``[start_ns, end_ns]``) or a stored segment.
 
-    Times are the log's header stamps, nanoseconds.
+    Times are the log's header stamps, nanoseconds; ``start`` and ``end`` are accepted as
+    other names of ``start_ns`` and ``end_ns``.
     """
 
     model_config = ConfigDict(extra="forbid")
 
     log_id: Identifier | None = None
-    start_ns: TimeNs | None = None
-    end_ns: TimeNs | None = None
+    start_ns: TimeNs | None = Field(None, validation_alias=AliasChoices("start_ns", "start"))
+    end_ns: TimeNs | None = Field(None, validation_alias=AliasChoices("end_ns", "end"))
     segment_id: Identifier | None = None
 
     @model_validator(mode="after")
