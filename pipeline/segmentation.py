@@ -260,21 +260,22 @@ def segment(
     return segment_automatic(demonstration, params)
 
 
-def cut_demonstration(demonstration: Demonstration, segment: Segment) -> Demonstration:
-    """The samples of ``demonstration`` within ``[start_ns, end_ns]`` of ``segment``.
+def cut_span(demonstration: Demonstration, start_ns: int, end_ns: int) -> Demonstration:
+    """The samples of ``demonstration`` with stamps in ``[start_ns, end_ns]``.
 
     Raises
     ------
     InvalidDemonstrationError
-        If either stream has fewer than 2 samples in the span; names the span.
+        If either stream keeps fewer than 2 samples; names the span and the log's stamps.
     """
     demo = demonstration
-    pose = (demo.pose_t_ns >= segment.start_ns) & (demo.pose_t_ns <= segment.end_ns)
-    wrench = (demo.wrench_t_ns >= segment.start_ns) & (demo.wrench_t_ns <= segment.end_ns)
+    pose = (demo.pose_t_ns >= start_ns) & (demo.pose_t_ns <= end_ns)
+    wrench = (demo.wrench_t_ns >= start_ns) & (demo.wrench_t_ns <= end_ns)
     if pose.sum() < 2 or wrench.sum() < 2:
         raise InvalidDemonstrationError(
-            f"{demo.source or 'recording'}: segment {segment.start_ns}-{segment.end_ns} ns "
-            f"holds {int(pose.sum())} pose and {int(wrench.sum())} wrench samples (needs 2)"
+            f"{demo.source or 'recording'}: span {start_ns}-{end_ns} ns holds "
+            f"{int(pose.sum())} pose and {int(wrench.sum())} wrench samples (needs 2 of each); "
+            f"the log's stamps run {int(demo.pose_t_ns[0])}-{int(demo.pose_t_ns[-1])} ns"
         )
     return Demonstration(
         frame_id=demo.frame_id,
@@ -286,6 +287,11 @@ def cut_demonstration(demonstration: Demonstration, segment: Segment) -> Demonst
         force_n=demo.force_n[wrench],
         torque_nm=None if demo.torque_nm is None else demo.torque_nm[wrench],
     )
+
+
+def cut_demonstration(demonstration: Demonstration, segment: Segment) -> Demonstration:
+    """The samples of ``demonstration`` within ``segment`` (see :func:`cut_span`)."""
+    return cut_span(demonstration, segment.start_ns, segment.end_ns)
 
 
 def split_recording(

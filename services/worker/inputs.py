@@ -19,8 +19,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from pipeline.compensation import compensate_demonstration
-from pipeline.errors import InvalidDemonstrationError
 from pipeline.logs import read_demonstration
+from pipeline.segmentation import cut_span
 from schemas import Demonstration
 from schemas.tool import ToolModel
 from services.registry.catalog import Catalog
@@ -50,24 +50,7 @@ def cut(demo: Demonstration, start_ns: int | None, end_ns: int | None) -> Demons
         return demo
     low = start_ns if start_ns is not None else int(min(demo.pose_t_ns[0], demo.wrench_t_ns[0]))
     high = end_ns if end_ns is not None else int(max(demo.pose_t_ns[-1], demo.wrench_t_ns[-1]))
-    pose = (demo.pose_t_ns >= low) & (demo.pose_t_ns <= high)
-    wrench = (demo.wrench_t_ns >= low) & (demo.wrench_t_ns <= high)
-    if pose.sum() < 2 or wrench.sum() < 2:
-        raise InvalidDemonstrationError(
-            f"{demo.source}: span {low}-{high} ns holds {int(pose.sum())} pose and "
-            f"{int(wrench.sum())} wrench samples (needs 2 of each); the log's stamps run "
-            f"{int(demo.pose_t_ns[0])}-{int(demo.pose_t_ns[-1])} ns"
-        )
-    return Demonstration(
-        frame_id=demo.frame_id,
-        source=demo.source,
-        pose_t_ns=demo.pose_t_ns[pose],
-        position_m=demo.position_m[pose],
-        orientation_xyzw=None if demo.orientation_xyzw is None else demo.orientation_xyzw[pose],
-        wrench_t_ns=demo.wrench_t_ns[wrench],
-        force_n=demo.force_n[wrench],
-        torque_nm=None if demo.torque_nm is None else demo.torque_nm[wrench],
-    )
+    return cut_span(demo, low, high)
 
 
 def compensate(demo: Demonstration, tool: ToolModel | None) -> Demonstration:

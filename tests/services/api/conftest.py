@@ -5,7 +5,6 @@ worker, for the session). PostgreSQL gets a scratch database for the session; if
 be reached its tests are skipped, except under ``CI=true``, where they fail.
 """
 
-import os
 import sys
 from pathlib import Path
 
@@ -14,21 +13,11 @@ import pytest
 
 from pipeline.logs import write_demonstration_mcap
 from pipeline.synthetic.sets import funnel_set, groove_set
-from services.registry.scratch import DEFAULT_SERVER_URL, reachable, scratch_database
+from services.registry.scratch import scratch_database
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # api_helpers, for the test modules
 
 from api_helpers import ADMIN, start_server, upload
-
-
-def require_postgres() -> None:
-    why = reachable()
-    if why is None:
-        return
-    message = f"PostgreSQL at {DEFAULT_SERVER_URL} is unreachable: {why}"
-    if os.environ.get("CI") == "true":
-        pytest.fail(f"{message} (CI=true: the PostgreSQL tests must run)")
-    pytest.skip(message)
 
 
 @pytest.fixture(scope="session")
@@ -44,8 +33,7 @@ def mcap_files(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
-def postgres_session_url():
-    require_postgres()
+def postgres_session_url(postgres_server):
     with scratch_database(prefix="cprim_test") as url:
         yield url
 
