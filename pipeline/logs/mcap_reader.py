@@ -13,7 +13,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from mcap.exceptions import EndOfFile, RecordLengthLimitExceeded
 from mcap.reader import NonSeekingReader
 
@@ -125,17 +124,15 @@ def _select(
 
 def _decode(path: Path, channel: _Channel, warnings: list[str]) -> ros2.StampedBatch:
     """Decode a channel; fall back to log times if every header stamp is zero."""
-    try:
-        batch = ros2.decode_stamped(channel.payloads, channel.msgtype)
-    except CorruptLogError as exc:
-        raise CorruptLogError(f"{path}: topic {channel.topic}: {exc}") from exc.__cause__
-    if batch.stamp_ns.size and not batch.stamp_ns.any():
-        warnings.append(
-            f"{path}: topic {channel.topic}: every header stamp is zero; using MCAP log times"
-        )
-        stamp_ns = np.asarray(channel.log_time_ns, dtype=np.int64)
-        return ros2.StampedBatch(stamp_ns=stamp_ns, frame_ids=batch.frame_ids, values=batch.values)
-    return batch
+    where = f"{path}: topic {channel.topic}"
+    return ros2.decode_topic(
+        where,
+        channel.payloads,
+        channel.msgtype,
+        channel.log_time_ns,
+        warnings=warnings,
+        clock="MCAP log times",
+    )
 
 
 def _frame_id(

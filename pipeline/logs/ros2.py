@@ -195,3 +195,43 @@ def decode_stamped(payloads: list[bytes], msgtype: str) -> StampedBatch:
     stamp_ns = np.asarray(sec, dtype=np.int64) * _NS_PER_S + np.asarray(nanosec, dtype=np.int64)
     values = np.asarray(rows, dtype=np.float64).reshape(len(rows), width)
     return StampedBatch(stamp_ns=stamp_ns, frame_ids=frame_ids, values=values)
+
+
+def decode_topic(
+    where: str,
+    payloads: list[bytes],
+    msgtype: str,
+    log_time_ns: list[int],
+    *,
+    warnings: list[str],
+    clock: str,
+) -> StampedBatch:
+    """Decode one topic of a log; use the container's times if every header stamp is zero.
+
+    Parameters
+    ----------
+    where
+        ``"<file>: topic <name>"``, the start of every message.
+    payloads, msgtype
+        As for :func:`decode_stamped`.
+    log_time_ns
+        The container's receive time of each payload, nanoseconds.
+    warnings
+        Appended to when the container's times are used.
+    clock
+        Name of those times in the warning (``"MCAP log times"``, ``"bag times"``).
+
+    Raises
+    ------
+    CorruptLogError
+        A payload does not decode; the message starts with ``where``.
+    """
+    try:
+        batch = decode_stamped(payloads, msgtype)
+    except CorruptLogError as exc:
+        raise CorruptLogError(f"{where}: {exc}") from exc.__cause__
+    if batch.stamp_ns.size and not batch.stamp_ns.any():
+        warnings.append(f"{where}: every header stamp is zero; using {clock}")
+        stamps = np.asarray(log_time_ns, dtype=np.int64)
+        return StampedBatch(stamp_ns=stamps, frame_ids=batch.frame_ids, values=batch.values)
+    return batch

@@ -18,7 +18,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from rosbags.highlevel import AnyReader
 
 from pipeline.compensation import compensate_demonstration
@@ -88,15 +87,15 @@ def _select(path: Path, topics: Sequence[_Topic], msgtype: str, name: str | None
 
 
 def _decode(path: Path, topic: _Topic, warnings: list[str]) -> ros2.StampedBatch:
-    try:
-        batch = ros2.decode_stamped(topic.payloads, topic.msgtype)
-    except CorruptLogError as exc:
-        raise CorruptLogError(f"{path}: topic {topic.topic}: {exc}") from exc.__cause__
-    if batch.stamp_ns.size and not batch.stamp_ns.any():
-        warnings.append(f"{path}: topic {topic.topic}: every header stamp is zero; using bag times")
-        stamps = np.asarray(topic.log_time_ns, dtype=np.int64)
-        return ros2.StampedBatch(stamp_ns=stamps, frame_ids=batch.frame_ids, values=batch.values)
-    return batch
+    where = f"{path}: topic {topic.topic}"
+    return ros2.decode_topic(
+        where,
+        topic.payloads,
+        topic.msgtype,
+        topic.log_time_ns,
+        warnings=warnings,
+        clock="bag times",
+    )
 
 
 def read_recording_rosbag2(

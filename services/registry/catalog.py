@@ -24,13 +24,13 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import create_engine, delete, event, select
+from sqlalchemy import delete, select
 from sqlalchemy.engine import Engine
 from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session, sessionmaker
-from sqlalchemy.pool import StaticPool
 
-from services.errors import CatalogError, LogNotFoundError
+from services.errors import CatalogError, ConfigError, LogNotFoundError
+from services.registry.database import make_engine
 from services.registry.models import LOG_STATUSES, TEACH_EVENTS, Base, LogRow, TeachEventRow
 
 _UPDATABLE = frozenset(
@@ -88,38 +88,12 @@ def _record(row: LogRow) -> LogRecord:
     )
 
 
-def _normalise_url(url: str) -> str:
-    # SQLAlchemy's default PostgreSQL driver is psycopg2; the project uses psycopg 3.
-    if url.startswith(("postgresql://", "postgres://")):
-        return "postgresql+psycopg://" + url.split("://", 1)[1]
-    return url
-
-
-def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:
-    cursor = dbapi_connection.cursor()
-    cursor.execute("PRAGMA journal_mode=WAL")
-    cursor.execute("PRAGMA busy_timeout=5000")
-    cursor.execute("PRAGMA foreign_keys=ON")
-    cursor.close()
-
-
 def _make_engine(url: str) -> Engine:
-    url = _normalise_url(url)
+    # The registry's engine (URL normalisation, SQLite pragmas, pool), catalog errors.
     try:
-        if url.startswith("sqlite"):
-            memory = url in ("sqlite://", "sqlite:///:memory:")
-            engine = create_engine(
-                url,
-                connect_args={"check_same_thread": False},
-                poolclass=StaticPool if memory else None,
-            )
-            event.listen(engine, "connect", _sqlite_pragmas)
-            return engine
-        return create_engine(url, pool_pre_ping=True)
-    except ModuleNotFoundError as exc:
-        raise CatalogError(f"catalog {url}: database driver not installed ({exc.name})") from None
-    except SQLAlchemyError as exc:
-        raise CatalogError(f"catalog {url}: {exc}") from None
+        return make_engine(url)
+    except ConfigError as exc:
+        raise CatalogError(f"catalog: {exc}") from None
 
 
 class Catalog:

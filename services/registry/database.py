@@ -1,8 +1,7 @@
 """One database for the registry: engine from a URL, SQLite pragmas, read and write transactions.
 
-The catalog (:mod:`services.registry.catalog`) builds its own engine today; this module is
-the shared factory the primitive registry, the worker and the API use, and the one the
-catalog could move to (see the issue report).
+This module is the one engine factory: the catalog (:mod:`services.registry.catalog`), the
+primitive registry, the worker and the API all build their engines with it.
 
 - ``sqlite:///DIR/catalog.sqlite`` is the embedded default (:func:`default_url`): WAL
   journal, foreign keys on, a 5 s busy timeout. A write transaction starts with
