@@ -59,6 +59,14 @@ class RecoveryError(IngestError):
     """A file left unfinished by a crash cannot be recovered."""
 
 
+class BadMessageError(ServiceError):
+    """A message on the robot bus that does not decode or carries a non-finite value."""
+
+
+class RobotLinkError(ServiceError):
+    """The robot bus cannot do what was asked (no robot answers, a service is missing)."""
+
+
 class CatalogError(ServiceError):
     """The catalog database cannot be opened or refused an operation."""
 

@@ -24,6 +24,8 @@ WRENCH_STAMPED = "geometry_msgs/msg/WrenchStamped"
 POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
 #: ROS 2 type name of the teach events (the project's own type, ``schemas/msg``).
 TEACH_EVENT = msg.TEACH_EVENT
+#: ROS 2 type name of the executor's commands to a robot (the project's own type).
+IMPEDANCE_COMMAND = msg.IMPEDANCE_COMMAND
 #: MCAP schema encoding of ROS 2 ``.msg`` text (MCAP well-known encodings).
 SCHEMA_ENCODING = "ros2msg"
 #: MCAP message encoding of ROS 2 messages.
@@ -39,6 +41,7 @@ def typestore() -> Any:
     """Return the rosbags typestore of ROS 2 Humble plus the project's types (built once)."""
     store = get_typestore(Stores.ROS2_HUMBLE)
     store.register(get_types_from_msg(msg.definition("TeachEvent"), TEACH_EVENT))
+    store.register(get_types_from_msg(msg.definition("ImpedanceCommand"), IMPEDANCE_COMMAND))
     return store
 
 

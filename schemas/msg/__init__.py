@@ -4,6 +4,8 @@ from importlib.resources import files
 
 #: ROS 2 type name of the teach-event stream.
 TEACH_EVENT = "cprim_msgs/msg/TeachEvent"
+#: ROS 2 type name of the executor's impedance commands to a robot.
+IMPEDANCE_COMMAND = "cprim_msgs/msg/ImpedanceCommand"
 
 
 def definition(name: str) -> str:

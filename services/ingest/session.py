@@ -16,8 +16,6 @@ handoffs.
 
 from __future__ import annotations
 
-import json
-import re
 import threading
 import time
 from collections.abc import Callable
@@ -27,26 +25,16 @@ import zenoh
 
 from services.errors import ConfigError
 from services.ingest.settings import IngestSettings
+from services.robotbus.session import zenoh_config as bus_config
+from services.robotbus.session import zenoh_message
 
 #: ``(key, payload, attachment, receive_ns)`` -> whether it was taken.
 SampleSink = Callable[[str, bytes, bytes | None, int], object]
-_RUST_LOCATION = re.compile(r"\s+at /\S+:\d+\.?")
-
-
-def zenoh_message(exc: BaseException) -> str:
-    """A Zenoh error as one line, without the Rust source locations."""
-    return " ".join(_RUST_LOCATION.sub("", str(exc)).split())
 
 
 def zenoh_config(settings: IngestSettings) -> zenoh.Config:
     """The session's configuration (DESIGN.md: JSON5 strings, explicit endpoints)."""
-    config = zenoh.Config()
-    config.insert_json5("mode", json.dumps(settings.mode))
-    if settings.mode == "peer":
-        config.insert_json5("listen/endpoints", json.dumps(settings.listen))
-    config.insert_json5("connect/endpoints", json.dumps(settings.connect))
-    config.insert_json5("scouting/multicast/enabled", "false")
-    return config
+    return bus_config(settings.mode, settings.listen, settings.connect)
 
 
 def open_session(settings: IngestSettings) -> zenoh.Session:

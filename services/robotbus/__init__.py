@@ -1,0 +1,14 @@
+"""The robot bus: how the executor and a robot (real or simulated) talk over Zenoh.
+
+- :mod:`~services.robotbus.keys`: the topics and their rmw_zenoh keys, and the simulated
+  robot's services.
+- :mod:`~services.robotbus.messages`: CDR of the state (``WrenchStamped``, ``PoseStamped``),
+  the teach events and the executor's ``cprim_msgs/msg/ImpedanceCommand``.
+- :mod:`~services.robotbus.session`: opening a Zenoh session on explicit endpoints, and a
+  publisher that attaches what rmw_zenoh attaches.
+
+The contract, robot side: publish ``ft_sensor/wrench`` and ``tcp_pose`` (base frame, header
+stamps on the robot's clock) at the sensor rate; subscribe to ``impedance/command`` and apply
+``F = K (x* - x) - D xdot`` with the latest command at the controller's own rate; stop
+following (command no force) on a HOLD command, or when no command came for its timeout.
+"""

@@ -1,0 +1,121 @@
+"""Zenoh sessions of the robot bus, and a publisher that attaches what rmw_zenoh attaches.
+
+A session is a peer listening on explicit endpoints (a peer without ``listen/endpoints``
+listens on every interface; an empty list listens nowhere) or a client of a router, with
+multicast scouting off, connecting to explicit endpoints (DESIGN.md "Zenoh": config values
+are JSON5 strings). Peers connected to a common peer do not route for each other: whoever
+must reach a robot connects to the robot's own endpoint (or everyone uses a router).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import time
+from typing import Literal
+
+import zenoh
+
+from services.errors import ConfigError, InvalidParameterError
+from services.ingest.attachment import GID_SIZE
+from services.ingest.attachment import encode as rmw_attachment
+
+Mode = Literal["peer", "client"]
+_ENDPOINT = re.compile(r"[a-z][a-z0-9-]*/\S+\Z")
+_RUST_LOCATION = re.compile(r"\s+at /\S+:\d+\.?")
+
+
+def zenoh_message(exc: BaseException) -> str:
+    """A Zenoh error as one line, without the Rust source locations."""
+    return " ".join(_RUST_LOCATION.sub("", str(exc)).split())
+
+
+def check_endpoints(endpoints: list[str], what: str) -> list[str]:
+    """Return ``endpoints`` if each looks like a Zenoh endpoint (``tcp/127.0.0.1:7447``).
+
+    Raises
+    ------
+    InvalidParameterError
+        Naming ``what`` and the first bad endpoint.
+    """
+    for endpoint in endpoints:
+        if not _ENDPOINT.match(endpoint):
+            raise InvalidParameterError(
+                f"invalid {what} endpoint {endpoint!r}: expected e.g. tcp/127.0.0.1:7447"
+            )
+    return endpoints
+
+
+def zenoh_config(mode: Mode, listen: list[str], connect: list[str]) -> zenoh.Config:
+    """The configuration of a session on explicit endpoints, multicast scouting off."""
+    config = zenoh.Config()
+    config.insert_json5("mode", json.dumps(mode))
+    if mode == "peer":
+        config.insert_json5("listen/endpoints", json.dumps(listen))
+    config.insert_json5("connect/endpoints", json.dumps(connect))
+    config.insert_json5("scouting/multicast/enabled", "false")
+    return config
+
+
+def open_session(mode: Mode, listen: list[str], connect: list[str]) -> zenoh.Session:
+    """Open a session (see :func:`zenoh_config`).
+
+    Raises
+    ------
+    ConfigError
+        If Zenoh refuses it (an endpoint in use or not resolvable, a router not reachable
+        in client mode); the message names the endpoints.
+    """
+    check_endpoints(listen, "listen")
+    check_endpoints(connect, "connect")
+    zenoh.init_log_from_env_or("error")
+    try:
+        return zenoh.open(zenoh_config(mode, listen, connect))
+    except zenoh.ZError as exc:
+        endpoints = ", ".join(listen + connect) or "(none)"
+        raise ConfigError(f"zenoh session on {endpoints}: {zenoh_message(exc)}") from None
+
+
+class RmwPublisher:
+    """A publisher on one key that numbers its samples and attaches them as rmw_zenoh does.
+
+    Parameters
+    ----------
+    session
+        The open session.
+    key
+        The key to publish on (:func:`services.robotbus.keys.publish_key`).
+    gid
+        The publisher's 16-byte GID.
+    """
+
+    def __init__(self, session: zenoh.Session, key: str, gid: bytes) -> None:
+        if len(gid) != GID_SIZE:
+            raise InvalidParameterError(f"a GID has {GID_SIZE} bytes, not {len(gid)}")
+        self.key = key
+        self._gid = gid
+        self._publisher = session.declare_publisher(
+            key, congestion_control=zenoh.CongestionControl.BLOCK
+        )
+        self.sequence_number = 0
+
+    def put(self, payload: bytes) -> None:
+        """Publish one CDR payload with the next sequence number and the system time."""
+        attachment = rmw_attachment(self.sequence_number, time.time_ns(), self._gid)
+        self._publisher.put(payload, attachment=attachment)
+        self.sequence_number += 1
+
+    def undeclare(self) -> None:
+        """Stop publishing."""
+        self._publisher.undeclare()  # type: ignore[no-untyped-call]
+
+
+__all__ = [
+    "GID_SIZE",
+    "Mode",
+    "RmwPublisher",
+    "check_endpoints",
+    "open_session",
+    "zenoh_config",
+    "zenoh_message",
+]
