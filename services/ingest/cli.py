@@ -21,6 +21,7 @@ def _run_ingest(
     config: Path | None,
     database_url: str | None,
     mode: str | None,
+    rotate_on_teach_stop: bool | None,
 ) -> int:
     from services.errors import ServiceError  # noqa: PLC0415 - keep `cprim --help` fast
     from services.ingest.service import Ingest  # noqa: PLC0415
@@ -40,6 +41,7 @@ def _run_ingest(
             keys=key or None,
             database_url=database_url,
             mode=mode,
+            rotate_on_teach_stop=rotate_on_teach_stop,
         )
         ingest = Ingest(settings)
         ingest.start()
@@ -88,6 +90,13 @@ def register(app: typer.Typer) -> None:
             str | None, typer.Option(help="Catalog database URL (default SQLite in data dir).")
         ] = None,
         mode: Annotated[str | None, typer.Option(help="Zenoh mode: peer or client.")] = None,
+        rotate_on_teach_stop: Annotated[
+            bool | None,
+            typer.Option(
+                "--rotate-on-teach-stop/--no-rotate-on-teach-stop",
+                help="Close the file after each teach 'stop' (each demonstration learnable).",
+            ),
+        ] = None,
     ) -> None:
         """Record robots' force/torque, tool pose and teach events from Zenoh into MCAP."""
         code = _run_ingest(
@@ -98,6 +107,7 @@ def register(app: typer.Typer) -> None:
             config=config,
             database_url=database_url,
             mode=mode,
+            rotate_on_teach_stop=rotate_on_teach_stop,
         )
         if code:
             raise typer.Exit(code)

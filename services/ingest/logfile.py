@@ -194,6 +194,7 @@ class LogFile:
     counts: list[int] = field(default_factory=lambda: [0])
     schema_ids: dict[str, int] = field(default_factory=dict)
     teach_pending: list[tuple[int, bytes]] = field(default_factory=list)
+    rotate_at_mono_s: float | None = None
     registered: bool = False
 
     @classmethod

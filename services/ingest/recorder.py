@@ -5,8 +5,8 @@ the writer thread of the queue handoff): a cached route lookup, the cheap CDR ch
 attachment's two integers, ``Writer.add_message`` with the bytes as received. Everything
 slow happens in :meth:`Recorder.flush_pass`, which the ingest's flusher thread calls every
 half flush interval: it closes the open chunks (so a crash loses at most that much), rotates
-files by duration and size, fsyncs, and talks to the catalog (registration, teach events,
-closing rows) outside the lock.
+files by duration and size (and, if asked, after each teach 'stop'), fsyncs, and talks to
+the catalog (registration, teach events, closing rows) outside the lock.
 """
 
 from __future__ import annotations
@@ -82,6 +82,8 @@ class Recorder:
         self._flood = settings.flood_msgs_per_s
         self._max_pending = settings.max_pending_bytes
         self._routes = self.router.cache
+        self._rotate_on_stop = settings.rotate_on_teach_stop
+        self._rotate_delay_s = settings.flush_interval_s / 2
 
     # ---------------------------------------------------------------- hot path
     def record(  # noqa: PLR0912 - the hot path stays one function: a call costs
@@ -141,6 +143,11 @@ class Recorder:
                     log.start_ns = receive_ns
             if channel.is_teach:
                 log.teach_pending.append((receive_ns, payload))
+                if self._rotate_on_stop and log.rotate_at_mono_s is None:
+                    event = teach_event(payload, receive_ns)
+                    if event is not None and event.event == "stop":
+                        # Samples of the demonstration still in flight land in this file.
+                        log.rotate_at_mono_s = time.monotonic() + self._rotate_delay_s
             return True
 
     def _refuse(self, key: str, route: Route | Rejection) -> bool:
@@ -215,6 +222,7 @@ class Recorder:
                 if (
                     log.size_bytes >= self._settings.rotate_bytes
                     or age_s >= self._settings.rotate_s
+                    or (log.rotate_at_mono_s is not None and now >= log.rotate_at_mono_s)
                 ):
                     robot.file = None
                     detached.append(log)

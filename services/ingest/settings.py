@@ -64,6 +64,11 @@ class IngestSettings(BaseSettings):
     )
     rotate_s: float = Field(3600.0, gt=0, description="Start a new file after this long.")
     rotate_bytes: int = Field(512 * _MIB, ge=4096, description="... or after this many bytes.")
+    rotate_on_teach_stop: bool = Field(
+        False,
+        description="... or after each teach 'stop' event: every demonstration is then in a "
+        "closed file, ready to learn from, half a flush interval after it ends.",
+    )
     compression: Literal["zstd", "lz4", "none"] = "zstd"
     chunk_bytes: int = Field(_MIB, ge=1024, description="Target uncompressed chunk size.")
     database_url: str | None = Field(

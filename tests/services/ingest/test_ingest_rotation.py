@@ -63,3 +63,54 @@ def test_rotation_splits_the_session_into_finished_parts(tmp_path, by, tools):
         assert tools.doctor(path).returncode == 0
     with AnyReader(files, default_typestore=ros2.typestore()) as reader:
         assert sum(1 for _ in reader.messages()) == 3001
+
+
+TEACH_KEY = "0/robot_3/teach/events/cprim_msgs::msg::dds_::TeachEvent_/RIHS01_x"
+
+
+def teach(event: str, t_ns: int) -> bytes:
+    message = ros2.typestore().types[ros2.TEACH_EVENT](
+        header=ros2.typestore().types["std_msgs/msg/Header"](
+            stamp=ros2.typestore().types["builtin_interfaces/msg/Time"](
+                sec=t_ns // 10**9, nanosec=t_ns % 10**9
+            ),
+            frame_id="base",
+        ),
+        event=event,
+        label="funnel",
+    )
+    return bytes(ros2.typestore().serialize_cdr(message, ros2.TEACH_EVENT))
+
+
+@pytest.mark.parametrize("rotate", [True, False])
+def test_rotation_after_each_teach_stop_closes_every_demonstration(tmp_path, rotate):
+    data_dir = tmp_path / "data"
+    data_dir.mkdir()
+    settings = load_settings(
+        data_dir=data_dir, listen=[], flush_interval_s=0.1, rotate_on_teach_stop=rotate
+    )
+    with Catalog(settings.catalog_url) as catalog:
+        recorder = Recorder(settings, catalog)
+        for demo in range(3):
+            assert recorder.record(TEACH_KEY, teach("start", 10**9 * (demo + 1)), None, 1)
+            for k in range(20):
+                assert recorder.record(KEY, payload(k), None, time.time_ns())
+            assert recorder.record(TEACH_KEY, teach("stop", 10**9 * (demo + 1) + 5), None, 2)
+            assert recorder.record(KEY, payload(99), None, time.time_ns())  # in flight
+            recorder.flush_pass()  # too early: the in-flight sample stays with its demonstration
+            time.sleep(0.06)
+            recorder.flush_pass()
+        closed_before_stop = [log for log in catalog.list() if log.status == "closed"]
+        recorder.close()
+        logs = catalog.list()
+        events = {log.id: catalog.teach_events(log.id) for log in logs}
+    if not rotate:
+        assert closed_before_stop == []
+        assert len(logs) == 1
+        assert [e.event for e in events[logs[0].id]] == ["start", "stop"] * 3
+        return
+    assert len(closed_before_stop) == 3  # learnable before the ingest stops
+    assert len(logs) == 3  # a file is opened by the next sample, so none is left empty
+    for log in logs:
+        assert [e.event for e in events[log.id]] == ["start", "stop"]
+        assert log.message_counts["/robot_3/ft_sensor/wrench"] == 21
