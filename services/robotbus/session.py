@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import re
 import time
-from typing import Literal
+from typing import Any, Literal
 
 import zenoh
 
@@ -104,6 +104,12 @@ class RmwPublisher:
         attachment = rmw_attachment(self.sequence_number, time.time_ns(), self._gid)
         self._publisher.put(payload, attachment=attachment)
         self.sequence_number += 1
+
+    @property
+    def matched(self) -> bool:
+        """Whether a subscriber matches the key now (Zenoh's matching status)."""
+        status: Any = self._publisher.matching_status  # a MatchingStatus (the stub says bool)
+        return bool(status.matching)
 
     def undeclare(self) -> None:
         """Stop publishing."""

@@ -16,8 +16,13 @@ package's ``__init__``, so importing ``services.sim.cli`` stays free of MuJoCo:
   parameters) -> :class:`~services.sim.teacher.DemonstrationRun` holding a
   :class:`schemas.Demonstration`; :func:`services.sim.session.record_demonstrations`
   writes a session of them as ROS 2 MCAP files.
+- :class:`services.sim.robot.SimRobot` (``robot, scene``, ``RobotParams``, endpoints): the
+  cell as a long-running robot on Zenoh (``cprim sim robot``): state on the rmw_zenoh keys
+  in real time, the executor's impedance commands, a scripted teacher, and the
+  ``<robot>/sim/reset`` and ``<robot>/sim/status`` queryables
+  (:mod:`services.sim.robot_services`).
 - Parameters: :mod:`services.sim.params` (``CellParams``, ``TeacherParams``,
-  ``SensorParams``).
+  ``SensorParams``, ``RobotParams``).
 
 Reproduction lives in :mod:`services.executor` (:func:`services.executor.reproduce.
 reproduce`).

@@ -2,7 +2,9 @@
 
 ``cprim sim scenes`` lists the scenes; ``cprim sim demonstrate`` lets the simulated teacher
 demonstrate in a scene and writes ROS 2 MCAP files; ``cprim sim reproduce`` runs a learned
-primitive record on the cell from many starts and reports how each run ended.
+primitive record on the cell from many starts and reports how each run ended; ``cprim sim
+robot`` runs the cell as a long-running robot on Zenoh (rmw_zenoh keys), teaching and
+following the executor's impedance commands in real time.
 """
 
 from __future__ import annotations
@@ -169,6 +171,90 @@ def reproduce(
             },
             as_json=as_json,
             console=Console(),
+        )
+
+
+@sim_app.command("robot")
+def robot(
+    *,
+    scene: SceneOption,
+    robot: Annotated[
+        str, typer.Option("--robot", help="Robot name (its namespace on the bus).")
+    ] = "sim_robot",
+    mode: Annotated[str, typer.Option("--mode", help="Zenoh mode: peer or client.")] = "peer",
+    listen: Annotated[
+        list[str] | None,
+        typer.Option("--listen", help="Endpoint to listen on, peer mode (tcp/127.0.0.1:7448)."),
+    ] = None,
+    connect: Annotated[
+        list[str] | None,
+        typer.Option("--connect", help="Endpoint to connect to (tcp/127.0.0.1:7447)."),
+    ] = None,
+    teach: Annotated[
+        int, typer.Option("--teach", help="Demonstrations the scripted teacher gives first.")
+    ] = 0,
+    label: Annotated[
+        str | None, typer.Option("--label", help="Label of the teach events (the scene).")
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the pushes and the noise.")] = 0,
+    exit_after_teach: Annotated[
+        bool, typer.Option("--exit-after-teach", help="Exit after the last demonstration.")
+    ] = False,
+    real_time_factor: Annotated[
+        float, typer.Option("--real-time-factor", help="Robot seconds per wall second.")
+    ] = 1.0,
+    command_timeout_ms: Annotated[
+        float,
+        typer.Option("--command-timeout-ms", help="Stop following after this, robot-time ms."),
+    ] = 100.0,
+    teach_wait_s: Annotated[
+        float,
+        typer.Option("--teach-wait-s", help="Longest wait for a teach-event subscriber, s."),
+    ] = 10.0,
+    mu: MuOption = None,
+    timestep_s: TimestepOption = None,
+    tool_mass_kg: MassOption = None,
+    tool_radius_m: RadiusOption = None,
+    rate_hz: Annotated[
+        float | None, typer.Option("--rate-hz", help="Sensor and pose rate, Hz (100).")
+    ] = None,
+    force_noise_n: Annotated[
+        float | None, typer.Option("--force-noise-n", help="Force noise std, N (0.1).")
+    ] = None,
+    position_noise_m: Annotated[
+        float | None, typer.Option("--position-noise-m", help="Position noise std, m (5e-5).")
+    ] = None,
+) -> None:
+    """Run the cell as a simulated robot on Zenoh until SIGINT or SIGTERM."""
+    with _errors():
+        from services.sim.robot_run import run_robot  # noqa: PLC0415
+
+        run_robot(
+            robot=robot,
+            scene=scene,
+            mode=mode,
+            listen=["tcp/127.0.0.1:7448"] if listen is None else listen,
+            connect=["tcp/127.0.0.1:7447"] if connect is None else connect,
+            robot_values={
+                "teach": teach,
+                "label": label,
+                "seed": seed,
+                "exit_after_teach": exit_after_teach,
+                "real_time_factor": real_time_factor,
+                "command_timeout_ms": command_timeout_ms,
+                "teach_wait_s": teach_wait_s,
+            },
+            cell_values={
+                "mu": mu,
+                "timestep_s": timestep_s,
+                "tool_mass_kg": tool_mass_kg,
+                "tool_radius_m": tool_radius_m,
+            },
+            sensor_values={
+                "force_noise_n": force_noise_n,
+                "position_noise_m": position_noise_m,
+                "rate_hz": rate_hz,
+            },
         )
 
 

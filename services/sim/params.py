@@ -1,4 +1,4 @@
-"""Parameters of the robot cell, the simulated teacher and the simulated F/T sensor.
+"""Parameters of the robot cell, the simulated teacher, the simulated F/T sensor and robot.
 
 Every model is a frozen pydantic model: constructing one with a non-physical value (a
 negative mass or friction, a zero time step) raises ``pydantic.ValidationError`` naming the
@@ -113,6 +113,40 @@ class SensorParams(BaseModel):
     force_noise_n: FiniteFloat = Field(0.1, ge=0.0, le=100.0)
     force_bias_n: Vector3 = (0.0, 0.0, 0.0)
     position_noise_m: FiniteFloat = Field(5e-5, ge=0.0, le=0.01)
+
+
+class RobotParams(BaseModel):
+    """How the simulated robot runs (the options of ``cprim sim robot``).
+
+    Attributes
+    ----------
+    teach
+        Demonstrations the scripted teacher gives at the start (0: none).
+    label
+        Label of the teach events (the scene's name if ``None``).
+    seed
+        Seeds the teacher's pushes and the sensor noise.
+    exit_after_teach
+        Stop after the last demonstration (and its pause) instead of staying a robot.
+    real_time_factor
+        Robot seconds per wall second (> 1 runs faster than real time).
+    command_timeout_ms
+        Robot-time milliseconds without a command after which the robot stops following.
+    teach_wait_s, teach_pause_s
+        Longest wait for a subscriber of the teach events before teaching, and the pause
+        before, between and after demonstrations; robot seconds.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    teach: int = Field(0, ge=0, le=1000)
+    label: str | None = Field(None, min_length=1)
+    seed: int = Field(0, ge=0)
+    exit_after_teach: bool = False
+    real_time_factor: FiniteFloat = Field(1.0, gt=0.0, le=1000.0)
+    command_timeout_ms: FiniteFloat = Field(100.0, gt=0.0, le=60_000.0)
+    teach_wait_s: FiniteFloat = Field(10.0, ge=0.0, le=3600.0)
+    teach_pause_s: FiniteFloat = Field(0.5, ge=0.0, le=60.0)
 
 
 def make_params(model: type[Model], values: Mapping[str, Any], what: str) -> Model:

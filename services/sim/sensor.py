@@ -6,8 +6,11 @@ physics steps since the previous sample (a box anti-aliasing filter, as a real s
 decimation filter). That is the force of the environment on the tool, in the base frame,
 and gravity-compensated by construction (``gravcomp="1"``) — the project's convention:
 while sliding, ``|F_t| = mu |F_n|`` and ``F_t`` opposes the motion.
-:meth:`FtSensor.demonstration` adds the configured bias and white noise and returns a
-:class:`schemas.Demonstration` on one clock, integer nanoseconds from 0.
+:meth:`FtSensor.demonstration` adds the configured bias and white noise (:func:`add_noise`)
+and returns a :class:`schemas.Demonstration` on one clock, integer nanoseconds from 0. The
+simulated robot streams the same readings one sample at a time
+(:mod:`services.sim.streaming`), through the same :class:`ForceAverage` and
+:func:`add_noise`.
 """
 
 from __future__ import annotations
@@ -40,7 +43,78 @@ def steps_per_sample(rate_hz: float, timestep_s: float) -> int:
     return steps
 
 
-class FtSensor:
+class ForceAverage:
+    """The mean contact force on a cell's tool over the physics steps since the last take.
+
+    The box anti-aliasing filter of the module docstring, shared by :class:`FtSensor` and
+    the streaming sensor of the simulated robot (:mod:`services.sim.streaming`).
+
+    Parameters
+    ----------
+    cell
+        The cell to read (``contact_force_n``: newtons, base frame).
+    """
+
+    def __init__(self, cell: Cell) -> None:
+        self.cell = cell
+        self._force_sum_n = np.zeros(3)
+        self._steps = 0
+
+    def accumulate(self) -> None:
+        """Add the current contact force to the running mean (call after every step)."""
+        self._force_sum_n += self.cell.contact_force_n
+        self._steps += 1
+
+    def take_mean_n(self) -> FloatArray:
+        """The mean force since the last take (the current force if no step), and restart.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (3,), a new array: newtons, base frame.
+        """
+        if self._steps:
+            mean: FloatArray = self._force_sum_n / self._steps
+        else:
+            mean = self.cell.contact_force_n.copy()
+        self.restart()
+        return mean
+
+    def restart(self) -> None:
+        """Forget the steps so far (after the tool was put somewhere else)."""
+        self._force_sum_n[:] = 0.0
+        self._steps = 0
+
+
+def add_noise(
+    params: SensorParams, position_m: FloatArray, force_n: FloatArray, rng: np.random.Generator
+) -> tuple[FloatArray, FloatArray]:
+    """The sensor's readings of true positions and forces: white noise and the force bias.
+
+    Parameters
+    ----------
+    params
+        Noise and bias.
+    position_m, force_n
+        Shape (3,) or (K, 3): true tool centres (m) and contact forces (N), base frame.
+    rng
+        Source of the noise: the position noise is drawn first, then the force noise.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        New arrays of the same shapes: measured positions (m) and forces (N).
+    """
+    position = position_m + rng.normal(0.0, params.position_noise_m, position_m.shape)
+    force = (
+        force_n
+        + np.asarray(params.force_bias_n)
+        + rng.normal(0.0, params.force_noise_n, force_n.shape)
+    )
+    return position, force
+
+
+class FtSensor(ForceAverage):
     """Records the pose and the contact force of a cell's tool (see the module docstring).
 
     Parameters
@@ -54,32 +128,20 @@ class FtSensor:
     """
 
     def __init__(self, cell: Cell, params: SensorParams, capacity: int) -> None:
-        self.cell = cell
+        super().__init__(cell)
         self.params = params
         self.steps_per_sample = steps_per_sample(params.rate_hz, cell.timestep_s)
         self._time_s = np.empty(capacity)
         self._position_m = np.empty((capacity, 3))
         self._force_n = np.empty((capacity, 3))
-        self._force_sum_n = np.zeros(3)
-        self._steps = 0
         self.count = 0
-
-    def accumulate(self) -> None:
-        """Add the current contact force to the running mean (call after every step)."""
-        self._force_sum_n += self.cell.contact_force_n
-        self._steps += 1
 
     def take_sample(self) -> None:
         """Store one sample: the pose now and the mean force since the previous sample."""
         index = self.count
         self._time_s[index] = self.cell.time_s
         self._position_m[index] = self.cell.position_m
-        if self._steps:
-            self._force_n[index] = self._force_sum_n / self._steps
-        else:
-            self._force_n[index] = self.cell.contact_force_n
-        self._force_sum_n[:] = 0.0
-        self._steps = 0
+        self._force_n[index] = self.take_mean_n()
         self.count += 1
 
     @property
@@ -105,12 +167,7 @@ class FtSensor:
             Labels of the demonstration.
         """
         count = self.count
-        position = self.position_m + rng.normal(0.0, self.params.position_noise_m, (count, 3))
-        force = (
-            self.force_n
-            + np.asarray(self.params.force_bias_n)
-            + rng.normal(0.0, self.params.force_noise_n, (count, 3))
-        )
+        position, force = add_noise(self.params, self.position_m, self.force_n, rng)
         t_ns = np.round(self._time_s[:count] * 1e9).astype(np.int64)
         t_ns -= t_ns[0]
         return Demonstration(
@@ -137,4 +194,11 @@ def path_length_m(position_m: FloatArray) -> float:
     return float(np.sum(np.linalg.norm(np.diff(position_m, axis=0), axis=1)))
 
 
-__all__ = ["FtSensor", "mean_force_n", "path_length_m", "steps_per_sample"]
+__all__ = [
+    "ForceAverage",
+    "FtSensor",
+    "add_noise",
+    "mean_force_n",
+    "path_length_m",
+    "steps_per_sample",
+]

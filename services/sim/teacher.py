@@ -10,12 +10,14 @@ slowly around the desired one (a sum of sinusoids with periods of 1-3 s and a pe
 the scene; the demonstration ends at the scene's goal (the tool centre within
 ``goal_radius_m`` of it), when the tool has been slower than ``stall_speed_m_s`` for
 ``stall_time_s``, or at the time limit. The simulated sensor (:mod:`services.sim.sensor`)
-records it.
+records it. :class:`Lesson` is that push model and those end rules one sample period at a
+time: :func:`demonstrate` runs it in a tight loop, the simulated robot in real time.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -28,7 +30,7 @@ from services.errors import InvalidParameterError, InvalidStartError
 from services.sim.cell import Cell
 from services.sim.params import SensorParams, TeacherParams
 from services.sim.plates import FloatArray
-from services.sim.sensor import FtSensor, mean_force_n
+from services.sim.sensor import FtSensor, mean_force_n, steps_per_sample
 
 
 class DemonstrationEnd(StrEnum):
@@ -82,6 +84,113 @@ def _unit(direction: npt.ArrayLike) -> FloatArray:
     return unit
 
 
+class Lesson:
+    """One demonstration as the teacher gives it, one sample period at a time.
+
+    The teacher's push model and end rules, shared by :func:`demonstrate` (a tight loop)
+    and the simulated robot (:mod:`services.sim.robot`, paced in real time). Building a
+    lesson checks the start and draws the whole push schedule from ``rng``; the caller puts
+    the tool at rest at :attr:`start_m` (:meth:`Cell.reset`), then alternates
+    :meth:`run_period` and :meth:`end_after_period` until the latter says why it ended.
+
+    Parameters
+    ----------
+    cell
+        The cell (its scene gives the goal, the push direction and the time limit).
+    start_m
+        Shape (3,): the tool centre at the start, touching the scene (metres, base frame).
+    rng
+        Source of the push's deviation and bias (drawn here, before anything else).
+    teacher
+        How the teacher pushes and when it stops.
+    rate_hz
+        The sensor rate: the push is held over each sample period of ``1 / rate_hz``.
+    direction
+        Shape (3,): the desired direction of the push; the scene's if ``None``.
+
+    Attributes
+    ----------
+    start_m
+        Shape (3,): the checked start, metres.
+    steps_per_sample
+        Physics steps in one sample period.
+    periods
+        Sample periods until the time limit.
+
+    Raises
+    ------
+    StartOffSurfaceError
+        If the start does not touch the scene's surfaces.
+    InvalidStartError
+        If the start is already within ``goal_radius_m`` of the goal.
+    InvalidParameterError
+        If the direction is zero or the sensor rate does not fit the time step.
+    """
+
+    def __init__(
+        self,
+        cell: Cell,
+        start_m: npt.ArrayLike,
+        rng: np.random.Generator,
+        *,
+        teacher: TeacherParams,
+        rate_hz: float,
+        direction: npt.ArrayLike | None = None,
+    ) -> None:
+        scene = cell.scene
+        self.cell = cell
+        self.start_m = scene.check_tool_centre(start_m)
+        desired = _unit(scene.push_direction if direction is None else direction)
+        start_distance = scene.goal.distance_m(self.start_m)
+        if start_distance < teacher.goal_radius_m:
+            raise InvalidStartError(
+                f"start {np.round(self.start_m, 5).tolist()} is already at the goal of scene "
+                f"{scene.name!r} ({1e3 * start_distance:.2f} mm < goal_radius_m "
+                f"{1e3 * teacher.goal_radius_m:g} mm)"
+            )
+        self.steps_per_sample = steps_per_sample(rate_hz, cell.timestep_s)
+        duration_s = teacher.max_duration_s or scene.duration_s
+        self.samples = math.floor(duration_s * rate_hz + 1e-9) + 1
+        self.periods = self.samples - 1
+        times_s = np.arange(self.samples) / rate_hz
+        wander = Teacher(deviation_deg=teacher.deviation_deg, bias_deg=teacher.bias_deg)
+        push_n = teacher.push_n * wander.push_directions(desired, times_s, rng)
+        self._pushes: list[list[float]] = push_n.tolist()
+        self._damping = teacher.push_n / teacher.speed_m_s
+        self._goal_radius_m = teacher.goal_radius_m
+        self._stall_speed2 = teacher.stall_speed_m_s**2
+        self._stall_samples = math.ceil(teacher.stall_time_s * rate_hz - 1e-9)
+        self._slow_for = 0
+        self.periods_done = 0
+
+    def run_period(self, accumulate: Callable[[], None]) -> None:
+        """Push for one sample period: ``F = push - c v`` at every step, then ``accumulate()``."""
+        cell = self.cell
+        velocity, command, step = cell.velocity_m_s, cell.force_command_n, cell.step
+        px, py, pz = self._pushes[self.periods_done]
+        damping = self._damping
+        for _ in range(self.steps_per_sample):
+            vx, vy, vz = velocity.tolist()
+            command[:] = (px - damping * vx, py - damping * vy, pz - damping * vz)
+            step()
+            accumulate()
+        self.periods_done += 1
+
+    def end_after_period(self) -> DemonstrationEnd | None:
+        """Why the demonstration ends after the last period (goal, stall, time), or ``None``."""
+        cell = self.cell
+        if cell.scene.goal.distance_m(cell.position_m) < self._goal_radius_m:
+            return DemonstrationEnd.GOAL
+        vx, vy, vz = cell.velocity_m_s.tolist()
+        slow = vx * vx + vy * vy + vz * vz < self._stall_speed2
+        self._slow_for = self._slow_for + 1 if slow else 0
+        if self._slow_for >= self._stall_samples:
+            return DemonstrationEnd.STALL
+        if self.periods_done >= self.periods:
+            return DemonstrationEnd.TIME
+        return None
+
+
 def demonstrate(
     cell: Cell,
     start_m: npt.ArrayLike,
@@ -125,22 +234,17 @@ def demonstrate(
     teacher = teacher or TeacherParams()
     sensor_params = sensor or SensorParams()
     scene = cell.scene
-    start = scene.check_tool_centre(start_m)
-    desired = _unit(scene.push_direction if direction is None else direction)
-    start_distance = scene.goal.distance_m(start)
-    if start_distance < teacher.goal_radius_m:
-        raise InvalidStartError(
-            f"start {np.round(start, 5).tolist()} is already at the goal of scene "
-            f"{scene.name!r} ({1e3 * start_distance:.2f} mm < goal_radius_m "
-            f"{1e3 * teacher.goal_radius_m:g} mm)"
-        )
-    duration_s = teacher.max_duration_s or scene.duration_s
-    samples = math.floor(duration_s * sensor_params.rate_hz + 1e-9) + 1
-    log = FtSensor(cell, sensor_params, samples)
-    times_s = np.arange(samples) / sensor_params.rate_hz
-    wander = Teacher(deviation_deg=teacher.deviation_deg, bias_deg=teacher.bias_deg)
-    push_n = teacher.push_n * wander.push_directions(desired, times_s, rng)
-    end = _run(cell, log, push_n.tolist(), teacher, start)
+    lesson = Lesson(
+        cell, start_m, rng, teacher=teacher, rate_hz=sensor_params.rate_hz, direction=direction
+    )
+    log = FtSensor(cell, sensor_params, lesson.samples)
+    cell.reset(lesson.start_m)
+    log.take_sample()
+    end = DemonstrationEnd.TIME if lesson.periods == 0 else None
+    while end is None:
+        lesson.run_period(log.accumulate)
+        log.take_sample()
+        end = lesson.end_after_period()
     cell.check()
     demo = log.demonstration(rng, source=source, frame_id=cell.params.frame_id)
     end_m = log.position_m[-1].copy()
@@ -154,37 +258,3 @@ def demonstrate(
         mean_force_n=mean_force_n(demo.force_n),
         duration_s=float(demo.duration_s),
     )
-
-
-def _run(
-    cell: Cell,
-    log: FtSensor,
-    pushes: list[list[float]],
-    teacher: TeacherParams,
-    start_m: FloatArray,
-) -> DemonstrationEnd:
-    """The physics loop: one sample period of steps per push sample; returns why it ended."""
-    cell.reset(start_m)
-    goal = cell.scene.goal
-    damping = teacher.push_n / teacher.speed_m_s
-    stall_speed2 = teacher.stall_speed_m_s**2
-    stall_samples = math.ceil(teacher.stall_time_s * log.params.rate_hz - 1e-9)
-    velocity, command = cell.velocity_m_s, cell.force_command_n
-    step = cell.step
-    accumulate = log.accumulate
-    log.take_sample()
-    slow_for = 0
-    for px, py, pz in pushes[:-1]:
-        for _ in range(log.steps_per_sample):
-            vx, vy, vz = velocity.tolist()
-            command[:] = (px - damping * vx, py - damping * vy, pz - damping * vz)
-            step()
-            accumulate()
-        log.take_sample()
-        if goal.distance_m(cell.position_m) < teacher.goal_radius_m:
-            return DemonstrationEnd.GOAL
-        vx, vy, vz = velocity.tolist()
-        slow_for = slow_for + 1 if vx * vx + vy * vy + vz * vz < stall_speed2 else 0
-        if slow_for >= stall_samples:
-            return DemonstrationEnd.STALL
-    return DemonstrationEnd.TIME

@@ -1,0 +1,104 @@
+"""The simulated robot's F/T sensor and tool pose, one sample at a time, as CDR messages.
+
+The readings mean what :class:`~services.sim.sensor.FtSensor` records in a demonstration
+(and are made by the same pieces, :class:`~services.sim.sensor.ForceAverage` and
+:func:`~services.sim.sensor.add_noise`): the force is the mean of ``qfrc_constraint`` of the
+three slide joints over the physics steps since the previous sample (the force of the
+environment on the tool, newtons, base frame, gravity-compensated by construction), plus the
+configured bias and white noise, torque 0; the pose is the tool centre at the sample instant
+plus white noise, orientation the identity (the tool is a sphere on slide joints).
+
+:class:`SensorStream` turns each sample into a ``geometry_msgs/WrenchStamped`` and a
+``geometry_msgs/PoseStamped`` (CDR with the encapsulation header) stamped on the robot's
+clock, ready for :class:`~services.robotbus.session.RmwPublisher`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.logs.ros2 import serialize_pose_stamped, serialize_wrench_stamped
+from services.sim.cell import Cell
+from services.sim.params import SensorParams
+from services.sim.plates import FloatArray
+from services.sim.sensor import ForceAverage, add_noise, steps_per_sample
+
+_ZERO_TORQUE_NM = np.zeros(3)
+_IDENTITY_XYZW = np.array([0.0, 0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class StateMessages:
+    """One sample of the robot's state, serialised.
+
+    Attributes
+    ----------
+    stamp_ns
+        Header stamp of both messages, nanoseconds on the robot's clock.
+    wrench
+        CDR of the ``WrenchStamped``.
+    pose
+        CDR of the ``PoseStamped``.
+    """
+
+    stamp_ns: int
+    wrench: bytes
+    pose: bytes
+
+
+class SensorStream(ForceAverage):
+    """Samples a cell's tool as the robot's F/T sensor and pose stream (module docstring).
+
+    Call :meth:`accumulate` after every physics step and :meth:`sample` once per sample
+    period; after the tool was put elsewhere (:meth:`Cell.reset`), call :meth:`restart` so
+    that the next force is not a mean across the jump.
+
+    Parameters
+    ----------
+    cell
+        The cell to read; :meth:`attach` replaces it (a new scene).
+    params
+        Rate, noise and bias.
+    frame_id
+        The base frame, the messages' header ``frame_id``.
+    rng
+        Source of the noise (position noise, then force noise, at each sample).
+
+    Attributes
+    ----------
+    steps_per_sample
+        Physics steps in one sample period.
+    """
+
+    def __init__(
+        self, cell: Cell, params: SensorParams, frame_id: str, rng: np.random.Generator
+    ) -> None:
+        super().__init__(cell)
+        self.params = params
+        self.frame_id = frame_id
+        self.steps_per_sample = steps_per_sample(params.rate_hz, cell.timestep_s)
+        self._rng = rng
+
+    def attach(self, cell: Cell) -> None:
+        """Read ``cell`` from now on (same time step), starting a new mean."""
+        self.cell = cell
+        self.restart()
+
+    def readings(self) -> tuple[FloatArray, FloatArray]:
+        """Take one sample: measured tool centre (m) and force (N), base frame, shape (3,)."""
+        position = self.cell.position_m.copy()
+        return add_noise(self.params, position, self.take_mean_n(), self._rng)
+
+    def sample(self, stamp_ns: int) -> StateMessages:
+        """Take one sample and serialise it with the header stamp ``stamp_ns``."""
+        position_m, force_n = self.readings()
+        return StateMessages(
+            stamp_ns=stamp_ns,
+            wrench=serialize_wrench_stamped(stamp_ns, self.frame_id, force_n, _ZERO_TORQUE_NM),
+            pose=serialize_pose_stamped(stamp_ns, self.frame_id, position_m, _IDENTITY_XYZW),
+        )
+
+
+__all__ = ["SensorStream", "StateMessages"]
