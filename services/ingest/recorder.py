@@ -84,6 +84,7 @@ class Recorder:
         self._routes = self.router.cache
         self._rotate_on_stop = settings.rotate_on_teach_stop
         self._rotate_delay_s = settings.flush_interval_s / 2
+        self._detached: list[LogFile] = []  # rotated in the hot path, finished by the flusher
 
     # ---------------------------------------------------------------- hot path
     def record(  # noqa: PLR0912 - the hot path stays one function: a call costs
@@ -121,6 +122,8 @@ class Recorder:
                 if receive_ns - channel.window_start_ns < _NS_PER_S:
                     self.problems.count("flood", key, f"over {self._flood} msgs/s")
                 channel.window_start_ns, channel.window_count = receive_ns, 0
+            if channel.is_teach and self._rotate_on_stop:
+                self._teach_rotation(route.robot, payload, receive_ns)
             log = route.robot.file
             if log is None or log.stream.pending_bytes > self._max_pending:
                 log = self._file_slow(route.robot, key)
@@ -143,12 +146,24 @@ class Recorder:
                     log.start_ns = receive_ns
             if channel.is_teach:
                 log.teach_pending.append((receive_ns, payload))
-                if self._rotate_on_stop and log.rotate_at_mono_s is None:
-                    event = teach_event(payload, receive_ns)
-                    if event is not None and event.event == "stop":
-                        # Samples of the demonstration still in flight land in this file.
-                        log.rotate_at_mono_s = time.monotonic() + self._rotate_delay_s
             return True
+
+    def _teach_rotation(self, robot: RobotState, payload: bytes, receive_ns: int) -> None:
+        """``rotate_on_teach_stop``: a file ends after a ``stop``, or at the next ``start``.
+
+        The rotation waits half a flush interval after the ``stop``, so that samples of the
+        demonstration still in flight (and a ``discard`` right after) land in its file; a
+        ``start`` before then opens the next file at once.
+        """
+        log = robot.file
+        event = teach_event(payload, receive_ns) if log is not None else None
+        if log is None or event is None:
+            return
+        if event.event == "stop" and log.rotate_at_mono_s is None:
+            log.rotate_at_mono_s = time.monotonic() + self._rotate_delay_s
+        elif event.event == "start" and log.rotate_at_mono_s is not None:
+            robot.file = None
+            self._detached.append(log)
 
     def _refuse(self, key: str, route: Route | Rejection) -> bool:
         if self._closed:
@@ -212,8 +227,8 @@ class Recorder:
         """Close open chunks, rotate, fsync, and update the catalog (the flusher's work)."""
         now = time.monotonic()
         open_files: list[LogFile] = []
-        detached: list[LogFile] = []
         with self._lock:
+            detached, self._detached = self._detached, []
             for robot in self.router.robots.values():
                 log = robot.file
                 if log is None:
@@ -246,7 +261,7 @@ class Recorder:
         """Finish every file (summary, fsync, catalog ``closed``); later samples are dropped."""
         with self._lock:
             self._closed = True
-            detached = []
+            detached, self._detached = self._detached, []
             for robot in self.router.robots.values():
                 if robot.file is not None:
                     detached.append(robot.file)

@@ -98,8 +98,9 @@ def test_rotation_after_each_teach_stop_closes_every_demonstration(tmp_path, rot
             assert recorder.record(TEACH_KEY, teach("stop", 10**9 * (demo + 1) + 5), None, 2)
             assert recorder.record(KEY, payload(99), None, time.time_ns())  # in flight
             recorder.flush_pass()  # too early: the in-flight sample stays with its demonstration
-            time.sleep(0.06)
-            recorder.flush_pass()
+            if demo != 1:  # after demonstration 1 the next start comes at once
+                time.sleep(0.06)
+                recorder.flush_pass()
         closed_before_stop = [log for log in catalog.list() if log.status == "closed"]
         recorder.close()
         logs = catalog.list()
