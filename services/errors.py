@@ -67,6 +67,25 @@ class RobotLinkError(ServiceError):
     """The robot bus cannot do what was asked (no robot answers, a service is missing)."""
 
 
+class ApiClientError(ServiceError):
+    """A service's call to the REST API failed (the robot-side executor pulling, reporting)."""
+
+
+class ApiUnreachableError(ApiClientError):
+    """The API cannot be reached (connection refused, timeout, 5xx) and no cached copy helps."""
+
+
+class ApiRefusedError(ApiClientError):
+    """The API answered a request with an error (401/403 token, 404 unknown, other 4xx).
+
+    ``status`` is the HTTP status; the message is the API's own, naming what it refused.
+    """
+
+    def __init__(self, message: str, status: int) -> None:
+        super().__init__(message)
+        self.status = status
+
+
 class CatalogError(ServiceError):
     """The catalog database cannot be opened or refused an operation."""
 
@@ -119,7 +138,11 @@ class UploadTooLargeError(UploadError):
 
 
 __all__ = [
+    "ApiClientError",
+    "ApiRefusedError",
+    "ApiUnreachableError",
     "BadKeyError",
+    "BadMessageError",
     "CatalogError",
     "ConfigError",
     "ConflictError",
@@ -133,6 +156,7 @@ __all__ = [
     "NotFoundError",
     "RecoveryError",
     "RegistryError",
+    "RobotLinkError",
     "ServiceError",
     "SimulationError",
     "StartOffSurfaceError",

@@ -1,5 +1,11 @@
-"""The robot-side impedance executor: control core, backend interface, MuJoCo backend.
+"""The robot-side impedance executor: control core, backends, pulling, reporting, the command.
 
-``control`` and ``backend`` import no simulator; ``mujoco_backend`` and ``reproduce`` run
-on the simulated cell (:mod:`services.sim`).
+- Control core (no simulator, no network): ``options`` (executor choices, stop reasons),
+  ``control`` (the impedance law, the set-point, the stop rules; ``update`` in-process,
+  ``advance`` for remote control), ``backend`` (the in-process loop), ``records``.
+- Backends: ``mujoco_backend`` and ``reproduce`` (the simulated cell), ``zenoh_backend`` with
+  ``robot_state`` (a robot over the robot bus).
+- The registry's side: ``refs``, ``cache``, ``api_client``, ``pull`` (versions with ETags
+  and a disk cache), ``reports`` (execution reports and their outbox).
+- ``run`` (the Python API), ``settings``, ``command`` and ``cli`` (``cprim execute``).
 """

@@ -16,58 +16,36 @@ Pure numpy and Python floats; no simulator. Given a primitive record and the too
   adds no stiffness, so the geometry still decides where the tool ends.
 - **Set-point** ``x*_t = x*_{t-1} + d v dt`` (eq. 8) from the start position, with
   ``v = speed_m_s``; it does not run away: a step that would make the spring force
-  ``|K (x* - x)|`` exceed ``setpoint_force_cap_share * force_limit_n`` is not taken (the
-  set-point waits for the tool).
+  ``|K (x* - x)|`` exceed ``setpoint_force_cap_share * force_limit`` is not taken (the
+  set-point waits for the tool), nor one that would leave the workspace.
 - **Force** ``F = K (x* - x) - D xdot`` (eq. 6; gravity and the robot's dynamics are
   compensated by the backend).
+- **Force limit** ``force_limit = min(force_limit_n, max_force_n)``: the record's, capped by
+  the executor's own (:class:`ControllerOptions`).
 - **Stop rules**, checked every control period in this order: the measured contact force
-  above ``force_limit_n``; ``time_limit_s`` elapsed; the tool's net displacement from its
-  start at least ``travel_m * (1 + travel_margin)``; the tool slower than ``stall_speed_m_s``
-  for ``stall_time_s``.
+  above ``force_limit``; the tool outside the workspace (an axis-aligned box, base frame);
+  ``time_limit_s`` elapsed; the tool's net displacement from its start at least
+  ``travel_m * (1 + travel_margin)``; the tool slower than ``stall_speed_m_s`` for
+  ``stall_time_s``. Two more end a motion from outside the law: stale state (the robot's
+  state did not come for ``stale_s``) and an interruption (:meth:`ImpedanceController.stop`).
+
+Two ways to run it. :meth:`ImpedanceController.update` is the in-process loop (the MuJoCo
+backend): a fixed period, the force computed here. :meth:`ImpedanceController.advance` is
+remote control (the Zenoh backend): the robot applies the law with the gains at its own
+rate, and the executor only moves the set-point by ``speed * dt``, ``dt`` measured from the
+state's stamps (so jitter in the arrival of the state does not change the set-point's speed).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import StrEnum
 
 import numpy as np
 import numpy.typing as npt
-from pydantic import BaseModel, ConfigDict, Field
 
 from schemas import ExecutionParams, PrimitiveRecord
-
-FloatArray = npt.NDArray[np.float64]
-Vec3 = tuple[float, float, float]
-
-
-class StopReason(StrEnum):
-    """Which stop rule ended a motion."""
-
-    FORCE_LIMIT = "force_limit"
-    TIME_LIMIT = "time_limit"
-    TRAVEL = "travel"
-    STALL = "stall"
-
-
-class ControllerOptions(BaseModel):
-    """Choices of the executor that the primitive record does not make.
-
-    Attributes
-    ----------
-    setpoint_force_cap_share
-        The set-point stops advancing while its spring force would exceed this share of
-        the record's ``force_limit_n``; so the spring alone never reaches the force limit,
-        which stays a safety stop for forces the controller did not command.
-    compliant_damping_share
-        Damping of a compliant axis as a share of the stiff axes' ``2 zeta sqrt(k m)``.
-    """
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
-
-    setpoint_force_cap_share: float = Field(0.5, gt=0.0, le=1.0)
-    compliant_damping_share: float = Field(1.0, ge=0.0, le=10.0)
+from services.executor.options import ControllerOptions, FloatArray, StopReason, Vec3
 
 
 def frame_basis(direction: npt.ArrayLike, compliant_axes: npt.ArrayLike) -> FloatArray:
@@ -193,8 +171,15 @@ class ImpedanceController:
         self._step = (float(step[0]), float(step[1]), float(step[2]))
         k_step = self.gains.stiffness_n_m @ step
         self._k_step = (float(k_step[0]), float(k_step[1]), float(k_step[2]))
-        self._cap2 = (self.options.setpoint_force_cap_share * execution.force_limit_n) ** 2
-        self._force_limit2 = execution.force_limit_n**2
+        limit = execution.force_limit_n
+        if self.options.max_force_n is not None:
+            limit = min(limit, self.options.max_force_n)
+        self.force_limit_n = limit
+        self._cap2 = (self.options.setpoint_force_cap_share * limit) ** 2
+        self._force_limit2 = limit**2
+        self._lo, self._hi = self.options.workspace
+        self._direction = np.asarray(record.direction, dtype=np.float64)
+        self._last_time_s = 0.0
         self._travel2 = (execution.travel_m * (1.0 + execution.travel_margin)) ** 2
         self._stall2 = execution.stall_speed_m_s**2
         self.stop_reason: StopReason | None = None
@@ -226,6 +211,7 @@ class ImpedanceController:
         self._setpoint = [x, y, z]
         self._start = (x, y, z)
         self._t0 = time_s
+        self._last_time_s = time_s
         self._slow_since = None
         self.stop_reason = None
         self.peak_force_n = 0.0
@@ -271,11 +257,16 @@ class ImpedanceController:
         sz = k[6] * lx + k[7] * ly + k[8] * lz
         ks = self._k_step
         cx, cy, cz = sx + ks[0], sy + ks[1], sz + ks[2]
-        if cx * cx + cy * cy + cz * cz <= self._cap2:
-            step = self._step
-            sp[0] += step[0]
-            sp[1] += step[1]
-            sp[2] += step[2]
+        step = self._step
+        nx, ny, nz = sp[0] + step[0], sp[1] + step[1], sp[2] + step[2]
+        lo, hi = self._lo, self._hi
+        if (
+            cx * cx + cy * cy + cz * cz <= self._cap2
+            and lo[0] <= nx <= hi[0]
+            and lo[1] <= ny <= hi[1]
+            and lo[2] <= nz <= hi[2]
+        ):
+            sp[0], sp[1], sp[2] = nx, ny, nz
             sx, sy, sz = cx, cy, cz
         else:
             self.held_periods += 1
@@ -291,9 +282,12 @@ class ImpedanceController:
     ) -> StopReason | None:
         if force2 > self._force_limit2:
             return StopReason.FORCE_LIMIT
+        px, py, pz = position
+        lo, hi = self._lo, self._hi
+        if not (lo[0] <= px <= hi[0] and lo[1] <= py <= hi[1] and lo[2] <= pz <= hi[2]):
+            return StopReason.WORKSPACE
         if time_s - self._t0 >= self.execution.time_limit_s:
             return StopReason.TIME_LIMIT
-        px, py, pz = position
         x0, y0, z0 = self._start
         if (px - x0) ** 2 + (py - y0) ** 2 + (pz - z0) ** 2 >= self._travel2:
             return StopReason.TRAVEL
@@ -305,3 +299,82 @@ class ImpedanceController:
         else:
             self._slow_since = None
         return None
+
+    def stop(self, reason: StopReason) -> None:
+        """End the motion from outside the law (stale state, an interruption).
+
+        Safe to call from a signal handler: it only sets :attr:`stop_reason` (if no rule
+        fired yet); the loop running the controller sees it after the current period.
+        """
+        if self.stop_reason is None:
+            self.stop_reason = reason
+
+    def advance(
+        self,
+        time_s: float,
+        position_m: npt.ArrayLike,
+        velocity_m_s: npt.ArrayLike,
+        force_n: npt.ArrayLike,
+    ) -> FloatArray | None:
+        """Remote control: check the stop rules and move the set-point on by ``speed * dt``.
+
+        ``dt`` is the time since the previous call by the state's stamps. A stamp not after
+        the previous one (a repeated or reordered sample) moves nothing; a jump of more than
+        ``options.stale_s`` stops the motion as stale. The step is not taken (the set-point
+        waits) if the spring force ``|K (x* - x)|`` at the new set-point would exceed
+        ``setpoint_force_cap_share * force_limit``, or if it would leave the workspace.
+
+        Parameters
+        ----------
+        time_s
+            Stamp of the state, seconds (the robot's clock, same origin as :meth:`start`).
+        position_m, velocity_m_s, force_n
+            Shape (3,) each: tool position (m), velocity (m/s) and the measured contact force
+            (N), base frame.
+
+        Returns
+        -------
+        numpy.ndarray or None
+            The set-point ``x*`` to command, shape (3,), metres, base frame; ``None`` once a
+            stop rule fired (:attr:`stop_reason` says which).
+        """
+        if self.stop_reason is not None:
+            return None
+        position = np.asarray(position_m, dtype=np.float64).reshape(3)
+        velocity = np.asarray(velocity_m_s, dtype=np.float64).reshape(3)
+        force = np.asarray(force_n, dtype=np.float64).reshape(3)
+        force2 = float(force @ force)
+        self.peak_force_n = max(self.peak_force_n, math.sqrt(force2))
+        dt = time_s - self._last_time_s
+        if dt > self.options.stale_s:
+            self.stop_reason = StopReason.STALE_STATE
+            return None
+        if dt <= 0.0:
+            return self.setpoint_m
+        x, y, z = (float(v) for v in position)
+        reason = self._stop_rule(time_s, (x, y, z), float(velocity @ velocity), force2)
+        if reason is not None:
+            self.stop_reason = reason
+            return None
+        self._last_time_s = time_s
+        candidate = np.array(self._setpoint) + self._direction * (self.execution.speed_m_s * dt)
+        spring = self.gains.stiffness_n_m @ (candidate - position)
+        lo, hi = np.asarray(self._lo), np.asarray(self._hi)
+        inside = bool(np.all(candidate >= lo) and np.all(candidate <= hi))
+        if float(spring @ spring) <= self._cap2 and inside:
+            self._setpoint = [float(v) for v in candidate]
+        else:
+            self.held_periods += 1
+        return self.setpoint_m
+
+
+__all__ = [
+    "ControllerOptions",
+    "FloatArray",
+    "Gains",
+    "ImpedanceController",
+    "StopReason",
+    "Vec3",
+    "frame_basis",
+    "impedance_gains",
+]

@@ -187,32 +187,92 @@ def reproduce(
         On an unknown scene, a start off the surfaces, a record that cannot run here, or
         diverged physics.
     """
-    params = cell_params or CellParams()
-    if isinstance(scene, str):
-        scene = build_scene(scene, params.tool_radius_m)
-    if axes is not None:
-        record = with_axes(record, axes)
-    cell = Cell(scene, params)
-    backend = MujocoBackend(cell, physics_steps_per_period=physics_steps_per_period)
-    check_record(
+    session = CellSession(
         record,
-        frame_id=params.frame_id,
-        mass_kg=backend.mass_kg,
-        period_s=backend.period_s,
+        scene,
+        cell_params=cell_params,
         options=options,
+        axes=axes,
+        physics_steps_per_period=physics_steps_per_period,
     )
-    if starts_m is None:
-        starts = scene.random_starts_m(count, np.random.default_rng(seed))
-    else:
-        starts = np.asarray(starts_m, dtype=np.float64).reshape(-1, 3)
-        starts = np.array([scene.check_tool_centre(start) for start in starts]).reshape(-1, 3)
-    controller = ImpedanceController(
-        record, mass_kg=backend.mass_kg, period_s=backend.period_s, options=options
-    )
+    starts = session.starts(starts_m, count=count, seed=seed)
     return [
-        _judge(scene, index, run_on_cell(backend, controller, start, trace_period_s=trace_period_s))
+        session.run(index, start, trace_period_s=trace_period_s)
         for index, start in enumerate(starts)
     ]
+
+
+class CellSession:
+    """The cell of one scene, ready to run one record from start after start.
+
+    What :func:`reproduce` does, one run at a time: the record is checked and the cell,
+    backend and controller are built once, in the constructor (same parameters as
+    :func:`reproduce`); :attr:`controller` is exposed so that a caller can stop a run from
+    outside (:meth:`~services.executor.control.ImpedanceController.stop`, e.g. on SIGINT).
+
+    Raises
+    ------
+    UnknownSceneError, InvalidRecordError
+        On an unknown scene or a record that cannot run here (before any motion).
+    """
+
+    def __init__(
+        self,
+        record: PrimitiveRecord,
+        scene: Scene | str,
+        *,
+        cell_params: CellParams | None = None,
+        options: ControllerOptions | None = None,
+        axes: int | None = None,
+        physics_steps_per_period: int = 1,
+    ) -> None:
+        params = cell_params or CellParams()
+        if isinstance(scene, str):
+            scene = build_scene(scene, params.tool_radius_m)
+        if axes is not None:
+            record = with_axes(record, axes)
+        self.scene = scene
+        self.backend = MujocoBackend(
+            Cell(scene, params), physics_steps_per_period=physics_steps_per_period
+        )
+        check_record(
+            record,
+            frame_id=params.frame_id,
+            mass_kg=self.backend.mass_kg,
+            period_s=self.backend.period_s,
+            options=options,
+        )
+        self.controller = ImpedanceController(
+            record, mass_kg=self.backend.mass_kg, period_s=self.backend.period_s, options=options
+        )
+
+    def starts(
+        self, starts_m: npt.ArrayLike | None = None, *, count: int = 20, seed: int = 0
+    ) -> FloatArray:
+        """The checked starts ``starts_m``, or ``count`` random ones drawn with ``seed``.
+
+        Raises
+        ------
+        StartOffSurfaceError
+            If a given start is not on the scene's surfaces.
+        """
+        if starts_m is None:
+            return self.scene.random_starts_m(count, np.random.default_rng(seed))
+        starts = np.asarray(starts_m, dtype=np.float64).reshape(-1, 3)
+        return np.array([self.scene.check_tool_centre(start) for start in starts]).reshape(-1, 3)
+
+    def run(
+        self, index: int, start_m: npt.ArrayLike, *, trace_period_s: float | None = None
+    ) -> ReproductionResult:
+        """Put the tool at rest at ``start_m``, run until a stop rule fires, judge the run.
+
+        Raises
+        ------
+        SimulationError
+            If the physics diverged.
+        """
+        run = run_on_cell(self.backend, self.controller, start_m, trace_period_s=trace_period_s)
+        return _judge(self.scene, index, run)
 
 
 def _judge(scene: Scene, index: int, run: Execution) -> ReproductionResult:

@@ -1,0 +1,136 @@
+"""``cprim execute``: pull a primitive version and run it on a robot (heavy imports inside).
+
+``cprim execute REF --api URL [--token T] --backend zenoh|sim ...`` where ``REF`` is
+``NAME``, ``NAME@ALIAS`` or ``NAME/VERSION`` (or ``--record FILE`` for a local record,
+run without the API and not reported). The body is :mod:`services.executor.command`.
+Exit status: 0 when the runs completed (successful or not), 2 on bad input (one line
+``cprim: error: ...``), 130 on SIGINT (the current run ends with HOLD and is reported).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+ROBOT_ENDPOINT = "tcp/127.0.0.1:7448"
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``cprim execute`` to ``app``."""
+
+    @app.command("execute")
+    def execute(
+        ref: Annotated[
+            str | None,
+            typer.Argument(help="NAME, NAME@ALIAS (default alias latest) or NAME/VERSION."),
+        ] = None,
+        *,
+        api: Annotated[
+            str | None, typer.Option("--api", help="The REST API's URL (env CPRIM_API_URL).")
+        ] = None,
+        token: Annotated[
+            str | None,
+            typer.Option("--token", help="Bearer token, primitives:read (env CPRIM_TOKEN)."),
+        ] = None,
+        cache_dir: Annotated[
+            Path | None,
+            typer.Option(
+                "--cache-dir",
+                help="Pulled versions and the report outbox (env CPRIM_CACHE_DIR, "
+                "default ~/.cache/cprim/primitives).",
+            ),
+        ] = None,
+        api_timeout_s: Annotated[
+            float | None, typer.Option("--api-timeout-s", help="One API request, s (5).")
+        ] = None,
+        record: Annotated[
+            Path | None,
+            typer.Option("--record", help="Run this local record file instead (no API)."),
+        ] = None,
+        backend: Annotated[
+            str, typer.Option("--backend", help="zenoh (a robot) or sim (the MuJoCo cell).")
+        ] = "zenoh",
+        robot: Annotated[
+            str, typer.Option("--robot", help="The robot's name (Zenoh namespace).")
+        ] = "sim_robot",
+        connect: Annotated[
+            list[str] | None,
+            typer.Option("--connect", help=f"Zenoh endpoint to connect to ({ROBOT_ENDPOINT})."),
+        ] = None,
+        listen: Annotated[
+            list[str] | None, typer.Option("--listen", help="Zenoh endpoint to listen on.")
+        ] = None,
+        mode: Annotated[str, typer.Option("--mode", help="Zenoh mode: peer or client.")] = "peer",
+        scene: Annotated[
+            str | None,
+            typer.Option("--scene", help="Scene (sim backend; a simulated robot: swap it)."),
+        ] = None,
+        starts: Annotated[
+            int | None, typer.Option("--starts", min=1, help="Number of random starts.")
+        ] = None,
+        seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the starts.")] = 0,
+        start: Annotated[
+            list[str] | None,
+            typer.Option("--start", help="A start X,Y,Z (tool centre, m; repeatable)."),
+        ] = None,
+        mass_kg: Annotated[
+            float, typer.Option("--mass-kg", help="Tool mass for the damping, kg.")
+        ] = 0.5,
+        max_force_n: Annotated[
+            float | None,
+            typer.Option(
+                "--max-force-n", help="Executor's force cap, N (min'd with the record's)."
+            ),
+        ] = None,
+        workspace_min: Annotated[
+            str, typer.Option("--workspace-min", help="Workspace corner X,Y,Z, m, base frame.")
+        ] = "-1,-1,-1",
+        workspace_max: Annotated[
+            str, typer.Option("--workspace-max", help="Workspace corner X,Y,Z, m, base frame.")
+        ] = "1,1,1",
+        stale_ms: Annotated[
+            float, typer.Option("--stale-ms", help="Stop when the robot's state is this old, ms.")
+        ] = 100.0,
+        state_timeout_s: Annotated[
+            float, typer.Option("--state-timeout-s", help="Wait this long for the robot, s.")
+        ] = 3.0,
+        as_json: Annotated[
+            bool, typer.Option("--json", help="Print one JSON object per run.")
+        ] = False,
+    ) -> None:
+        """Pull a primitive version and run it on a robot (Zenoh) or on the cell (sim)."""
+        from services.executor.command import ExecuteRequest, execute_command  # noqa: PLC0415
+
+        status = execute_command(
+            ExecuteRequest(
+                ref=ref,
+                api=api,
+                token=token,
+                cache_dir=cache_dir,
+                api_timeout_s=api_timeout_s,
+                record=record,
+                backend=backend,
+                robot=robot,
+                connect=connect or [ROBOT_ENDPOINT],
+                listen=listen or [],
+                mode=mode,
+                scene=scene,
+                starts=starts,
+                seed=seed,
+                start=start or [],
+                mass_kg=mass_kg,
+                max_force_n=max_force_n,
+                workspace_min=workspace_min,
+                workspace_max=workspace_max,
+                stale_ms=stale_ms,
+                state_timeout_s=state_timeout_s,
+                as_json=as_json,
+            )
+        )
+        if status:
+            raise typer.Exit(status)
+
+
+__all__ = ["ROBOT_ENDPOINT", "register"]

@@ -1,0 +1,335 @@
+"""The body of ``cprim execute`` (imported lazily by :mod:`services.executor.cli`).
+
+Order of work: validate every flag and setting (one line on bad input, exit 2); pull the
+version (or read ``--record``) and validate it; only then connect and move. Each run's
+result is kept as it comes, so that if a later start fails (a refused reset, the robot
+gone), the runs that happened are still printed and reported before the error line.
+SIGINT ends the current run (``interrupted``: HOLD on a robot), skips the rest, reports,
+and exits 130; a second SIGINT aborts at once.
+
+Output: a rich table, one row per run, and a summary line (``k/N runs successful``, the
+version and whether it was pulled or cached, what became of the reports); with ``--json``
+one JSON object per run on stdout and the summary on stderr.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+import numpy as np
+from pydantic import ValidationError
+from rich.console import Console
+from rich.table import Table
+
+from services.errors import InvalidParameterError, ServiceError
+from services.executor.control import ControllerOptions, FloatArray
+from services.executor.pull import PulledPrimitive, load_local, pull
+from services.executor.refs import parse_ref
+from services.executor.reports import Delivery, post_reports
+from services.executor.run import RunResult, StopSignal, reports_of, run_sim, run_zenoh
+from services.executor.settings import ExecutorSettings, load_executor_settings
+from services.robotbus.keys import check_robot
+from services.robotbus.session import Mode, check_endpoints
+
+_FLAGS = {
+    "max_force_n": "--max-force-n",
+    "workspace_min_m": "--workspace-min",
+    "workspace_max_m": "--workspace-max",
+    "stale_s": "--stale-ms",
+}
+#: Exit status after SIGINT.
+INTERRUPTED_STATUS = 130
+
+
+@dataclass(frozen=True)
+class ExecuteRequest:
+    """The parsed flags of ``cprim execute`` (see :mod:`services.executor.cli`)."""
+
+    ref: str | None
+    api: str | None
+    token: str | None
+    cache_dir: Path | None
+    api_timeout_s: float | None
+    record: Path | None
+    backend: str
+    robot: str
+    connect: list[str]
+    listen: list[str]
+    mode: str
+    scene: str | None
+    starts: int | None
+    seed: int
+    start: list[str]
+    mass_kg: float
+    max_force_n: float | None
+    workspace_min: str
+    workspace_max: str
+    stale_ms: float
+    state_timeout_s: float
+    as_json: bool
+
+
+def parse_point(text: str, option: str) -> FloatArray:
+    """``"X,Y,Z"`` given to ``option`` (metres).
+
+    Raises
+    ------
+    InvalidParameterError
+        If it is not three comma-separated finite numbers.
+    """
+    try:
+        values = [float(part) for part in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise InvalidParameterError(f"{option} {text!r}: expected X,Y,Z, three finite numbers")
+    return np.array(values)
+
+
+def controller_options(request: ExecuteRequest) -> ControllerOptions:
+    """The executor's safety options from the flags (one line naming the flag if bad)."""
+    lo = parse_point(request.workspace_min, "--workspace-min")
+    hi = parse_point(request.workspace_max, "--workspace-max")
+    try:
+        return ControllerOptions(
+            max_force_n=request.max_force_n,
+            workspace_min_m=(float(lo[0]), float(lo[1]), float(lo[2])),
+            workspace_max_m=(float(hi[0]), float(hi[1]), float(hi[2])),
+            stale_s=request.stale_ms / 1000.0,
+        )
+    except ValidationError as exc:
+        error = exc.errors()[0]
+        name = str(error["loc"][0]) if error["loc"] else ""
+        flag = _FLAGS.get(name, "--workspace-min/--workspace-max")
+        message = str(error["msg"]).removeprefix("Value error, ")
+        raise InvalidParameterError(f"{flag}: {message}") from None
+
+
+def _check(request: ExecuteRequest, settings: ExecutorSettings) -> None:
+    if request.backend not in ("zenoh", "sim"):
+        raise InvalidParameterError(f"--backend {request.backend!r}: expected zenoh or sim")
+    if (request.ref is None) == (request.record is None):
+        both = ", not both" if request.ref is not None else ""
+        raise InvalidParameterError(
+            f"give a primitive reference (NAME, NAME@ALIAS or NAME/VERSION) or --record FILE{both}"
+        )
+    if request.ref is not None and settings.api_url is None:
+        raise InvalidParameterError(
+            f"no API to pull {request.ref} from: give --api URL or CPRIM_API_URL"
+        )
+    if request.backend == "sim" and request.scene is None:
+        raise InvalidParameterError("--backend sim needs --scene NAME (see cprim sim scenes)")
+    if request.backend == "sim":
+        from services.sim.scenes import SCENES  # noqa: PLC0415 - MuJoCo only for the cell
+
+        if request.scene not in SCENES:
+            raise InvalidParameterError(
+                f"--scene {request.scene!r}: unknown; known scenes: {', '.join(SCENES)}"
+            )
+    if request.start and request.starts is not None:
+        raise InvalidParameterError("give --starts N or --start X,Y,Z (repeatable), not both")
+    if request.mode not in ("peer", "client"):
+        raise InvalidParameterError(f"--mode {request.mode!r}: expected peer or client")
+    if not 0.0 < request.mass_kg <= 1000.0:
+        raise InvalidParameterError(f"--mass-kg {request.mass_kg:g}: must be in (0, 1000] kg")
+    if not 0.0 < request.state_timeout_s <= 600.0:
+        raise InvalidParameterError(
+            f"--state-timeout-s {request.state_timeout_s:g}: must be in (0, 600] s"
+        )
+    check_robot(request.robot)
+    check_endpoints(request.connect, "connect")
+    check_endpoints(request.listen, "listen")
+    if request.ref is not None:
+        parse_ref(request.ref)
+
+
+def _pull(request: ExecuteRequest, settings: ExecutorSettings) -> PulledPrimitive:
+    if request.record is not None:
+        return load_local(request.record)
+    assert request.ref is not None
+    assert settings.api_url is not None
+    return pull(
+        request.ref,
+        settings.api_url,
+        token=settings.token_value,
+        cache_dir=settings.cache_dir,
+        timeout_s=settings.api_timeout_s,
+    )
+
+
+def _run(
+    request: ExecuteRequest,
+    pulled: PulledPrimitive,
+    *,
+    options: ControllerOptions,
+    starts_m: FloatArray | None,
+    stop: StopSignal,
+    results: list[RunResult],
+) -> None:
+    if request.backend == "sim":
+        assert request.scene is not None
+        run_sim(
+            pulled.record,
+            request.scene,
+            starts_m=starts_m,
+            count=request.starts or 1,
+            seed=request.seed,
+            options=options,
+            stop=stop,
+            on_result=results.append,
+        )
+        return
+    from services.executor.zenoh_backend import ZenohRobot  # noqa: PLC0415
+
+    mode: Mode = "client" if request.mode == "client" else "peer"
+    with ZenohRobot.connect(
+        request.robot, connect=request.connect, listen=request.listen, mode=mode
+    ) as robot:
+        run_zenoh(
+            pulled.record,
+            robot,
+            starts_m=starts_m,
+            count=request.starts,
+            seed=request.seed,
+            scene=request.scene,
+            options=options,
+            mass_kg=request.mass_kg,
+            start_timeout_s=request.state_timeout_s,
+            stop=stop,
+            on_result=results.append,
+        )
+
+
+def _mm(vector: FloatArray) -> str:
+    return ",".join(f"{1e3 * v:.1f}" for v in vector)
+
+
+def print_runs(results: list[RunResult], console: Console) -> None:
+    """The runs as a rich table."""
+    table = Table(title="runs", title_justify="left")
+    for name in ("run", "start mm", "success", "stop", "final mm", "to goal mm", "peak N", "s"):
+        table.add_column(name, justify="left" if name in ("stop", "success") else "right")
+    for r in results:
+        distance = "-" if math.isnan(r.distance_to_goal_m) else f"{1e3 * r.distance_to_goal_m:.2f}"
+        table.add_row(
+            str(r.index),
+            _mm(r.start_m),
+            "yes" if r.success else "no",
+            str(r.stop_reason),
+            _mm(r.final_m),
+            distance,
+            f"{r.peak_force_n:.1f}",
+            f"{r.duration_s:.2f}",
+        )
+    console.print(table)
+
+
+def summary_line(
+    results: list[RunResult],
+    pulled: PulledPrimitive,
+    where: str,
+    delivery: Delivery | None,
+    interrupted: bool,
+) -> str:
+    """E.g. ``3/4 runs successful: funnel version 3 (funnel@latest, pulled) on robot sim``."""
+    line = f"{sum(r.success for r in results)}/{len(results)} runs successful: "
+    line += f"{pulled.describe()} on {where}"
+    if delivery is not None:
+        line += f"; {delivery.describe()}"
+    elif pulled.version is None:
+        line += "; not reported (a local record)"
+    if interrupted:
+        line += "; interrupted"
+    return line
+
+
+def _json_row(result: RunResult, pulled: PulledPrimitive, robot: str) -> dict[str, Any]:
+    return {
+        "primitive": pulled.name,
+        "version": pulled.version,
+        "source": pulled.source,
+        "robot": robot,
+        **result.as_dict(),
+    }
+
+
+def execute_command(request: ExecuteRequest) -> int:
+    """Run ``cprim execute``; the exit status (0 done, 130 interrupted; 2 raised as Exit)."""
+    from services.cli import _one_line_errors  # noqa: PLC0415 - services.cli imports us
+
+    stop = StopSignal()
+    results: list[RunResult] = []
+
+    def on_sigint(_signum: int, _frame: FrameType | None) -> None:
+        stop.trigger()
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # a second one aborts
+
+    with _one_line_errors():
+        settings = load_executor_settings(
+            api_url=request.api,
+            token=request.token,
+            cache_dir=request.cache_dir,
+            api_timeout_s=request.api_timeout_s,
+        )
+        _check(request, settings)
+        options = controller_options(request)
+        points = [parse_point(text, "--start") for text in request.start]
+        starts_m = np.array(points).reshape(-1, 3) if points else None
+        pulled = _pull(request, settings)
+        robot = request.robot if request.backend == "zenoh" else f"cell/{request.scene}"
+        where = (
+            f"robot {request.robot}"
+            if request.backend == "zenoh"
+            else f"the cell ({request.scene})"
+        )
+        previous = signal.signal(signal.SIGINT, on_sigint)
+        failure: ServiceError | None = None
+        try:
+            _run(request, pulled, options=options, starts_m=starts_m, stop=stop, results=results)
+        except ServiceError as exc:
+            failure = exc
+        finally:
+            signal.signal(signal.SIGINT, previous)
+        delivery = None
+        if results and pulled.version is not None and settings.api_url is not None:
+            assert pulled.name is not None
+            delivery = post_reports(
+                settings.api_url,
+                pulled.name,
+                pulled.version,
+                reports_of(results, robot),
+                token=settings.token_value,
+                cache_dir=settings.cache_dir,
+                timeout_s=settings.api_timeout_s,
+            )
+        stream = sys.stderr if request.as_json else sys.stdout
+        console = Console(stderr=request.as_json, width=None if stream.isatty() else 120)
+        if request.as_json:
+            for result in results:
+                print(json.dumps(_json_row(result, pulled, robot)), flush=True)
+        elif results:
+            print_runs(results, console)
+        if results or failure is None:
+            line = summary_line(results, pulled, where, delivery, stop.triggered)
+            console.print(line, markup=False, highlight=False, soft_wrap=True)
+        if failure is not None:
+            raise failure
+    return INTERRUPTED_STATUS if stop.triggered else 0
+
+
+__all__ = [
+    "INTERRUPTED_STATUS",
+    "ExecuteRequest",
+    "controller_options",
+    "execute_command",
+    "parse_point",
+    "print_runs",
+    "summary_line",
+]

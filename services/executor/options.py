@@ -1,0 +1,84 @@
+"""The executor's choices that a primitive record does not make, and why a motion stopped.
+
+:class:`ControllerOptions` holds the set-point cap, the compliant axes' damping and the
+executor's safety limits (its own force cap, the workspace box, the stale-state limit);
+:class:`StopReason` names the rule that ended a motion. Units: metres, newtons, seconds;
+vectors in the robot's base frame.
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from typing import Annotated
+
+import numpy as np
+import numpy.typing as npt
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+FloatArray = npt.NDArray[np.float64]
+Vec3 = tuple[float, float, float]
+FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+Vector3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
+
+
+class StopReason(StrEnum):
+    """Which stop rule ended a motion."""
+
+    FORCE_LIMIT = "force_limit"
+    TIME_LIMIT = "time_limit"
+    TRAVEL = "travel"
+    STALL = "stall"
+    WORKSPACE = "workspace"
+    STALE_STATE = "stale_state"
+    INTERRUPTED = "interrupted"
+
+
+class ControllerOptions(BaseModel):
+    """Choices of the executor that the primitive record does not make.
+
+    Attributes
+    ----------
+    setpoint_force_cap_share
+        The set-point stops advancing while its spring force would exceed this share of
+        the record's ``force_limit_n``; so the spring alone never reaches the force limit,
+        which stays a safety stop for forces the controller did not command.
+    compliant_damping_share
+        Damping of a compliant axis as a share of the stiff axes' ``2 zeta sqrt(k m)``.
+    max_force_n
+        The executor's own force limit, newtons: the motion stops above
+        ``min(force_limit_n, max_force_n)`` (``None``: the record's alone).
+    workspace_min_m, workspace_max_m
+        Corners of the workspace, an axis-aligned box in the base frame, metres: the
+        motion stops when the tool leaves it, and the set-point never advances out of it.
+    stale_s
+        Remote control (``ImpedanceController.advance``) stops when the state's stamps
+        jump by more than this, seconds (the backend also stops when no state arrived).
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    setpoint_force_cap_share: float = Field(0.5, gt=0.0, le=1.0)
+    compliant_damping_share: float = Field(1.0, ge=0.0, le=10.0)
+    max_force_n: float | None = Field(None, gt=0.0, le=1e4, allow_inf_nan=False)
+    workspace_min_m: Vector3 = (-1.0, -1.0, -1.0)
+    workspace_max_m: Vector3 = (1.0, 1.0, 1.0)
+    stale_s: float = Field(0.1, gt=0.0, le=10.0)
+
+    @model_validator(mode="after")
+    def _box(self) -> ControllerOptions:
+        for axis, (low, high) in enumerate(
+            zip(self.workspace_min_m, self.workspace_max_m, strict=True)
+        ):
+            if low >= high:
+                raise ValueError(
+                    f"workspace_min_m[{axis}]={low:g} is not below workspace_max_m[{axis}]={high:g}"
+                )
+        return self
+
+    @property
+    def workspace(self) -> tuple[Vec3, Vec3]:
+        """The workspace's lower and upper corners, metres, base frame."""
+        return self.workspace_min_m, self.workspace_max_m
+
+
+__all__ = ["ControllerOptions", "FloatArray", "StopReason", "Vec3"]

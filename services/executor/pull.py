@@ -1,0 +1,188 @@
+"""Pull a primitive version from the API, with ETags and the disk cache (:mod:`.cache`).
+
+:func:`pull` resolves a reference (:mod:`.refs`):
+
+- a numbered version (``funnel/3``) already in the cache is used without a request: it
+  never changes;
+- otherwise the API is asked, with ``If-None-Match: <cached ETag>`` when there is a cached
+  copy: 304 keeps the copy (``revalidated``), 200 is validated as a
+  :class:`~schemas.primitive.PrimitiveRecord` and stored (``pulled``; an alias's answer is
+  also stored under its version number);
+- the API unreachable (connection refused, timeout, 5xx): the cached copy with a warning
+  (``offline``), or, without one, :class:`~services.errors.ApiUnreachableError`
+  (``cannot reach the API at http://...: connection refused, and no cached copy of
+  funnel@latest in DIR``);
+- 404 (unknown primitive, version or alias), 401/403 (the token), other 4xx:
+  :class:`~services.errors.ApiRefusedError` in one line; never falls back to the cache;
+- a cached copy that fails validation: :class:`~services.errors.InvalidRecordError` naming
+  the file and the field (nothing has moved yet).
+
+:func:`load_local` reads a record file instead (``cprim execute --record FILE``).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+from pydantic import ValidationError
+
+from schemas import PrimitiveRecord
+from services.errors import ApiUnreachableError, InvalidRecordError
+from services.executor.api_client import DEFAULT_TIMEOUT_S, ApiClient
+from services.executor.cache import CacheEntry, PrimitiveCache, default_cache_dir
+from services.executor.records import load_record
+from services.executor.refs import PrimitiveRef, parse_ref
+
+#: Where a pulled record came from.
+Source = Literal["pulled", "revalidated", "cached", "offline", "file"]
+Warn = Callable[[str], None]
+
+
+def warn_on_stderr(message: str) -> None:
+    """Print ``cprim: warning: <message>`` on stderr, in one line."""
+    print(f"cprim: warning: {' '.join(message.split())}", file=sys.stderr)
+
+
+@dataclass(frozen=True)
+class PulledPrimitive:
+    """A record ready to run, and where it came from.
+
+    Attributes
+    ----------
+    record
+        The validated primitive record.
+    source
+        ``pulled`` (200 from the API), ``revalidated`` (304: the cached copy is current),
+        ``cached`` (a numbered version from the cache, no request), ``offline`` (the API
+        unreachable: the cached copy), ``file`` (a local record file).
+    path
+        The cache entry's file, or the local record file.
+    ref
+        The reference asked for (``None`` for a local file).
+    name, version, etag
+        The version's identity (``None`` for a local file: nothing to report against).
+    """
+
+    record: PrimitiveRecord
+    source: Source
+    path: Path
+    ref: PrimitiveRef | None = None
+    name: str | None = None
+    version: int | None = None
+    etag: str | None = None
+
+    @property
+    def from_cache(self) -> bool:
+        """Whether the record came from the cache rather than from the API's body."""
+        return self.source in ("revalidated", "cached", "offline")
+
+    def describe(self) -> str:
+        """E.g. ``funnel version 3 (funnel@latest, revalidated)``."""
+        if self.version is None:
+            return f"record {self.path} (local file)"
+        return f"{self.name} version {self.version} ({self.ref}, {self.source})"
+
+
+def _from_entry(ref: PrimitiveRef, entry: CacheEntry, source: Source) -> PulledPrimitive:
+    return PulledPrimitive(
+        entry.record, source, entry.path, ref, entry.name, entry.version, entry.etag
+    )
+
+
+def pull(
+    ref: str | PrimitiveRef,
+    api_url: str,
+    *,
+    token: str | None = None,
+    cache_dir: str | Path | None = None,
+    timeout_s: float = DEFAULT_TIMEOUT_S,
+    warn: Warn = warn_on_stderr,
+) -> PulledPrimitive:
+    """The record ``ref`` names, from the cache or the API (see the module docstring).
+
+    Parameters
+    ----------
+    ref
+        ``NAME``, ``NAME@ALIAS`` or ``NAME/VERSION`` (or a parsed reference).
+    api_url
+        The API's base URL.
+    token
+        Bearer token with the scope ``primitives:read``.
+    cache_dir
+        The cache directory (default :func:`~services.executor.cache.default_cache_dir`).
+    timeout_s
+        Timeout of the request, seconds.
+    warn
+        Called with the warning when the cached copy is used because the API is unreachable.
+
+    Raises
+    ------
+    InvalidParameterError, InvalidRecordError, ApiUnreachableError, ApiRefusedError
+        A bad reference; a cached copy or an answer that is not a valid record; the API
+        unreachable without a cached copy; the API refused (404, token, 4xx).
+    """
+    ref = parse_ref(ref) if isinstance(ref, str) else ref
+    cache = PrimitiveCache(cache_dir if cache_dir is not None else default_cache_dir())
+    cached = cache.load(ref)
+    if cached is not None and ref.immutable:
+        return _from_entry(ref, cached, "cached")
+    headers = {"If-None-Match": cached.etag} if cached is not None else {}
+    with ApiClient(api_url, token, timeout_s=timeout_s) as client:
+        try:
+            response = client.request("GET", ref.url_path, headers=headers)
+        except ApiUnreachableError as exc:
+            if cached is None:
+                raise ApiUnreachableError(
+                    f"{exc}, and no cached copy of {ref} in {cache.root}"
+                ) from None
+            warn(
+                f"{exc}: running the cached copy of {ref} (version {cached.version}, pulled "
+                f"{cached.fetched_at}) from {cached.path}"
+            )
+            return _from_entry(ref, cached, "offline")
+        if response.status_code == 304 and cached is not None:
+            number = response.headers.get("cprim-version", "")
+            if number.isdigit() and int(number) != cached.version:  # same body, alias moved
+                cached = cache.store(
+                    ref,
+                    name=cached.name,
+                    version=int(number),
+                    etag=cached.etag,
+                    record=cached.record,
+                )
+            return _from_entry(ref, cached, "revalidated")
+        if response.status_code != 200:
+            raise client.refusal(response, f"pull {ref}")
+    where = f"the API's answer for {ref} ({api_url})"
+    try:
+        record = PrimitiveRecord.model_validate_json(response.content)
+    except ValidationError as exc:
+        error = exc.errors()[0]
+        field = ".".join(str(part) for part in error["loc"]) or "record"
+        message = str(error["msg"]).removeprefix("Value error, ")
+        raise InvalidRecordError(
+            f"{where} is not a valid primitive record: {field}: {message}"
+        ) from None
+    number = response.headers.get("cprim-version", "")
+    etag = response.headers.get("etag", "")
+    if not number.isdigit() or not etag:
+        raise InvalidRecordError(f"{where} has no Cprim-Version or ETag header: is it cprim?")
+    name = response.headers.get("cprim-primitive", ref.name)
+    entry = cache.store(ref, name=name, version=int(number), etag=etag, record=record)
+    if not ref.immutable:
+        cache.store(
+            ref.numbered(int(number)), name=name, version=int(number), etag=etag, record=record
+        )
+    return _from_entry(ref, entry, "pulled")
+
+
+def load_local(path: str | Path) -> PulledPrimitive:
+    """A local record file, validated (:func:`~services.executor.records.load_record`)."""
+    return PulledPrimitive(load_record(path), "file", Path(path))
+
+
+__all__ = ["PulledPrimitive", "Source", "load_local", "pull", "warn_on_stderr"]

@@ -1,0 +1,382 @@
+"""The executor's Python API: pull a version, run it on a robot or on the cell, report.
+
+What ``cprim execute`` does, for callers in-process (the demo)::
+
+    from services.executor.run import (
+        StopSignal, ZenohRobot, post_reports, pull, reports_of, run_sim, run_zenoh,
+    )
+
+    pulled = pull("funnel@latest", api_url, token=token, cache_dir=cache_dir)
+    with ZenohRobot.connect("sim", connect=["tcp/127.0.0.1:7448"]) as robot:
+        results = run_zenoh(pulled.record, robot, count=5, seed=1, scene="funnel-shifted")
+    # or, in-process on the MuJoCo cell:
+    results = run_sim(pulled.record, "funnel-shifted", count=5, seed=1)
+    delivery = post_reports(
+        api_url, pulled.name, pulled.version, reports_of(results, "sim"),
+        token=token, cache_dir=cache_dir,
+    )
+
+- :func:`~services.executor.pull.pull` ``(ref, api_url, *, token, cache_dir, timeout_s,
+  warn) -> PulledPrimitive`` (``.record``, ``.name``, ``.version``, ``.source``,
+  ``.from_cache``); :func:`~services.executor.pull.load_local` ``(path)`` for a file.
+- :func:`run_zenoh` ``(record, robot, *, starts_m, count, seed, scene, options, mass_kg,
+  start_timeout_s, stop, on_result) -> list[RunResult]``: on a robot over Zenoh; starts
+  by ``sim/reset`` (``starts_m`` chosen tool centres, or ``count`` random ones with
+  ``seed``; ``scene`` swaps the workpiece), or once from where the tool is.
+- :func:`run_sim` ``(record, scene, *, starts_m, count, seed, options, stop, on_result)
+  -> list[RunResult]``: in-process on the MuJoCo cell (:class:`~.reproduce.CellSession`).
+- :func:`~services.executor.reports.post_reports` ``(api_url, name, version, reports, *,
+  token, cache_dir, timeout_s, warn) -> Delivery``: never raises for the API's sake
+  (outbox, ``_rejected``).
+- :class:`StopSignal`: ``trigger()`` it (e.g. from a SIGINT handler) to end the current run
+  with ``interrupted`` (HOLD on a robot) and skip the remaining starts.
+
+**Success.** On the cell, and on a simulated robot that reports its distance to the goal
+(``sim/status``), as :mod:`services.executor.reproduce` judges it: a normal stop (stall,
+travel) within 2 mm of the goal; in a scene without a goal, the travel rule. On a robot
+without ``sim/status`` (a real one) the executor cannot see the goal: a normal stop.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import uuid
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from schemas import PrimitiveRecord
+from schemas.api import ExecutionReport
+from services.executor.control import ControllerOptions, FloatArray, ImpedanceController, StopReason
+from services.executor.pull import PulledPrimitive, load_local, pull
+from services.executor.records import check_record
+from services.executor.reports import Delivery, post_reports
+from services.executor.reproduce import NORMAL_STOPS, SUCCESS_RADIUS_M, CellSession
+from services.executor.zenoh_backend import RemoteExecution, ZenohRobot
+
+#: The robot's own controller rate assumed by the record checks (the bus contract: 1 kHz).
+ROBOT_PERIOD_S = 0.001
+#: Default tool mass for the damping, kilograms (the simulated tool's).
+DEFAULT_MASS_KG = 0.5
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """One run of a primitive from one start.
+
+    Attributes
+    ----------
+    index
+        Position of the run in the list.
+    start_m, final_m
+        Shape (3,): tool position at the start and at the stop, metres, base frame.
+    success
+        See the module docstring.
+    distance_to_goal_m
+        Final distance to the scene's goal, metres (``nan``: no goal, or not known).
+    peak_force_n
+        Largest measured contact force, newtons.
+    duration_s
+        Time from the start to the stop, seconds (the robot's stamps, or simulated time).
+    stop_reason
+        The stop rule that ended the run.
+    held_periods
+        Control periods (robot: poses) in which the set-point waited at its cap.
+    scene
+        The scene, if known.
+    final_orientation_xyzw
+        Shape (4,): the tool's orientation at the stop, if the backend measures it.
+    """
+
+    index: int
+    start_m: FloatArray
+    final_m: FloatArray
+    success: bool
+    distance_to_goal_m: float
+    peak_force_n: float
+    duration_s: float
+    stop_reason: StopReason
+    held_periods: int
+    scene: str | None = None
+    final_orientation_xyzw: FloatArray | None = None
+
+    def report(self, robot: str) -> ExecutionReport:
+        """The execution report of this run by ``robot``."""
+        orientation = self.final_orientation_xyzw
+        return ExecutionReport(
+            success=self.success,
+            final_position_m=(
+                float(self.final_m[0]),
+                float(self.final_m[1]),
+                float(self.final_m[2]),
+            ),
+            final_orientation_xyzw=None
+            if orientation is None
+            else (
+                float(orientation[0]),
+                float(orientation[1]),
+                float(orientation[2]),
+                float(orientation[3]),
+            ),
+            peak_force_n=self.peak_force_n,
+            duration_s=max(0.0, self.duration_s),
+            stop_reason=str(self.stop_reason),
+            robot=robot,
+        )
+
+    def as_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict (``null`` for an unknown distance or orientation)."""
+        distance = None if math.isnan(self.distance_to_goal_m) else self.distance_to_goal_m
+        orientation = self.final_orientation_xyzw
+        return {
+            "index": self.index,
+            "scene": self.scene,
+            "start_m": self.start_m.tolist(),
+            "final_m": self.final_m.tolist(),
+            "final_orientation_xyzw": None if orientation is None else orientation.tolist(),
+            "success": self.success,
+            "distance_to_goal_m": distance,
+            "peak_force_n": self.peak_force_n,
+            "duration_s": self.duration_s,
+            "stop_reason": str(self.stop_reason),
+            "held_periods": self.held_periods,
+        }
+
+
+def reports_of(results: list[RunResult], robot: str) -> list[ExecutionReport]:
+    """The execution reports of ``results`` by ``robot``."""
+    return [result.report(robot) for result in results]
+
+
+class StopSignal:
+    """Ends the current run and skips the rest when :meth:`trigger` is called.
+
+    Safe to trigger from a signal handler: it sets an event and the running controller's
+    stop reason (``interrupted``), nothing that takes a lock.
+    """
+
+    def __init__(self) -> None:
+        self.event = threading.Event()
+        self.controller: ImpedanceController | None = None
+
+    @property
+    def triggered(self) -> bool:
+        """Whether :meth:`trigger` was called."""
+        return self.event.is_set()
+
+    def trigger(self) -> None:
+        """Stop now."""
+        self.event.set()
+        if self.controller is not None:
+            self.controller.stop(StopReason.INTERRUPTED)
+
+
+def judge(stop_reason: StopReason, distance_to_goal_m: float | None, has_goal: bool | None) -> bool:
+    """Whether a run is a success (module docstring); ``has_goal`` ``None``: not known."""
+    if has_goal is None:
+        return stop_reason in NORMAL_STOPS
+    if not has_goal or distance_to_goal_m is None:
+        return stop_reason is StopReason.TRAVEL
+    return stop_reason in NORMAL_STOPS and distance_to_goal_m <= SUCCESS_RADIUS_M
+
+
+def _reset_plans(
+    starts_m: npt.ArrayLike | None, count: int | None, seed: int, scene: str | None
+) -> list[dict[str, Any] | None]:
+    if starts_m is not None:
+        starts = np.asarray(starts_m, dtype=np.float64).reshape(-1, 3)
+        plans: list[dict[str, Any] | None] = [{"start_m": start} for start in starts]
+    elif count is not None or scene is not None:
+        total = 1 if count is None else count
+        plans = [
+            {"random": {"count": total, "seed": seed, "index": index}} for index in range(total)
+        ]
+    else:
+        return [None]
+    if scene is not None:
+        for plan in plans:
+            if plan is not None:
+                plan["scene"] = scene
+    return plans
+
+
+def _remote_result(index: int, run: RemoteExecution, status: dict[str, Any] | None) -> RunResult:
+    has_goal = None
+    distance = None
+    scene = None
+    if status is not None:
+        scene = status.get("scene")
+        raw = status.get("distance_to_goal_m")
+        distance = float(raw) if isinstance(raw, int | float) else None
+        has_goal = distance is not None
+    return RunResult(
+        index=index,
+        start_m=run.start_m,
+        final_m=run.final_m,
+        success=judge(run.stop_reason, distance, has_goal),
+        distance_to_goal_m=math.nan if distance is None else distance,
+        peak_force_n=run.peak_force_n,
+        duration_s=run.duration_s,
+        stop_reason=run.stop_reason,
+        held_periods=run.held_periods,
+        scene=None if scene is None else str(scene),
+        final_orientation_xyzw=run.final_orientation_xyzw,
+    )
+
+
+def run_zenoh(
+    record: PrimitiveRecord,
+    robot: ZenohRobot,
+    *,
+    starts_m: npt.ArrayLike | None = None,
+    count: int | None = None,
+    seed: int = 0,
+    scene: str | None = None,
+    options: ControllerOptions | None = None,
+    mass_kg: float = DEFAULT_MASS_KG,
+    start_timeout_s: float = 3.0,
+    stop: StopSignal | None = None,
+    on_result: Callable[[RunResult], None] | None = None,
+) -> list[RunResult]:
+    """Run ``record`` on a robot over Zenoh, from each start (module docstring).
+
+    Before anything moves: the first state must come within ``start_timeout_s`` and the
+    record must pass :func:`~services.executor.records.check_record` for the robot's
+    frame, ``mass_kg`` and the robot's 1 kHz controller.
+
+    Parameters
+    ----------
+    record
+        The primitive (validated).
+    robot
+        The connected robot.
+    starts_m
+        Shape (N, 3): tool centres to reset to (a simulated robot).
+    count, seed
+        ``count`` random starts of the robot's scene drawn with ``seed`` (a simulated robot).
+    scene
+        Swap the simulated robot's workpiece (with the first reset); alone, one random start.
+    options
+        Executor options (force cap, workspace, stale limit).
+    mass_kg
+        The tool's mass the damping is computed for, kilograms.
+    start_timeout_s
+        How long to wait for the robot's state, at the start and after each reset, seconds.
+    stop
+        Ends the current run and skips the rest when triggered.
+    on_result
+        Called with each result as it comes (so that a caller keeps them if a later start
+        fails).
+
+    Raises
+    ------
+    RobotLinkError, InvalidRecordError
+        No state from the robot, no reset service (a real robot with starts), a refused
+        reset; a record this robot should not run.
+    """
+    options = options or ControllerOptions()
+    stop = stop or StopSignal()
+    state = robot.first_state(start_timeout_s)
+    check_record(
+        record, frame_id=state.frame_id, mass_kg=mass_kg, period_s=ROBOT_PERIOD_S, options=options
+    )
+    controller = ImpedanceController(
+        record, mass_kg=mass_kg, period_s=ROBOT_PERIOD_S, options=options
+    )
+    run_id = uuid.uuid4().hex[:12]
+    results: list[RunResult] = []
+    for index, plan in enumerate(_reset_plans(starts_m, count, seed, scene)):
+        if stop.triggered:
+            break
+        after_ns = 0
+        if plan is not None:
+            reply = robot.reset(
+                start_m=plan.get("start_m"), random=plan.get("random"), scene=plan.get("scene")
+            )
+            after_ns = int(reply.get("stamp_ns", 0))
+        stop.controller = controller
+        run = robot.execute(
+            controller,
+            record.frame_id,
+            execution_id=f"{run_id}-{index}",
+            after_stamp_ns=after_ns,
+            start_timeout_s=start_timeout_s,
+            stop_event=stop.event,
+        )
+        stop.controller = None
+        status = robot.status() if run.stop_reason is not StopReason.STALE_STATE else None
+        result = _remote_result(index, run, status)
+        results.append(result)
+        if on_result is not None:
+            on_result(result)
+    return results
+
+
+def run_sim(
+    record: PrimitiveRecord,
+    scene: str,
+    *,
+    starts_m: npt.ArrayLike | None = None,
+    count: int = 1,
+    seed: int = 0,
+    options: ControllerOptions | None = None,
+    stop: StopSignal | None = None,
+    on_result: Callable[[RunResult], None] | None = None,
+) -> list[RunResult]:
+    """Run ``record`` in-process on the MuJoCo cell in ``scene``, from each start.
+
+    ``starts_m`` (shape (N, 3), tool centres on the surfaces) or ``count`` random starts
+    drawn with ``seed``, judged as :func:`~services.executor.reproduce.reproduce` does.
+
+    Raises
+    ------
+    UnknownSceneError, StartOffSurfaceError, InvalidRecordError, SimulationError
+        Before any motion, except the last (diverged physics).
+    """
+    stop = stop or StopSignal()
+    session = CellSession(record, scene, options=options)
+    results: list[RunResult] = []
+    for index, start in enumerate(session.starts(starts_m, count=count, seed=seed)):
+        if stop.triggered:
+            break
+        stop.controller = session.controller
+        run = session.run(index, start)
+        stop.controller = None
+        result = RunResult(
+            index=index,
+            start_m=run.start_m.copy(),
+            final_m=run.final_m.copy(),
+            success=run.success,
+            distance_to_goal_m=run.distance_to_goal_m,
+            peak_force_n=run.peak_force_n,
+            duration_s=run.duration_s,
+            stop_reason=run.stop_reason,
+            held_periods=run.held_periods,
+            scene=session.scene.name,
+        )
+        results.append(result)
+        if on_result is not None:
+            on_result(result)
+    return results
+
+
+__all__ = [
+    "DEFAULT_MASS_KG",
+    "ROBOT_PERIOD_S",
+    "Delivery",
+    "PulledPrimitive",
+    "RunResult",
+    "StopSignal",
+    "ZenohRobot",
+    "judge",
+    "load_local",
+    "post_reports",
+    "pull",
+    "reports_of",
+    "run_sim",
+    "run_zenoh",
+]
