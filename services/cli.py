@@ -122,20 +122,45 @@ def learn(
 @app.command()
 def demo(
     out: Annotated[
-        Path, typer.Option(help="Directory for demonstrations, records and figures.")
+        Path, typer.Option(help="Directory for the data, logs, records, figures and report.")
     ] = Path("demo-out"),
-    seed: Annotated[int, typer.Option(help="Seed of the teacher and the starts.")] = 7,
+    seed: Annotated[int, typer.Option(help="Seed of the teachers and the starts.")] = 7,
     starts: Annotated[int, typer.Option(min=1, help="Random starts per execution.")] = 10,
+    backend: Annotated[
+        str, typer.Option(help="Execute on a simulated robot over 'zenoh', or in-process 'sim'.")
+    ] = "zenoh",
+    primitive: Annotated[
+        list[str] | None,
+        typer.Option(help="Only these lessons (funnel, groove; repeatable)."),
+    ] = None,
 ) -> None:
-    """Teach the robot cell, learn primitives from the recordings and execute them."""
-    from services.demo import run_demo
+    """Teach simulated robots over Zenoh, learn through the API, execute, report."""
+    from services.demo import LESSONS, run_demo
 
     with _one_line_errors():
-        run_demo(out, seed=seed, starts=starts, console=Console())
+        if backend not in ("zenoh", "sim"):
+            raise CliError(f"--backend {backend!r}: expected zenoh or sim")
+        known = {lesson.name: lesson for lesson in LESSONS}
+        unknown = sorted(set(primitive or []) - set(known))
+        if unknown:
+            raise CliError(f"--primitive {unknown[0]!r}: expected one of {', '.join(known)}")
+        lessons = tuple(known[name] for name in primitive) if primitive else LESSONS
+        console = Console()
+        if not console.is_terminal:  # a log or a pipe: wide enough for the summary table
+            console = Console(width=120)
+        run_demo(
+            out,
+            seed=seed,
+            starts=starts,
+            console=console,
+            backend="zenoh" if backend == "zenoh" else "sim",
+            lessons=lessons,
+        )
 
 
 def _register_services() -> None:
     from services.api.cli import register as register_api
+    from services.executor.cli import register as register_executor
     from services.ingest.cli import register as register_ingest
     from services.sim.cli import register as register_sim
     from services.worker.cli import register as register_worker
@@ -144,6 +169,7 @@ def _register_services() -> None:
     register_ingest(app)
     register_api(app)
     register_worker(app)
+    register_executor(app)
 
 
 _register_services()

@@ -1,29 +1,53 @@
-"""``cprim demo``: teach the robot cell, learn from the recorded files, run what was learned.
+"""``cprim demo``: the whole product on one machine, from teaching over Zenoh to execution.
 
-The simulated teacher demonstrates in the MuJoCo cell (2 perpendicular funnel sides, both
-groove walls, straight down in free space); each demonstration is written as a ROS 2 MCAP
-file and read back through the readers ``cprim learn`` uses; each primitive is learned and
-then executed by the impedance executor from random starts on changed workpieces (the
-funnel shifted and tilted, the groove) to show that the geometry does the aligning.
+1. **Services** (:class:`~services.demo_stack.Stack`, embedded defaults): ``cprim serve``
+   (SQLite under ``<out>/data``) with one ``cprim worker``, and ``cprim ingest`` (a Zenoh
+   peer on a loopback port, rotating its file after each teach ``stop``).
+2. **Teaching**: one simulated robot per lesson (``cprim sim robot --teach 2``) connects to
+   the ingest and demonstrates twice (perpendicular funnel sides, both groove walls),
+   marking each demonstration with teach events; the ingest records them into MCAP files.
+3. **Learning**: for each lesson, the segments the API cuts from the closed logs by their
+   teach events go to ``POST /primitives``; the worker learns the version.
+4. **Execution**: the executor pulls ``<lesson>@latest`` (ETag, disk cache), runs it on a
+   simulated robot over Zenoh (``--backend zenoh``: set-point and 3x3 K, D to the robot's
+   1 kHz impedance loop) or in-process (``--backend sim``) from random starts on changed
+   workpieces (the funnel shifted and tilted, the groove), and reports every run to the API.
+5. **Results**: a table, the learning and execution figures and ``report.md``; every
+   service is stopped with ``SIGTERM`` and must exit cleanly.
 """
 
 from __future__ import annotations
 
+import re
+import secrets
+import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
-from rich import box
 from rich.console import Console
-from rich.progress import Progress
-from rich.table import Table
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from pipeline import analyse
-from pipeline.figures import plot_learning
-from pipeline.logs import read_demonstration
-from services.executor.reproduce import reproduce, summarize
-from services.sim.session import record_demonstrations
+from schemas import PrimitiveRecord
+from services.demo_report import LEGEND, Row, plot_executions, table, write_report
+from services.demo_stack import ApiClient, DemoError, Stack
+from services.executor.run import (
+    RunResult,
+    ZenohRobot,
+    post_reports,
+    pull,
+    reports_of,
+    run_sim,
+    run_zenoh,
+)
+from services.sim.scenes import build_scene
+
+Backend = Literal["zenoh", "sim"]
+#: The robot that executes (the teachers are ``teacher_<lesson>``).
+EXECUTING_ROBOT = "sim_robot"
+_TAUGHT = re.compile(r"^demonstration \d+", re.MULTILINE)
 
 
 @dataclass(frozen=True)
@@ -39,100 +63,258 @@ class Lesson:
 LESSONS = (
     Lesson("funnel", "funnel", ("funnel-shifted", "funnel-tilted"), 2),
     Lesson("groove", "groove", ("groove",), 1),
-    Lesson("free", "free", ("free",), 0),
 )
-_COLUMNS = ("primitive", "direction", "axes", "margin°", "run on", "ok", "mm", "peak N")
-_TERMINAL_COLUMNS = ("primitive", "direction", "axes", "run on", "ok", "mm", "peak N")
+#: Demonstrations per lesson.
+DEMONSTRATIONS = 2
 
 
-def _vector(values: tuple[float, ...]) -> str:
-    return " ".join(f"{v:+.2f}" for v in values)
+def _fresh(out: Path) -> None:
+    # The demo's own subdirectories only: a second run starts from an empty registry.
+    for name in ("data", "logs", "cache", "figures", "records"):
+        shutil.rmtree(out / name, ignore_errors=True)
+    out.mkdir(parents=True, exist_ok=True)
 
 
-def run_demo(out: Path, *, seed: int, starts: int, console: Console) -> None:
-    """Teach, learn and execute every lesson into ``out``; print a table, write a report."""
+def _progress(console: Console) -> Progress:
+    return Progress(
+        TextColumn("{task.description:<28}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console,
+    )
+
+
+@dataclass(frozen=True)
+class _Run:
+    """One demo run's settings and the things its phases share."""
+
+    out: Path
+    seed: int
+    starts: int
+    backend: Backend
+    lessons: tuple[Lesson, ...]
+    stack: Stack
+    api: ApiClient
+    url: str
+    token: str
+    progress: Progress
+
+
+def run_demo(
+    out: Path,
+    *,
+    seed: int,
+    starts: int,
+    console: Console,
+    backend: Backend = "zenoh",
+    lessons: tuple[Lesson, ...] = LESSONS,
+) -> list[Row]:
+    """Run the whole demo into ``out`` (module docstring); return the table's rows.
+
+    Raises
+    ------
+    DemoError
+        A service did not start, answer or stop cleanly (one line, naming its log).
+    ServiceError
+        The executor refused a record or lost the robot.
+    """
     began = time.perf_counter()
-    table = Table(
-        title=f"taught in the MuJoCo cell, learned, executed from {starts} starts",
-        box=box.SIMPLE_HEAD,
-        padding=(0, 1),
-        show_edge=False,
-    )
-    for column in _TERMINAL_COLUMNS:
-        left = column in {"primitive", "direction", "run on"}
-        table.add_column(column, justify="left" if left else "right", no_wrap=True)
-    rows: list[list[str]] = []
-    steps = sum(1 + len(lesson.run_on) for lesson in LESSONS)
-    with Progress(console=console, transient=True) as progress:
-        task = progress.add_task("teaching", total=steps)
-        for lesson in LESSONS:
-            progress.update(task, description=f"teaching {lesson.name}")
-            written = record_demonstrations(
-                lesson.taught_on, out / "demonstrations" / lesson.name, count=2, seed=seed
-            )
-            demos = [read_demonstration(item.path).demonstration for item in written]
-            result = analyse(demos)
-            record = result.record
-            (out / "records").mkdir(parents=True, exist_ok=True)
-            (out / "records" / f"{lesson.name}.json").write_text(record.model_dump_json(indent=2))
-            plot_learning(result, out / "figures" / f"{lesson.name}.png", title=lesson.name)
-            progress.advance(task)
-            evidence = record.evidence
-            margin = f"{np.degrees(evidence.margin_rad):.1f}" if evidence else "-"
-            for scene in lesson.run_on:
-                progress.update(task, description=f"running {lesson.name} on {scene}")
-                summary = summarize(reproduce(record, scene, count=starts, seed=seed))
-                distance = summary.median_distance_m
-                row = [
-                    lesson.name,
-                    _vector(record.direction),
-                    f"{record.n_compliant_axes} ({lesson.expected_axes})",
-                    margin,
-                    scene,
-                    f"{summary.n_success}/{summary.n_starts}",
-                    "-" if np.isnan(distance) else f"{distance * 1e3:.2f}",
-                    f"{summary.max_peak_force_n:.1f}",
-                ]
-                rows.append(row)
-                ok = record.n_compliant_axes == lesson.expected_axes
-                shown = [row[_COLUMNS.index(column)] for column in _TERMINAL_COLUMNS]
-                table.add_row(*shown, style="" if ok and summary.n_success == starts else "red")
-                progress.advance(task)
-    console.print(table)
-    console.print(_LEGEND, style="dim")
-    elapsed = time.perf_counter() - began
-    _write_report(out, rows, elapsed)
+    _fresh(out)
+    token = secrets.token_urlsafe(24)
+    timings: dict[str, float] = {}
+    with Stack(out, token) as stack, _progress(console) as progress:
+        mark = time.perf_counter()
+        url = stack.start_api()
+        stack.start_ingest()
+        api = ApiClient(url, token)
+        run = _Run(out, seed, starts, backend, lessons, stack, api, url, token, progress)
+        timings["start services"] = time.perf_counter() - mark
+        mark = time.perf_counter()
+        _teach(run)
+        timings["teach"] = time.perf_counter() - mark
+        mark = time.perf_counter()
+        _learn(run)
+        timings["learn"] = time.perf_counter() - mark
+        mark = time.perf_counter()
+        rows = _execute(run)
+        timings["execute"] = time.perf_counter() - mark
+        mark = time.perf_counter()
+        api.close()
+        codes = stack.stop()
+        timings["shut down"] = time.perf_counter() - mark
+    unclean = {name: code for name, code in codes.items() if code != 0}
+    if unclean:
+        raise DemoError(f"services did not stop cleanly: {unclean} (logs in {out / 'logs'})")
+    elapsed_s = time.perf_counter() - began
+    timings["total"] = elapsed_s
+    console.print(table(rows, f"taught over Zenoh, learned by the API, executed ({backend})"))
+    console.print(LEGEND, style="dim")
+    plot_executions(rows, out / "figures" / "executions.png")
+    write_report(out, rows, intro=_intro(backend, starts, seed), timings=timings)
     console.print(
-        f"{elapsed:.0f} s; demonstrations (MCAP), records (JSON), figures (PNG) and "
-        f"report.md in {out}/"
+        f"{elapsed_s:.0f} s; services stopped cleanly. MCAP logs in {out / 'data'}, records, "
+        f"figures and report.md in {out}/"
+    )
+    return rows
+
+
+def _teach(run: _Run) -> None:
+    """One teaching robot per lesson; advance the bar as they report; wait for them."""
+    task = run.progress.add_task("teaching (sim robots)", total=DEMONSTRATIONS * len(run.lessons))
+    names = []
+    for lesson in run.lessons:
+        name = f"teacher_{lesson.name}"
+        names.append(name)
+        teach = (DEMONSTRATIONS, lesson.name)
+        run.stack.start_robot(name, lesson.taught_on, seed=run.seed, teach=teach)
+    deadline_s = time.monotonic() + 120.0
+    while not all(run.stack.exited(name) for name in names):
+        done = sum(len(_TAUGHT.findall(run.stack.output(name))) for name in names)
+        run.progress.update(task, completed=done)
+        if time.monotonic() > deadline_s:
+            raise DemoError(f"teaching did not finish in 120 s (logs in {run.stack.logs_dir})")
+        time.sleep(0.1)
+    run.progress.update(task, completed=DEMONSTRATIONS * len(run.lessons))
+    for name in names:
+        run.stack.wait_exit(name, 10.0)
+
+
+def _learn(run: _Run) -> None:
+    """``POST /primitives`` for each lesson's demonstrations; keep the records and figures."""
+    task = run.progress.add_task("learning (API + worker)", total=len(run.lessons))
+    (run.out / "records").mkdir(exist_ok=True)
+    (run.out / "figures").mkdir(exist_ok=True)
+    for lesson in run.lessons:
+        segments = _wait_for_segments(run.api, f"teacher_{lesson.name}", lesson.name)
+        body = run.api.learn(lesson.name, segments)
+        version = int(body.pop("_version"))
+        record = PrimitiveRecord.model_validate(body)
+        path = run.out / "records" / f"{lesson.name}.json"
+        path.write_text(record.model_dump_json(indent=2), encoding="utf-8")
+        figure = run.api.figure(lesson.name, version)
+        (run.out / "figures" / f"{lesson.name}.png").write_bytes(figure)
+        run.progress.advance(task)
+
+
+def _execute(run: _Run) -> list[Row]:
+    """Pull each primitive, run it from the random starts on each scene, report the runs."""
+    plan = [(lesson, scene) for lesson in run.lessons for scene in lesson.run_on]
+    task = run.progress.add_task(f"executing ({run.backend})", total=run.starts * len(plan))
+    robot: ZenohRobot | None = None
+    if run.backend == "zenoh":
+        endpoint = run.stack.start_robot(EXECUTING_ROBOT, plan[0][1], seed=run.seed)
+        robot = ZenohRobot.connect(EXECUTING_ROBOT, connect=[endpoint])
+    rows = []
+    try:
+        for lesson, scene in plan:
+            pulled = pull(
+                f"{lesson.name}@latest", run.url, token=run.token, cache_dir=run.out / "cache"
+            )
+            assert pulled.name is not None  # pulled from the API, so named and numbered
+            assert pulled.version is not None
+            run.progress.update(task, description=f"executing {lesson.name} on {scene}")
+
+            def advance(_result: RunResult) -> None:
+                run.progress.advance(task)
+
+            if robot is not None:
+                results = run_zenoh(
+                    pulled.record,
+                    robot,
+                    count=run.starts,
+                    seed=run.seed,
+                    scene=scene,
+                    on_result=advance,
+                )
+            else:
+                results = run_sim(
+                    pulled.record, scene, count=run.starts, seed=run.seed, on_result=advance
+                )
+            who = EXECUTING_ROBOT if robot is not None else "cell"
+            reports = reports_of(results, who)
+            post_reports(
+                run.url,
+                pulled.name,
+                pulled.version,
+                reports,
+                token=run.token,
+                cache_dir=run.out / "cache",
+            )
+            count = len(run.api.executions(pulled.name, pulled.version))
+            rows.append(_row(lesson, pulled.record, pulled.version, scene, results, count))
+    finally:
+        if robot is not None:
+            robot.close()
+    return rows
+
+
+def _wait_for_segments(
+    api: ApiClient, robot: str, label: str, timeout_s: float = 30.0
+) -> list[str]:
+    """Segment ids of the robot's demonstrations labelled ``label``, once all are closed."""
+    deadline_s = time.monotonic() + timeout_s
+    found: list[str] = []
+    while time.monotonic() < deadline_s:
+        found = [
+            segment["id"]
+            for log in api.closed_logs(robot)
+            for segment in api.segments(log["id"])
+            if segment["label"] == label and segment["reason"] == "teach_events"
+        ]
+        if len(found) >= DEMONSTRATIONS:
+            return found[:DEMONSTRATIONS]
+        time.sleep(0.2)
+    raise DemoError(
+        f"{len(found)} of {DEMONSTRATIONS} demonstrations of {label!r} by {robot} were "
+        f"recorded and closed within {timeout_s:g} s"
     )
 
 
-_LEGEND = (
-    "axes: learned (expected). margin: Chebyshev radius of Phi (in the report). ok: runs "
-    "that stopped within 2 mm of the goal (the funnel's bottom, the groove's line; in free "
-    "space: the learned travel reached). mm: median final distance to the goal. peak: "
-    "largest contact force."
-)
+def _row(  # noqa: PLR0917 - one call site, names in order
+    lesson: Lesson,
+    record: PrimitiveRecord,
+    version: int,
+    scene: str,
+    results: list[RunResult],
+    reports: int,
+) -> Row:
+    goal = build_scene(scene).goal
+    return Row(
+        primitive=lesson.name,
+        version=version,
+        direction=record.direction,
+        axes=record.n_compliant_axes,
+        expected_axes=lesson.expected_axes,
+        scene=scene,
+        successes=tuple(result.success for result in results),
+        distances_m=tuple(result.distance_to_goal_m for result in results),
+        peak_force_n=max((result.peak_force_n for result in results), default=0.0),
+        reports=reports,
+        starts_m=np.array([result.start_m for result in results]).reshape(-1, 3),
+        finals_m=np.array([result.final_m for result in results]).reshape(-1, 3),
+        goal_m=goal.point_m,
+    )
 
 
-def _write_report(out: Path, rows: list[list[str]], elapsed_s: float) -> None:
-    lines = [
-        "# cprim demo",
-        "",
-        "The simulated teacher demonstrated twice per lesson in the MuJoCo cell (mu = 0.25);",
-        "the files were read back, learned with the paper's default parameters, and each",
-        "primitive was executed by the impedance executor from random starts.",
-        "",
-        "| " + " | ".join(_COLUMNS) + " |",
-        "|" + "---|" * len(_COLUMNS),
-        *("| " + " | ".join(row) + " |" for row in rows),
-        "",
-        _LEGEND,
-        "",
-        f"Wall time: {elapsed_s:.0f} s.",
-        "",
-        *(f"![{lesson.name}](figures/{lesson.name}.png)" for lesson in LESSONS),
-        "",
+def _intro(backend: Backend, starts: int, seed: int) -> list[str]:
+    executed = (
+        "on a simulated robot over Zenoh (the executor streams the set-point and the 3x3 "
+        "stiffness and damping; the robot's own 1 kHz loop applies them)"
+        if backend == "zenoh"
+        else "in-process on the MuJoCo cell"
+    )
+    return [
+        (
+            f"Simulated robots demonstrated {DEMONSTRATIONS} times per lesson in the MuJoCo cell "
+            "(mu = 0.25), publishing F/T, tool pose and teach events on Zenoh under rmw_zenoh "
+            "keys; `cprim ingest` recorded them into MCAP files; each lesson's demonstrations, "
+            "cut by their teach events, went to `POST /primitives` and the worker learned them "
+            "with the paper's default parameters. The executor pulled each version from the "
+            f"API and ran it {executed} from {starts} random starts (seed {seed}), reporting "
+            "every run to the API."
+        ),
     ]
-    (out / "report.md").write_text("\n".join(lines))
+
+
+__all__ = ["LESSONS", "Lesson", "run_demo"]

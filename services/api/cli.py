@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import os
+import signal
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -51,7 +52,14 @@ def _serve(overrides: dict[str, object]) -> None:
         app = create_app(settings)
     except ServiceError as exc:
         raise _fail(str(exc)) from None
+    # Once shut down gracefully, uvicorn re-raises the signal that stopped it: SIGTERM is
+    # then a clean exit (status 0), not a death by signal.
+    signal.signal(signal.SIGTERM, _exit_cleanly)
     uvicorn.run(app, **uvicorn_options(settings))
+
+
+def _exit_cleanly(_signum: int, _frame: object) -> None:
+    raise SystemExit(0)
 
 
 def _registry(data_dir: Path | None, database_url: str | None) -> Registry:

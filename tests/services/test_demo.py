@@ -1,31 +1,87 @@
-"""``cprim demo`` end to end, with few starts: real MuJoCo, real files, a real process."""
+"""``cprim demo`` end to end, reduced (one primitive, 3 starts per scene), every part real.
+
+The real ``cprim`` runs the API, a worker, the ingest and simulated robots as processes on
+loopback Zenoh and SQLite; the test then reads what they left behind: the MCAP logs the
+ingest wrote (one per demonstration, with its teach events), the record the API served,
+the figures, the report and the execution reports in the database.
+"""
 
 import json
+import sqlite3
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+from mcap.reader import make_reader
+
 CPRIM = str(Path(sys.executable).parent / "cprim")
 
 
-def test_demo_teaches_learns_and_executes(tmp_path):
+def test_demo_teaches_over_zenoh_learns_through_the_api_and_executes(tmp_path):
     out = tmp_path / "demo"
     result = subprocess.run(
-        [CPRIM, "demo", "--out", str(out), "--starts", "2"],
+        [CPRIM, "demo", "--out", str(out), "--starts", "3", "--primitive", "funnel"],
         capture_output=True,
         text=True,
         timeout=300,
         check=False,
     )
-    assert result.returncode == 0, result.stderr
-    for lesson, axes in (("funnel", 2), ("groove", 1), ("free", 0)):
-        record = json.loads((out / "records" / f"{lesson}.json").read_text())
-        assert len(record["compliant_axes"]) == axes
-        assert (out / "figures" / f"{lesson}.png").read_bytes()[:4] == b"\x89PNG"
-        assert len(list((out / "demonstrations" / lesson).glob("*.mcap"))) == 2
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "services stopped cleanly" in result.stdout
+
+    # The ingest wrote one closed file per demonstration, each with its start/stop events.
+    files = sorted((out / "data" / "teacher_funnel").glob("*.mcap"))
+    assert len(files) == 2
+    for path in files:
+        with path.open("rb") as stream:
+            reader = make_reader(stream)
+            summary = reader.get_summary()
+            assert summary is not None  # finished cleanly, not recovered
+            topics = {channel.topic for channel in summary.channels.values()}
+            assert topics == {
+                "/teacher_funnel/ft_sensor/wrench",
+                "/teacher_funnel/tcp_pose",
+                "/teacher_funnel/teach/events",
+            }
+            counts = summary.statistics.channel_message_counts
+            by_topic = {summary.channels[cid].topic: n for cid, n in counts.items()}
+            assert by_topic["/teacher_funnel/teach/events"] == 2
+            assert by_topic["/teacher_funnel/ft_sensor/wrench"] > 100  # seconds at 100 Hz
+
+    # The API learned a funnel primitive: straight down, two compliant axes.
+    record = json.loads((out / "records" / "funnel.json").read_text())
+    assert len(record["compliant_axes"]) == 2
+    angle = np.degrees(np.arccos(-np.asarray(record["direction"])[2]))
+    assert angle < 5.0, record["direction"]
+    for figure in ("funnel.png", "executions.png"):
+        assert (out / "figures" / figure).read_bytes()[:4] == b"\x89PNG"
+
+    # Every run was executed over Zenoh and reported to the API; the geometry did the rest.
     report = (out / "report.md").read_text()
-    # Every execution row of the report: 2 of 2 starts succeeded.
-    rows = [line for line in report.splitlines() if line.startswith("| ") and "/" in line]
-    assert len(rows) == 4
-    assert all("| 2/2 |" in row for row in rows), report
-    assert "funnel-shifted" in result.stdout
+    rows = [line for line in report.splitlines() if line.startswith("| funnel |")]
+    assert [row.split(" | ")[4] for row in rows] == ["funnel-shifted", "funnel-tilted"]
+    assert all("| 3/3 |" in row for row in rows), report
+    with sqlite3.connect(out / "data" / "catalog.sqlite") as db:
+        reports = db.execute("select robot, success, stop_reason from executions").fetchall()
+    assert len(reports) == 6
+    assert {robot for robot, _ok, _why in reports} == {"sim_robot"}
+    assert all(ok for _robot, ok, _why in reports)
+
+    # Every service stopped with status 0 (the demo fails otherwise) and said so in its log.
+    assert "ingest: stopped" in (out / "logs" / "ingest.log").read_text()
+    assert "sim_robot stopped" in (out / "logs" / "sim_robot.log").read_text()
+
+
+def test_demo_refuses_an_unknown_lesson(tmp_path):
+    result = subprocess.run(
+        [CPRIM, "demo", "--out", str(tmp_path), "--primitive", "peg"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [
+        "cprim: error: --primitive 'peg': expected one of funnel, groove"
+    ]

@@ -1,0 +1,225 @@
+"""The processes of ``cprim demo``: API, worker, ingest and simulated robots, on loopback.
+
+:class:`Stack` starts each service as its own ``cprim`` child process on the embedded
+defaults (SQLite and MCAP files under one data directory, Zenoh peers on loopback ports
+picked free), with its output in ``<out>/logs/<name>.log``, and stops them all with
+``SIGTERM`` (a clean shutdown: the ingest finishes and catalogues its files, the robots
+undeclare) when the ``with`` block ends, in the reverse order of their start.
+:class:`ApiClient` is the few REST calls the demo makes.
+"""
+
+from __future__ import annotations
+
+import time
+from contextlib import AbstractContextManager
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import httpx
+
+from services.api.launch import ChildProcess, ServerProcess, free_port, worker_process
+from services.errors import ServiceError
+
+
+class DemoError(ServiceError):
+    """A service of the demo did not start, answer or finish in time (one line)."""
+
+
+class Stack(AbstractContextManager["Stack"]):
+    """The demo's services (see the module docstring).
+
+    Parameters
+    ----------
+    out
+        The demo's output directory: ``data/`` (database, logs) and ``logs/`` go there.
+    admin_token
+        The API's admin token (``CPRIM_ADMIN_TOKEN``).
+    """
+
+    def __init__(self, out: Path, admin_token: str) -> None:
+        self.data_dir = out / "data"
+        self.logs_dir = out / "logs"
+        self.env = {"CPRIM_ADMIN_TOKEN": admin_token}
+        self.ingest_endpoint = f"tcp/127.0.0.1:{free_port()}"
+        self._children: list[tuple[str, ChildProcess]] = []
+        self.api: ServerProcess | None = None
+
+    # ------------------------------------------------------------------ start
+    def start_api(self) -> str:
+        """Start ``cprim serve --no-worker`` and one ``cprim worker``; return the API's URL."""
+        self.data_dir.mkdir(parents=True, exist_ok=True)
+        api = ServerProcess(self.data_dir, flags=["--no-worker"], env=self.env, name="serve")
+        api.log_path = self.logs_dir / "serve.log"
+        try:
+            api.start(timeout_s=60.0)
+        except RuntimeError as exc:
+            raise DemoError(f"the API did not start: {_last_line(str(exc))}") from None
+        self.api = api
+        self._children.append(("api", api))
+        worker = worker_process(self.data_dir, flags=["--poll-s", "0.2"], env=self.env)
+        worker.log_path = self.logs_dir / "worker.log"
+        worker.spawn()
+        self._children.append(("worker", worker))
+        return api.url
+
+    def start_ingest(self, timeout_s: float = 60.0) -> None:
+        """Start ``cprim ingest`` listening on :attr:`ingest_endpoint`; wait until it records."""
+        args = [
+            "ingest",
+            "--data-dir",
+            str(self.data_dir),
+            "--listen",
+            self.ingest_endpoint,
+            "--rotate-on-teach-stop",
+        ]
+        ingest = self._spawn("ingest", args)
+        self._wait_for(ingest, "recording", timeout_s)
+
+    def start_robot(
+        self, robot: str, scene: str, *, seed: int, teach: tuple[int, str] | None = None
+    ) -> str:
+        """Start ``cprim sim robot`` connected to the ingest; return its own endpoint.
+
+        ``teach = (count, label)`` makes it demonstrate ``count`` times and exit.
+        """
+        endpoint = f"tcp/127.0.0.1:{free_port()}"
+        args = ["sim", "robot", "--scene", scene, "--robot", robot, "--seed", str(seed)]
+        args += ["--listen", endpoint, "--connect", self.ingest_endpoint]
+        if teach is not None:
+            count, label = teach
+            args += ["--teach", str(count), "--label", label, "--exit-after-teach"]
+        child = self._spawn(robot, args)
+        self._wait_for(child, "listening", 60.0)
+        return endpoint
+
+    def _spawn(self, name: str, args: list[str]) -> ChildProcess:
+        child = ChildProcess(args, self.logs_dir / f"{name}.log", self.env)
+        child.spawn()
+        self._children.append((name, child))
+        return child
+
+    def _wait_for(self, child: ChildProcess, text: str, timeout_s: float) -> None:
+        deadline_s = time.monotonic() + timeout_s
+        while text not in child.output():
+            process = child.process
+            if process is not None and process.poll() is not None:
+                raise DemoError(
+                    f"{child.args[0]} exited with {process.returncode}: "
+                    f"{_last_line(child.output())} (log {child.log_path})"
+                )
+            if time.monotonic() > deadline_s:
+                raise DemoError(
+                    f"{child.args[0]} did not start in {timeout_s:g} s ({child.log_path})"
+                )
+            time.sleep(0.05)
+
+    # ------------------------------------------------------------------- wait
+    def output(self, name: str) -> str:
+        """Everything child ``name`` wrote so far."""
+        return dict(self._children)[name].output()
+
+    def exited(self, name: str) -> bool:
+        """Whether child ``name`` has exited."""
+        process = dict(self._children)[name].process
+        return process is not None and process.poll() is not None
+
+    def wait_exit(self, name: str, timeout_s: float) -> None:
+        """Wait for child ``name`` to exit by itself with status 0."""
+        child = dict(self._children)[name]
+        assert child.process is not None
+        try:
+            code = child.process.wait(timeout_s)
+        except Exception:  # noqa: BLE001 - subprocess.TimeoutExpired, one line below
+            raise DemoError(
+                f"{name} did not finish in {timeout_s:g} s ({child.log_path})"
+            ) from None
+        if code != 0:
+            raise DemoError(f"{name} exited with {code}: {_last_line(child.output())}")
+
+    # ------------------------------------------------------------------- stop
+    def stop(self) -> dict[str, int | None]:
+        """``SIGTERM`` every child still running, newest first; return the exit statuses."""
+        codes: dict[str, int | None] = {}
+        for name, child in reversed(self._children):
+            codes[name] = child.stop(timeout_s=30.0)
+        self._children = []
+        return codes
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None:
+        self.stop()
+
+
+def _last_line(text: str) -> str:
+    lines = [line for line in text.strip().splitlines() if line.strip()]
+    return lines[-1] if lines else "(no output)"
+
+
+class ApiClient:
+    """The REST calls of the demo, with one-line errors.
+
+    Parameters
+    ----------
+    url
+        The API's base URL.
+    token
+        A token with ``primitives:write`` and ``logs:read`` (the admin token).
+    """
+
+    def __init__(self, url: str, token: str) -> None:
+        self._client = httpx.Client(
+            base_url=url, headers={"Authorization": f"Bearer {token}"}, timeout=120.0
+        )
+
+    def _json(self, method: str, path: str, **kwargs: Any) -> Any:
+        response = self._client.request(method, path, **kwargs)
+        if response.status_code >= 400:
+            raise DemoError(f"{method} {path}: {response.status_code} {response.text[:300]}")
+        return response.json()
+
+    def closed_logs(self, robot: str) -> list[dict[str, Any]]:
+        """The robot's closed logs, oldest first."""
+        logs = self._json("GET", "/logs", params={"robot": robot, "status": "closed"})["logs"]
+        return sorted(logs, key=lambda log: log["created_at"])
+
+    def segments(self, log_id: str) -> list[dict[str, Any]]:
+        """The segments of a log (cut by its teach events)."""
+        segments: list[dict[str, Any]] = self._json("GET", f"/logs/{log_id}/segments")["segments"]
+        return segments
+
+    def learn(self, name: str, segment_ids: list[str], wait_s: float = 120.0) -> dict[str, Any]:
+        """``POST /primitives?wait=`` and return the version's record (HTTP 201)."""
+        body = {"name": name, "demonstrations": [{"segment_id": s} for s in segment_ids]}
+        response = self._client.post("/primitives", params={"wait": wait_s}, json=body)
+        if response.status_code != 201:
+            raise DemoError(
+                f"POST /primitives {name}: {response.status_code} {response.text[:300]}"
+            )
+        record: dict[str, Any] = response.json()
+        record["_version"] = int(response.headers["Cprim-Version"])
+        return record
+
+    def figure(self, name: str, version: int) -> bytes:
+        """The learning figures of a version (PNG)."""
+        response = self._client.get(f"/primitives/{name}/versions/{version}/figure.png")
+        if response.status_code != 200:
+            raise DemoError(f"figure of {name} v{version}: {response.status_code}")
+        return response.content
+
+    def executions(self, name: str, version: int) -> list[dict[str, Any]]:
+        """The execution reports of a version."""
+        path = f"/primitives/{name}/versions/{version}/executions"
+        reports: list[dict[str, Any]] = self._json("GET", path)["executions"]
+        return reports
+
+    def close(self) -> None:
+        """Close the connection pool."""
+        self._client.close()
+
+
+__all__ = ["ApiClient", "DemoError", "Stack"]
