@@ -55,6 +55,7 @@ services:
       - --key=*/robot_a$$*/ft_sensor/wrench/**
       - --key=*/robot_a$$*/tcp_pose/**
       - --key=*/robot_a$$*/teach/events/**
+      - --rotate-on-teach-stop
     depends_on:
       zenohd: {condition: service_healthy}
       postgres: {condition: service_healthy}
@@ -69,6 +70,7 @@ services:
       - --key=*/robot_b$$*/ft_sensor/wrench/**
       - --key=*/robot_b$$*/tcp_pose/**
       - --key=*/robot_b$$*/teach/events/**
+      - --rotate-on-teach-stop
     depends_on:
       zenohd: {condition: service_healthy}
       postgres: {condition: service_healthy}

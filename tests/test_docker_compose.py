@@ -1,0 +1,66 @@
+"""docker-compose.yml validates with Docker Compose v2 (``config`` needs no engine).
+
+The binary is the official Compose v2 that the ``compose-go`` package ships (called
+directly: the package's ``docker-compose`` wrapper script drops the exit status);
+``docker compose config`` runs the same code.
+"""
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import compose
+
+ROOT = Path(__file__).resolve().parents[1]
+COMPOSE = str(Path(compose.__file__).parent / "docker-compose")
+SECRETS = {"POSTGRES_PASSWORD": "pw", "CPRIM_ADMIN_TOKEN": "admin-token"}
+
+
+def compose_config(env: dict[str, str]) -> subprocess.CompletedProcess[str]:
+    clean = {k: v for k, v in os.environ.items() if k not in SECRETS}
+    return subprocess.run(
+        [COMPOSE, "-f", str(ROOT / "docker-compose.yml"), "config", "--format", "json"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env={**clean, **env},
+        check=False,
+    )
+
+
+def test_the_fleet_shape_validates_with_its_secrets():
+    result = compose_config(SECRETS)
+    assert result.returncode == 0, result.stderr
+    config = json.loads(result.stdout)
+    services = config["services"]
+    assert {"zenohd", "postgres", "ingest-a", "ingest-b", "api", "worker-1", "worker-2"} <= set(
+        services
+    )
+    assert services["zenohd"]["image"].startswith("eclipse/zenoh:")
+    for name in ("ingest-a", "ingest-b", "api", "worker-1", "worker-2"):
+        conditions = {dep["condition"] for dep in services[name]["depends_on"].values()}
+        assert conditions == {"service_healthy"}, name
+    assert {name for name, service in services.items() if "healthcheck" in service} >= {
+        "zenohd",
+        "postgres",
+        "api",
+    }
+    # The two ingests record disjoint halves of the fleet.
+    for name, robot in (("ingest-a", "robot_a"), ("ingest-b", "robot_b")):
+        command = [arg.replace("$$", "$") for arg in services[name]["command"]]  # escaped
+        keys = [arg.removeprefix("--key=") for arg in command if arg.startswith("--key=")]
+        assert keys == [
+            f"*/{robot}$*/ft_sensor/wrench/**",
+            f"*/{robot}$*/tcp_pose/**",
+            f"*/{robot}$*/teach/events/**",
+        ]
+        assert "--rotate-on-teach-stop" in services[name]["command"]
+
+
+def test_a_missing_secret_is_refused():
+    for missing in SECRETS:
+        env = {k: v for k, v in SECRETS.items() if k != missing}
+        result = compose_config(env)
+        assert result.returncode != 0
+        assert f"required variable {missing} is missing" in result.stderr
