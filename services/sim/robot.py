@@ -22,6 +22,9 @@ events. The command timeout is measured on this clock too (``command_timeout_ms`
 time; at ``real_time_factor`` F it is ``1 / F`` as long in wall time), like everything the
 executor does against the robot's state stream. A command is taken up at the start of the
 next sample period: up to one period of latency, as a real robot's communication cycle.
+Each IMPEDANCE command's age when taken up (robot clock now minus its stamp, the stamp of
+the pose it answers) is kept for the status's ``command_age_ms``
+(:class:`~services.sim.robot_control.CommandAges`).
 
 **Faults.** If the physics diverges (a bad acceleration, a non-finite state) the robot drops
 the command (or discards the running demonstration with a ``discard`` event), puts the tool
@@ -48,7 +51,13 @@ from services.sim.cell import Cell
 from services.sim.params import CellParams, RobotParams, SensorParams, TeacherParams
 from services.sim.plates import FloatArray
 from services.sim.robot_bus import RobotBus
-from services.sim.robot_control import CommandInbox, ImpedanceLaw, RobotMode, coast
+from services.sim.robot_control import (
+    CommandAges,
+    CommandInbox,
+    ImpedanceLaw,
+    RobotMode,
+    coast,
+)
 from services.sim.robot_services import LoopRequest, ResetTarget, teaching_refusal
 from services.sim.robot_teach import TaughtDemonstration, TeachSession
 from services.sim.scene import Scene
@@ -137,6 +146,7 @@ class SimRobot:
         self._law: ImpedanceLaw | None = None
         self._seen_version = 0
         self._command_step = 0
+        self._ages = CommandAges()
         self._timeout_steps = params.command_timeout_ms / 1e3 / self._dt_s
         self._steps = 0
         self._t0_ns = 0
@@ -262,6 +272,7 @@ class SimRobot:
             self._seen_version = version
             self._command_step = self._steps
             if command is not None and command.mode is CommandMode.IMPEDANCE:
+                self._ages.add(self._stamp_ns() - command.stamp_ns)
                 self._law = ImpedanceLaw(self._cell, command)
                 self._mode = RobotMode.IMPEDANCE
             else:
@@ -366,6 +377,7 @@ class SimRobot:
         self._place(target.start_m)
         self._rest_m = target.start_m.copy()
         self._idle()
+        self._ages.clear()
         return {
             "scene": self._scene.name,
             "position_m": self._cell.position_m.tolist(),
@@ -389,6 +401,7 @@ class SimRobot:
             "rejected": self._inbox.rejected(),
             **self._counts,
             "lag_s": self.lag_s,
+            "command_age_ms": self._ages.summary(),
         }
 
 

@@ -12,6 +12,10 @@ tool (``teaching``).
 :class:`ImpedanceLaw` is what the robot's controller does with an IMPEDANCE command at
 every physics step: ``F = K (x* - x) - D xdot`` (N, base frame), ``x`` and ``xdot`` the true
 tool centre (m) and velocity (m/s) — the controller reads its own joints.
+
+:class:`CommandAges` keeps the age of each IMPEDANCE command when the loop takes it up,
+``robot now - command stamp`` on the robot's clock: the executor stamps a command with the
+pose it answers, so this is the closed loop's delay pose -> executor -> command -> robot.
 """
 
 from __future__ import annotations
@@ -120,6 +124,49 @@ class CommandInbox:
             return dict(self._rejected)
 
 
+class CommandAges:
+    """The ages of the last ``capacity`` IMPEDANCE commands taken up, a fixed ring.
+
+    Used by the physics loop only (no lock). An age is ``robot_now_ns - stamp_ns``, the
+    robot's clock when the loop takes the command up minus the command's header stamp
+    (the pose it answers); a command is taken up at the start of a sample period, so with
+    the simulated robot an age is a whole number of periods (0: it came before the period
+    after its pose began).
+    """
+
+    def __init__(self, capacity: int = 10_000) -> None:
+        self._ages_ms = np.zeros(capacity, dtype=np.float64)
+        self._count = 0
+
+    def add(self, age_ns: int) -> None:
+        """Keep one age (the oldest is dropped when the ring is full)."""
+        self._ages_ms[self._count % self._ages_ms.size] = age_ns * 1e-6
+        self._count += 1
+
+    def clear(self) -> None:
+        """Forget every age."""
+        self._count = 0
+
+    def summary(self) -> dict[str, float | int | None]:
+        """``{"count", "p50", "p90", "p99", "max"}``: milliseconds over the kept ages.
+
+        ``count`` is every age since the last :meth:`clear` (the percentiles and the maximum
+        cover the last ``capacity`` of them); nearest-rank percentiles, so each is an age
+        that occurred; ``None`` when there is none.
+        """
+        kept = self._ages_ms[: min(self._count, self._ages_ms.size)]
+        if kept.size == 0:
+            return {"count": 0, "p50": None, "p90": None, "p99": None, "max": None}
+        p50, p90, p99 = np.percentile(kept, [50, 90, 99], method="inverted_cdf")
+        return {
+            "count": self._count,
+            "p50": float(p50),
+            "p90": float(p90),
+            "p99": float(p99),
+            "max": float(kept.max()),
+        }
+
+
 class ImpedanceLaw:
     """``F = K (x* - x) - D xdot`` of one command, applied at every physics step.
 
@@ -169,4 +216,4 @@ def coast(cell: Cell, steps: int, accumulate: Callable[[], None]) -> None:
         accumulate()
 
 
-__all__ = ["CommandInbox", "ImpedanceLaw", "RobotMode", "coast"]
+__all__ = ["CommandAges", "CommandInbox", "ImpedanceLaw", "RobotMode", "coast"]

@@ -21,8 +21,15 @@ impedance, hold), ``position_m`` and ``velocity_m_s`` (true, noise-free; m, m/s,
 ``force_command_n`` (the force the controller applied at the last step, N),
 ``distance_to_goal_m`` (``null`` without a goal), ``stamp_ns`` (robot clock), ``commands``
 (accepted), ``rejected`` ({kind: count}), ``timeouts`` (command timeouts), ``faults``
-(physics divergences recovered), ``taught`` (demonstrations finished) and ``lag_s`` (how far
-the loop is behind its real-time schedule, wall seconds).
+(physics divergences recovered), ``taught`` (demonstrations finished), ``lag_s`` (how far
+the loop is behind its real-time schedule, wall seconds) and ``command_age_ms``: ``{"count",
+"p50", "p90", "p99", "max"}``, the age of the IMPEDANCE commands when the loop took them up
+(robot clock at take-up minus the command's stamp, i.e. the stamp of the pose it answers: the
+closed-loop delay pose -> executor -> command -> robot), milliseconds of robot time,
+nearest-rank percentiles and the maximum over the last 10 000 since the last ``reset``
+(``count``: all of them since then; the others ``null`` when there is none). A command is
+taken up at the start of a sample period, so an age is a whole number of periods (0: it
+came before the period after its pose began); superseded commands and HOLD are not counted.
 
 Query handlers run on Zenoh's threads: parsing, building a new scene and compiling its cell
 happen there, but the reset and the status are done by the physics loop between two sample

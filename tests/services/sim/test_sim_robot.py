@@ -285,6 +285,8 @@ def test_impedance_command_moves_the_tool_and_hold_and_timeout_stop_the_force():
         finally:
             stop.set()
             sender.join()
+        assert reset(client, {"start_m": [0.0, 0.0, 0.0]})[1] is None
+        cleared = status(client)
 
     # HOLD: no force, so in free space the tool coasts at a constant velocity.
     for sample in held:
@@ -301,6 +303,18 @@ def test_impedance_command_moves_the_tool_and_hold_and_timeout_stop_the_force():
     np.testing.assert_allclose(later["velocity_m_s"], timed_out["velocity_m_s"], atol=1e-9)
     assert later["commands"] > 20
     assert later["rejected"] == {}
+    # The age of each IMPEDANCE command taken up (all stamped when the payload was built, so
+    # they age as the test runs); a reset forgets them.
+    ages = later["command_age_ms"]
+    assert 0 < ages["count"] <= later["commands"]
+    assert ages["p50"] <= ages["p90"] <= ages["p99"] <= ages["max"]
+    assert cleared["command_age_ms"] == {
+        "count": 0,
+        "p50": None,
+        "p90": None,
+        "p99": None,
+        "max": None,
+    }
 
 
 def test_reset_to_a_start_a_random_start_and_another_scene():
