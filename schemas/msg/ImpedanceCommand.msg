@@ -1,6 +1,6 @@
 # A Cartesian impedance command from the executor to a robot's controller (base frame).
 # Until the next command the robot applies F = K (x* - x) - D xdot at its own rate;
-# with no command for its timeout, or on HOLD, it stops following (commands no force).
+# with no command for its timeout, or on HOLD, it stops following and holds the tool still.
 uint8 MODE_HOLD=0
 uint8 MODE_IMPEDANCE=1
 std_msgs/Header header

@@ -166,7 +166,7 @@ class ZenohRobot:
         self.commands_sent += 1
 
     def hold(self, frame_id: str, stamp_ns: int, position_m: FloatArray, execution_id: str) -> None:
-        """Publish HOLD :data:`HOLD_REPEATS` times (stop following, no force)."""
+        """Publish HOLD :data:`HOLD_REPEATS` times (the robot stops following and holds)."""
         x, y, z = (float(v) for v in position_m)
         hold = ImpedanceCommand(
             stamp_ns, frame_id, CommandMode.HOLD, (x, y, z), _ZEROS9, _ZEROS9, execution_id

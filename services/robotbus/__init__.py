@@ -10,5 +10,6 @@
 The contract, robot side: publish ``ft_sensor/wrench`` and ``tcp_pose`` (base frame, header
 stamps on the robot's clock) at the sensor rate; subscribe to ``impedance/command`` and apply
 ``F = K (x* - x) - D xdot`` with the latest command at the controller's own rate; stop
-following (command no force) on a HOLD command, or when no command came for its timeout.
+following and hold the tool where it is (a protective stop) on a HOLD command, or when no
+command came for its timeout.
 """

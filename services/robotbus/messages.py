@@ -41,7 +41,7 @@ class ImpedanceCommand:
     frame_id
         The base frame the vectors and matrices are in.
     mode
-        HOLD (stop following: no commanded force) or IMPEDANCE (follow the set-point).
+        HOLD (stop following and hold the tool still) or IMPEDANCE (follow the set-point).
     setpoint_m
         ``x*``, metres.
     stiffness_n_m, damping_n_s_m

@@ -8,7 +8,8 @@ robot seconds per wall second). Per sample period (``1 / rate_hz``, 10 ms by def
    robot time without a new one;
 2. runs the period's physics steps (1 kHz by default), the force recomputed at every step:
    the teacher's ``push - c v`` while teaching, ``K (x* - x) - D xdot`` with an IMPEDANCE
-   command, none otherwise (idle, HOLD, after the timeout);
+   command, a position hold on HOLD or after the timeout
+   (:func:`~services.sim.robot_control.hold_law`), none while idle;
 3. at the period's end, does what query handlers asked (resets, status), begins the next
    demonstration of a teaching session (reset, ``start`` event), publishes
    ``ft_sensor/wrench`` and ``tcp_pose`` (:class:`~services.sim.streaming.SensorStream`),
@@ -57,6 +58,7 @@ from services.sim.robot_control import (
     ImpedanceLaw,
     RobotMode,
     coast,
+    hold_law,
 )
 from services.sim.robot_services import LoopRequest, ResetTarget, teaching_refusal
 from services.sim.robot_teach import TaughtDemonstration, TeachSession
@@ -275,20 +277,23 @@ class SimRobot:
                 self._ages.add(self._stamp_ns() - command.stamp_ns)
                 self._law = ImpedanceLaw(self._cell, command)
                 self._mode = RobotMode.IMPEDANCE
-            else:
-                self._law = None
-                self._mode = RobotMode.HOLD
+            elif self._mode is not RobotMode.HOLD:
+                self._hold()
         elif (
-            self._mode in (RobotMode.IMPEDANCE, RobotMode.HOLD)
+            self._mode is RobotMode.IMPEDANCE
             and self._steps - self._command_step > self._timeout_steps
         ):
             if self._counts["timeouts"] == 0:
                 logger.warning(
-                    "sim robot: no command for %g ms: stopped following",
+                    "sim robot: no command for %g ms: stopped following, holding the tool",
                     self.params.command_timeout_ms,
                 )
             self._counts["timeouts"] += 1
-            self._idle()
+            self._hold()
+
+    def _hold(self) -> None:
+        self._law = hold_law(self._cell, self._stamp_ns())
+        self._mode = RobotMode.HOLD
 
     def _advance(self) -> None:
         lesson = None if self._teach is None else self._teach.lesson

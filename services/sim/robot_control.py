@@ -28,7 +28,7 @@ from enum import StrEnum
 import numpy as np
 
 from services.errors import BadMessageError
-from services.robotbus.messages import ImpedanceCommand, deserialize_command
+from services.robotbus.messages import CommandMode, ImpedanceCommand, deserialize_command
 from services.sim.cell import Cell
 
 logger = logging.getLogger("cprim.sim.robot")
@@ -38,13 +38,13 @@ class RobotMode(StrEnum):
     """What the simulated robot is doing (the ``mode`` of its status)."""
 
     IDLE = "idle"
-    """No command (none yet, after a reset, or after the command timeout): no force."""
+    """No command (none yet, or since a reset): no force."""
     TEACHING = "teaching"
     """The simulated teacher holds the tool (commands and resets are refused)."""
     IMPEDANCE = "impedance"
     """Following the latest IMPEDANCE command."""
     HOLD = "hold"
-    """The latest command was HOLD: no force."""
+    """The latest command was HOLD, or commands stopped coming: holding the tool still."""
 
 
 class CommandInbox:
@@ -207,6 +207,35 @@ class ImpedanceLaw:
             accumulate()
 
 
+#: Stiffness of the robot's position hold, N/m (the executor's stiff axes' default).
+HOLD_STIFFNESS_N_M = 500.0
+#: Damping ratio of the position hold (critically damped: no overshoot).
+HOLD_DAMPING_RATIO = 1.0
+
+
+def hold_law(cell: Cell, stamp_ns: int, execution_id: str = "") -> ImpedanceLaw:
+    """The robot's own stop: hold the tool where it is now (a protective stop).
+
+    ``F = k (x_h - x) - d xdot`` isotropic, ``k`` = :data:`HOLD_STIFFNESS_N_M`, ``d`` critically
+    damped for the tool's mass, ``x_h`` the tool centre when the hold began. A real
+    controller brakes and holds its pose on a stop; letting go instead (no force) lets a tool
+    that was pressing into a workpiece spring back and drift (about 3 mm/s measured here).
+    """
+    k = HOLD_STIFFNESS_N_M
+    d = 2.0 * HOLD_DAMPING_RATIO * float(np.sqrt(k * cell.mass_kg))
+    x, y, z = (float(v) for v in cell.position_m)
+    command = ImpedanceCommand(
+        stamp_ns=stamp_ns,
+        frame_id=cell.params.frame_id,
+        mode=CommandMode.HOLD,
+        setpoint_m=(x, y, z),
+        stiffness_n_m=(k, 0.0, 0.0, 0.0, k, 0.0, 0.0, 0.0, k),
+        damping_n_s_m=(d, 0.0, 0.0, 0.0, d, 0.0, 0.0, 0.0, d),
+        execution_id=execution_id,
+    )
+    return ImpedanceLaw(cell, command)
+
+
 def coast(cell: Cell, steps: int, accumulate: Callable[[], None]) -> None:
     """Run ``steps`` physics steps with no commanded force, then ``accumulate()`` each."""
     cell.force_command_n[:] = 0.0
@@ -216,4 +245,4 @@ def coast(cell: Cell, steps: int, accumulate: Callable[[], None]) -> None:
         accumulate()
 
 
-__all__ = ["CommandAges", "CommandInbox", "ImpedanceLaw", "RobotMode", "coast"]
+__all__ = ["CommandAges", "CommandInbox", "ImpedanceLaw", "RobotMode", "coast", "hold_law"]

@@ -244,7 +244,7 @@ def test_teaching_two_funnel_demonstrations_publishes_labelled_events():
     assert after["commands"] == 0
 
 
-def test_impedance_command_moves_the_tool_and_hold_and_timeout_stop_the_force():
+def test_impedance_command_moves_the_tool_and_hold_and_timeout_hold_it_still():
     with running_robot("free", sensor=QUIET) as (_robot, client):
         body, error = reset(client, {"start_m": [0.0, 0.0, 0.0]})
         assert error is None
@@ -274,13 +274,16 @@ def test_impedance_command_moves_the_tool_and_hold_and_timeout_stop_the_force():
             np.testing.assert_allclose(moving["position_m"][:2], 0.0, atol=1e-9)
             sending["what"] = "hold"
             wait_until(lambda: status(client)["mode"] == "hold", what="hold")
-            held = [status(client), (time.sleep(0.2), status(client))[1]]
+            held = [status(client)]
+            held += [(time.sleep(0.3), status(client))[1], (time.sleep(0.2), status(client))[1]]
             sending["what"] = "impedance"
             wait_until(lambda: status(client)["mode"] == "impedance", what="impedance again")
             sending["what"] = "nothing"  # the executor goes silent
             timed_out = wait_until(
-                lambda: (s := status(client))["mode"] == "idle" and s, what="the timeout"
+                lambda: (s := status(client))["timeouts"] >= 1 and s["mode"] == "hold" and s,
+                what="the timeout",
             )
+            settled = (time.sleep(0.3), status(client))[1]
             later = (time.sleep(0.2), status(client))[1]
         finally:
             stop.set()
@@ -288,19 +291,19 @@ def test_impedance_command_moves_the_tool_and_hold_and_timeout_stop_the_force():
         assert reset(client, {"start_m": [0.0, 0.0, 0.0]})[1] is None
         cleared = status(client)
 
-    # HOLD: no force, so in free space the tool coasts at a constant velocity.
-    for sample in held:
-        assert sample["force_command_n"] == [0.0, 0.0, 0.0]
-    v0, v1 = (np.array(s["velocity_m_s"]) for s in held)
-    assert abs(v0[2]) > 1e-3
-    np.testing.assert_allclose(v1, v0, atol=1e-9)
-    elapsed_s = (held[1]["stamp_ns"] - held[0]["stamp_ns"]) / 1e9
-    moved = held[1]["position_m"][2] - held[0]["position_m"][2]
-    assert moved == pytest.approx(v0[2] * elapsed_s, rel=0.05)
-    # Timeout: the robot stopped following by itself.
+    # HOLD: the robot brakes the moving tool and holds it still (a protective stop), near
+    # where the hold began (critically damped at 500 N/m: within a few mm).
+    assert abs(held[0]["velocity_m_s"][2]) > 1e-3
+    for sample in held[1:]:
+        assert sample["mode"] == "hold"
+        assert np.linalg.norm(sample["velocity_m_s"]) < 1e-3
+    np.testing.assert_allclose(held[2]["position_m"], held[1]["position_m"], atol=1e-5)
+    assert abs(held[1]["position_m"][2] - held[0]["position_m"][2]) < 0.005
+    # Timeout: the robot stopped following by itself, and holds the tool still too.
     assert timed_out["timeouts"] >= 1
-    assert later["force_command_n"] == [0.0, 0.0, 0.0]
-    np.testing.assert_allclose(later["velocity_m_s"], timed_out["velocity_m_s"], atol=1e-9)
+    assert np.linalg.norm(later["velocity_m_s"]) < 1e-3
+    np.testing.assert_allclose(later["position_m"], settled["position_m"], atol=1e-5)
+    assert abs(later["position_m"][2] - timed_out["position_m"][2]) < 0.005
     assert later["commands"] > 20
     assert later["rejected"] == {}
     # The age of each IMPEDANCE command taken up (all stamped when the payload was built, so
