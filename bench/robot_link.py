@@ -66,9 +66,9 @@ REPO = Path(__file__).resolve().parents[1]
 SCENES = ("funnel-shifted", "funnel-tilted")
 ROBOT = "sim_robot"
 NOTE = (
-    "final dist: in-process at the stop; over Zenoh the robot's true distance in sim/status "
-    "a few ms after the HOLD (the tool, pressed 0.15 mm into the soft contact, springs "
-    "back and coasts outwards at about 3 mm/s with no force and no gravity). dist at stop: "
+    "final dist: in-process at the stop (pressing at 10 N); over Zenoh the robot's true "
+    "distance in sim/status after the HOLD, where the robot holds the tool still and the "
+    "released contact lets it back out of the soft contact a little. dist at stop: "
     "the goal distance of the last measured pose (position noise 0.05 mm). Command ages "
     "are whole 10 ms sample periods: 0 = the command came before the period after its pose."
 )

@@ -124,6 +124,9 @@ class VersionView(BaseModel):
     sources: list[dict[str, Any]]
     params: dict[str, Any]
     package_version: str
+    runs: int = Field(0, description="executions reported by robots")
+    successes: int = Field(0, description="... of which successful")
+    last_run_at: datetime | None = Field(None, description="when the newest was reported")
     links: dict[str, str]
 
 

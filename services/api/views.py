@@ -120,7 +120,13 @@ def primitive_view(info: PrimitiveInfo) -> PrimitiveView:
             sources=v.sources,
             params=v.params,
             package_version=v.package_version,
-            links={"self": version_url(info.name, v.number)}
+            runs=v.runs,
+            successes=v.successes,
+            last_run_at=v.last_run_at,
+            links={
+                "self": version_url(info.name, v.number),
+                "executions": version_url(info.name, v.number) + "/executions",
+            }
             | (
                 {"figure": version_url(info.name, v.number) + "/figure.png"} if v.has_figure else {}
             ),

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from datetime import datetime
 from typing import Any, cast
 
-from sqlalchemy import Connection, Table, bindparam, delete, func, select
+from sqlalchemy import Connection, Table, bindparam, case, delete, func, select
 from sqlalchemy.dialects.postgresql import insert as postgres_insert
 from sqlalchemy.dialects.sqlite import insert as sqlite_insert
 
@@ -74,6 +74,9 @@ class VersionMeta:
     package_version: str
     has_figure: bool
     aliases: list[str]
+    runs: int = 0
+    successes: int = 0
+    last_run_at: datetime | None = None
 
 
 @dataclass(frozen=True)
@@ -187,7 +190,19 @@ def get_primitive(database: Database, name: str) -> PrimitiveInfo:
             .where(_V.c.primitive_id == row.id)
             .order_by(_V.c.number)
         ).all()
+        run_rows = connection.execute(
+            select(
+                _V.c.number,
+                func.count(_E.c.id),
+                func.sum(case((_E.c.success, 1), else_=0)),
+                func.max(_E.c.reported_at),
+            )
+            .join(_E, _E.c.version_id == _V.c.id)
+            .where(_V.c.primitive_id == row.id)
+            .group_by(_V.c.number)
+        ).all()
     aliases = {alias: int(number) for alias, number in alias_rows}
+    runs = {int(number): (int(n), int(ok or 0), aware(last)) for number, n, ok, last in run_rows}
     versions = [
         VersionMeta(
             number=int(v.number),
@@ -200,6 +215,9 @@ def get_primitive(database: Database, name: str) -> PrimitiveInfo:
             package_version=v.package_version,
             has_figure=bool(v.has_figure),
             aliases=sorted(a for a, n in aliases.items() if n == v.number),
+            runs=runs.get(int(v.number), (0, 0, None))[0],
+            successes=runs.get(int(v.number), (0, 0, None))[1],
+            last_run_at=runs.get(int(v.number), (0, 0, None))[2],
         )
         for v in version_rows
     ]

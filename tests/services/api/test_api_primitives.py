@@ -185,6 +185,13 @@ def test_executions(client, logs):
     assert stored["peak_force_n"] == 12.5
     listed = client.get(f"/primitives/{name}/versions/1/executions").json()["executions"]
     assert [e["id"] for e in listed] == [stored["id"]]
+    failed = {**report, "success": False, "stop_reason": "force_limit"}
+    assert client.post(f"/primitives/{name}/versions/1/executions", json=failed).status_code == 201
+    # The version accumulates its record from the field.
+    (version,) = client.get(f"/primitives/{name}").json()["versions"]
+    assert (version["runs"], version["successes"]) == (2, 1)
+    assert version["last_run_at"] is not None
+    assert version["links"]["executions"] == f"/primitives/{name}/versions/1/executions"
     assert_error(
         client.post(f"/primitives/{name}/versions/5/executions", json=report),
         404,
