@@ -44,11 +44,15 @@ _PANELS = ("polygons", "votes", "compliance", "bic")
 def _labels(result: LearningResult) -> list[str]:
     evidence = result.record.evidence
     sources = [d.source for d in evidence.demonstrations] if evidence else []
-    # File names, not paths: the figure has no room for directories.
+    # File names, not paths, and ids cut short: the figure has no room for more.
     return [
-        (Path(sources[i]).name if i < len(sources) and sources[i] else f"demo {i + 1}")
+        (_short(Path(sources[i]).name) if i < len(sources) and sources[i] else f"demo {i + 1}")
         for i in range(len(result.windows))
     ]
+
+
+def _short(label: str, width: int = 28) -> str:
+    return label if len(label) <= width else label[: width - 1] + "…"
 
 
 def _square_limits(result: LearningResult) -> tuple[FloatArray, FloatArray]:
@@ -189,9 +193,7 @@ def _draw_bic(ax: Axes, result: LearningResult) -> None:
     ax.set_ylabel(r"BIC $= k \ln n - 2 \ln L$")
     ax.grid(visible=True, axis="y", linewidth=0.4, alpha=0.5)
     n = int(result.compliance.used.sum())
-    ax.set_title(
-        f"(d) model choice, n = {n} demonstrations: lowest BIC wins ({_axes_text(chosen)})"
-    )
+    ax.set_title(f"(d) model choice, n = {n}: lowest BIC wins ({_axes_text(chosen)})")
 
 
 def learning_figure(result: LearningResult, *, title: str | None = None) -> Figure:
