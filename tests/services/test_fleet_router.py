@@ -1,0 +1,171 @@
+"""The fleet shape of docker-compose.yml, on loopback: everyone a client of one Zenoh router.
+
+A Zenoh session in router mode (the router zenohd runs) on a free port; two ingests in
+client mode partitioned by key expression (``robot_a…`` and ``robot_b…``), cataloguing into
+one PostgreSQL database with the API and its worker; a teaching robot ``robot_a1`` and an
+executing robot ``robot_b1``, both clients; ``cprim execute`` a client too. Every part is
+the real one, as processes, except the router, which is this test's own Zenoh session.
+"""
+
+import json
+import secrets
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+import zenoh
+
+from services.api.launch import ChildProcess, ServerProcess, free_port
+
+CPRIM = str(Path(sys.executable).parent / "cprim")
+
+
+@pytest.fixture
+def router():
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    config = zenoh.Config()
+    config.insert_json5("mode", '"router"')
+    config.insert_json5("listen/endpoints", json.dumps([endpoint]))
+    config.insert_json5("scouting/multicast/enabled", "false")
+    session = zenoh.open(config)
+    yield endpoint
+    session.close()
+
+
+def wait_for(child: ChildProcess, text: str, timeout_s: float = 60.0) -> None:
+    deadline_s = time.monotonic() + timeout_s
+    while text not in child.output():
+        assert child.process is not None
+        assert child.process.poll() is None, child.output()
+        assert time.monotonic() < deadline_s, child.output()
+        time.sleep(0.05)
+
+
+def test_teach_learn_and_execute_through_a_router(tmp_path, router, postgres_url):
+    token = secrets.token_urlsafe(16)
+    env = {"CPRIM_ADMIN_TOKEN": token, "CPRIM_DATABASE_URL": postgres_url}
+    children: list[ChildProcess] = []
+
+    def start(name: str, args: list[str], ready: str) -> ChildProcess:
+        child = ChildProcess(args, tmp_path / f"{name}.log", env)
+        child.spawn()
+        children.append(child)
+        wait_for(child, ready)
+        return child
+
+    api = ServerProcess(tmp_path / "api", env=env)
+    try:
+        api.start(timeout_s=60.0)
+        for part in ("a", "b"):
+            keys = [
+                f"--key=*/robot_{part}$*/{topic}/**"
+                for topic in ("ft_sensor/wrench", "tcp_pose", "teach/events")
+            ]
+            start(
+                f"ingest-{part}",
+                [
+                    "ingest",
+                    "--data-dir",
+                    str(tmp_path / f"ingest-{part}"),
+                    "--mode",
+                    "client",
+                    "--connect",
+                    router,
+                    "--rotate-on-teach-stop",
+                    *keys,
+                ],
+                "recording",
+            )
+        client = ["--mode", "client", "--connect", router]
+        teacher = start(
+            "robot_a1",
+            [
+                "sim",
+                "robot",
+                "--scene",
+                "funnel",
+                "--robot",
+                "robot_a1",
+                *client,
+                "--teach",
+                "2",
+                "--label",
+                "funnel",
+                "--exit-after-teach",
+                "--real-time-factor",
+                "2",
+            ],
+            "cprim sim robot:",
+        )
+        assert teacher.process is not None
+        assert teacher.process.wait(60) == 0, teacher.output()
+        start(
+            "robot_b1",
+            ["sim", "robot", "--scene", "funnel-shifted", "--robot", "robot_b1", *client],
+            "cprim sim robot:",
+        )
+
+        http = httpx.Client(
+            base_url=api.url, headers={"Authorization": f"Bearer {token}"}, timeout=60.0
+        )
+        deadline_s = time.monotonic() + 30.0
+        segments: list[str] = []
+        while len(segments) < 2 and time.monotonic() < deadline_s:
+            logs = http.get("/logs", params={"robot": "robot_a1", "status": "closed"}).json()
+            segments = [
+                segment["id"]
+                for log in logs["logs"]
+                for segment in http.get(f"/logs/{log['id']}/segments").json()["segments"]
+                if segment["label"] == "funnel"
+            ]
+            time.sleep(0.2)
+        assert len(segments) == 2
+        body = {"name": "funnel", "demonstrations": [{"segment_id": s} for s in segments]}
+        learned = http.post("/primitives", params={"wait": 60}, json=body)
+        assert learned.status_code == 201, learned.text
+        assert len(learned.json()["compliant_axes"]) == 2
+
+        execute = subprocess.run(
+            [
+                CPRIM,
+                "execute",
+                "funnel@latest",
+                "--api",
+                api.url,
+                "--token",
+                token,
+                "--robot",
+                "robot_b1",
+                *client,
+                "--starts",
+                "2",
+                "--seed",
+                "3",
+                "--cache-dir",
+                str(tmp_path / "cache"),
+                "--json",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            check=False,
+        )
+        assert execute.returncode == 0, execute.stderr
+        runs = [json.loads(line) for line in execute.stdout.splitlines()]
+        assert [run["stop_reason"] for run in runs] == ["stall", "stall"]
+        assert all(run["success"] for run in runs), runs
+        reports = http.get("/primitives/funnel/versions/1/executions").json()["executions"]
+        assert sorted(r["robot"] for r in reports) == ["robot_b1", "robot_b1"]
+        http.close()
+    finally:
+        codes = [child.stop() for child in reversed(children)]
+        api.stop()
+    assert codes == [0] * len(children), [child.output()[-500:] for child in children]
+    # Each ingest recorded its half of the fleet only.
+    for part, robot in (("a", "robot_a1"), ("b", "robot_b1")):
+        recorded = sorted(p.name for p in (tmp_path / f"ingest-{part}").iterdir() if p.is_dir())
+        assert recorded == [robot]
+    assert len(list((tmp_path / "ingest-a" / "robot_a1").glob("*.mcap"))) == 2
