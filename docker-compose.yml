@@ -6,7 +6,8 @@
 # Robots (rmw_zenoh, or zenoh-bridge-ros2dds) connect to the router on port 7447. Robots
 # whose namespace starts with "robot_a" are recorded by ingest-a, "robot_b" by ingest-b
 # (zenoh's `$*` matches within one key chunk). Both catalogue into PostgreSQL; the workers
-# read the files from the shared volume at the same paths.
+# read the files from the shared volume at the same paths. `--profile sim` adds two
+# simulated robots (below).
 
 x-cprim: &cprim
   build: .
@@ -102,6 +103,28 @@ services:
     command: ["worker", "--data-dir=/data/api"]
     depends_on:
       api: {condition: service_healthy}
+
+  # `--profile sim`: simulated robots in the fleet, clients of the router like the rest.
+  # robot_a1 demonstrates the funnel twice (recorded by ingest-a); robot_b1 waits for an
+  # executor: `cprim execute funnel@latest --api http://localhost:8000 --token T
+  # --robot robot_b1 --mode client --connect tcp/localhost:7447 --starts 10`.
+  robot-a1:
+    <<: *cprim
+    profiles: ["sim"]
+    restart: "no"
+    command: ["sim", "robot", "--scene=funnel", "--robot=robot_a1", "--mode=client",
+              "--connect=tcp/zenohd:7447", "--teach=2", "--label=funnel", "--exit-after-teach"]
+    depends_on:
+      zenohd: {condition: service_healthy}
+      ingest-a: {condition: service_started}
+
+  robot-b1:
+    <<: *cprim
+    profiles: ["sim"]
+    command: ["sim", "robot", "--scene=funnel-shifted", "--robot=robot_b1", "--mode=client",
+              "--connect=tcp/zenohd:7447"]
+    depends_on:
+      zenohd: {condition: service_healthy}
 
 volumes:
   logs:

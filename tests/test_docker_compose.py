@@ -17,10 +17,10 @@ COMPOSE = str(Path(compose.__file__).parent / "docker-compose")
 SECRETS = {"POSTGRES_PASSWORD": "pw", "CPRIM_ADMIN_TOKEN": "admin-token"}
 
 
-def compose_config(env: dict[str, str]) -> subprocess.CompletedProcess[str]:
+def compose_config(env: dict[str, str], *flags: str) -> subprocess.CompletedProcess[str]:
     clean = {k: v for k, v in os.environ.items() if k not in SECRETS}
     return subprocess.run(
-        [COMPOSE, "-f", str(ROOT / "docker-compose.yml"), "config", "--format", "json"],
+        [COMPOSE, "-f", str(ROOT / "docker-compose.yml"), *flags, "config", "--format", "json"],
         capture_output=True,
         text=True,
         timeout=60,
@@ -56,6 +56,20 @@ def test_the_fleet_shape_validates_with_its_secrets():
             f"*/{robot}$*/teach/events/**",
         ]
         assert "--rotate-on-teach-stop" in services[name]["command"]
+
+
+def test_the_sim_profile_adds_robots_that_are_clients_of_the_router():
+    plain = json.loads(compose_config(SECRETS).stdout)["services"]
+    assert not {"robot-a1", "robot-b1"} & set(plain)
+    result = compose_config(SECRETS, "--profile", "sim")
+    assert result.returncode == 0, result.stderr
+    services = json.loads(result.stdout)["services"]
+    for name, robot in (("robot-a1", "robot_a1"), ("robot-b1", "robot_b1")):
+        command = services[name]["command"]
+        assert command[:2] == ["sim", "robot"]
+        assert f"--robot={robot}" in command
+        assert {"--mode=client", "--connect=tcp/zenohd:7447"} <= set(command)
+        assert services[name]["depends_on"]["zenohd"]["condition"] == "service_healthy"
 
 
 def test_a_missing_secret_is_refused():
