@@ -2,7 +2,7 @@
 
 :func:`reproduce` builds the cell for a scene once, then for every start puts the tool at
 rest there, runs the impedance controller through the MuJoCo backend until a stop rule
-fires, and reports a :class:`ReproductionResult`; :func:`summarize` condenses them.
+fires, and reports a :class:`RunResult`; :func:`summarize` condenses them.
 
 **Success.** In a scene with a goal (funnels, grooves) a run succeeds when it ended by a
 normal stop rule (stall or travel, not the force or time limit) with the tool's centre
@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from schemas import PrimitiveRecord
+from schemas.api import ExecutionReport
 from services.executor.backend import Execution, Trace
 from services.executor.control import ControllerOptions, FloatArray, ImpedanceController, StopReason
 from services.executor.mujoco_backend import MujocoBackend, run_on_cell
@@ -40,8 +41,8 @@ NORMAL_STOPS = (StopReason.STALL, StopReason.TRAVEL)
 
 
 @dataclass(frozen=True)
-class ReproductionResult:
-    """One reproduction from one start.
+class RunResult:
+    """One run of a primitive from one start (on the cell, or on a robot over Zenoh).
 
     Attributes
     ----------
@@ -52,15 +53,20 @@ class ReproductionResult:
     success
         See the module docstring.
     distance_to_goal_m
-        Final distance of the tool centre to the scene's goal, metres (``nan`` without one).
+        Final distance of the tool centre to the scene's goal, metres (``nan``: no goal,
+        or not known).
     peak_force_n
         Largest measured contact force, newtons.
     duration_s
-        Time until the stop, seconds.
+        Time until the stop, seconds (simulated time, or the robot's stamps).
     stop_reason
         The stop rule that ended the run.
     held_periods
         Control periods in which the set-point waited at its force cap.
+    scene
+        The scene, if known.
+    final_orientation_xyzw
+        Shape (4,): the tool's orientation at the stop, if the backend measures it.
     trace
         The sampled motion, if asked for.
     """
@@ -74,15 +80,41 @@ class ReproductionResult:
     duration_s: float
     stop_reason: StopReason
     held_periods: int
+    scene: str | None = None
+    final_orientation_xyzw: FloatArray | None = None
     trace: Trace | None = None
 
+    def report(self, robot: str) -> ExecutionReport:
+        """The execution report of this run by ``robot`` (``POST .../executions``)."""
+        x, y, z = (float(v) for v in self.final_m)
+        orientation = self.final_orientation_xyzw
+        return ExecutionReport(
+            success=self.success,
+            final_position_m=(x, y, z),
+            final_orientation_xyzw=None
+            if orientation is None
+            else (
+                float(orientation[0]),
+                float(orientation[1]),
+                float(orientation[2]),
+                float(orientation[3]),
+            ),
+            peak_force_n=self.peak_force_n,
+            duration_s=max(0.0, self.duration_s),
+            stop_reason=str(self.stop_reason),
+            robot=robot,
+        )
+
     def as_dict(self) -> dict[str, Any]:
-        """A JSON-ready dict (no trace; ``null`` for a missing distance)."""
+        """A JSON-ready dict (no trace; ``null`` for an unknown distance or orientation)."""
         distance = None if math.isnan(self.distance_to_goal_m) else self.distance_to_goal_m
+        orientation = self.final_orientation_xyzw
         return {
             "index": self.index,
+            "scene": self.scene,
             "start_m": self.start_m.tolist(),
             "final_m": self.final_m.tolist(),
+            "final_orientation_xyzw": None if orientation is None else orientation.tolist(),
             "success": self.success,
             "distance_to_goal_m": distance,
             "peak_force_n": self.peak_force_n,
@@ -129,7 +161,7 @@ def is_success(scene: Scene, stop_reason: StopReason, distance_to_goal_m: float)
     return stop_reason in NORMAL_STOPS and distance_to_goal_m <= SUCCESS_RADIUS_M
 
 
-def summarize(results: list[ReproductionResult]) -> ReproductionSummary:
+def summarize(results: list[RunResult]) -> ReproductionSummary:
     """Success count, median final distance and the largest peak force of ``results``."""
     distances = [r.distance_to_goal_m for r in results if not math.isnan(r.distance_to_goal_m)]
     return ReproductionSummary(
@@ -152,7 +184,7 @@ def reproduce(
     axes: int | None = None,
     physics_steps_per_period: int = 1,
     trace_period_s: float | None = None,
-) -> list[ReproductionResult]:
+) -> list[RunResult]:
     """Run ``record`` on the cell in ``scene`` from each start and judge every run.
 
     Parameters
@@ -263,7 +295,7 @@ class CellSession:
 
     def run(
         self, index: int, start_m: npt.ArrayLike, *, trace_period_s: float | None = None
-    ) -> ReproductionResult:
+    ) -> RunResult:
         """Put the tool at rest at ``start_m``, run until a stop rule fires, judge the run.
 
         Raises
@@ -275,9 +307,9 @@ class CellSession:
         return _judge(self.scene, index, run)
 
 
-def _judge(scene: Scene, index: int, run: Execution) -> ReproductionResult:
+def _judge(scene: Scene, index: int, run: Execution) -> RunResult:
     distance = scene.goal.distance_m(run.final_m)
-    return ReproductionResult(
+    return RunResult(
         index=index,
         start_m=run.start_m,
         final_m=run.final_m,
@@ -287,5 +319,6 @@ def _judge(scene: Scene, index: int, run: Execution) -> ReproductionResult:
         duration_s=run.duration_s,
         stop_reason=run.stop_reason,
         held_periods=run.held_periods,
+        scene=scene.name,
         trace=run.trace,
     )

@@ -43,7 +43,6 @@ import math
 import threading
 import uuid
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -51,100 +50,17 @@ import numpy.typing as npt
 
 from schemas import PrimitiveRecord
 from schemas.api import ExecutionReport
-from services.executor.control import ControllerOptions, FloatArray, ImpedanceController, StopReason
+from services.executor.control import ControllerOptions, ImpedanceController, StopReason
 from services.executor.pull import PulledPrimitive, load_local, pull
 from services.executor.records import check_record
 from services.executor.reports import Delivery, post_reports
-from services.executor.reproduce import NORMAL_STOPS, SUCCESS_RADIUS_M, CellSession
+from services.executor.reproduce import NORMAL_STOPS, SUCCESS_RADIUS_M, CellSession, RunResult
 from services.executor.zenoh_backend import RemoteExecution, ZenohRobot
 
 #: The robot's own controller rate assumed by the record checks (the bus contract: 1 kHz).
 ROBOT_PERIOD_S = 0.001
 #: Default tool mass for the damping, kilograms (the simulated tool's).
 DEFAULT_MASS_KG = 0.5
-
-
-@dataclass(frozen=True)
-class RunResult:
-    """One run of a primitive from one start.
-
-    Attributes
-    ----------
-    index
-        Position of the run in the list.
-    start_m, final_m
-        Shape (3,): tool position at the start and at the stop, metres, base frame.
-    success
-        See the module docstring.
-    distance_to_goal_m
-        Final distance to the scene's goal, metres (``nan``: no goal, or not known).
-    peak_force_n
-        Largest measured contact force, newtons.
-    duration_s
-        Time from the start to the stop, seconds (the robot's stamps, or simulated time).
-    stop_reason
-        The stop rule that ended the run.
-    held_periods
-        Control periods (robot: poses) in which the set-point waited at its cap.
-    scene
-        The scene, if known.
-    final_orientation_xyzw
-        Shape (4,): the tool's orientation at the stop, if the backend measures it.
-    """
-
-    index: int
-    start_m: FloatArray
-    final_m: FloatArray
-    success: bool
-    distance_to_goal_m: float
-    peak_force_n: float
-    duration_s: float
-    stop_reason: StopReason
-    held_periods: int
-    scene: str | None = None
-    final_orientation_xyzw: FloatArray | None = None
-
-    def report(self, robot: str) -> ExecutionReport:
-        """The execution report of this run by ``robot``."""
-        orientation = self.final_orientation_xyzw
-        return ExecutionReport(
-            success=self.success,
-            final_position_m=(
-                float(self.final_m[0]),
-                float(self.final_m[1]),
-                float(self.final_m[2]),
-            ),
-            final_orientation_xyzw=None
-            if orientation is None
-            else (
-                float(orientation[0]),
-                float(orientation[1]),
-                float(orientation[2]),
-                float(orientation[3]),
-            ),
-            peak_force_n=self.peak_force_n,
-            duration_s=max(0.0, self.duration_s),
-            stop_reason=str(self.stop_reason),
-            robot=robot,
-        )
-
-    def as_dict(self) -> dict[str, Any]:
-        """A JSON-ready dict (``null`` for an unknown distance or orientation)."""
-        distance = None if math.isnan(self.distance_to_goal_m) else self.distance_to_goal_m
-        orientation = self.final_orientation_xyzw
-        return {
-            "index": self.index,
-            "scene": self.scene,
-            "start_m": self.start_m.tolist(),
-            "final_m": self.final_m.tolist(),
-            "final_orientation_xyzw": None if orientation is None else orientation.tolist(),
-            "success": self.success,
-            "distance_to_goal_m": distance,
-            "peak_force_n": self.peak_force_n,
-            "duration_s": self.duration_s,
-            "stop_reason": str(self.stop_reason),
-            "held_periods": self.held_periods,
-        }
 
 
 def reports_of(results: list[RunResult], robot: str) -> list[ExecutionReport]:
@@ -344,20 +260,8 @@ def run_sim(
         if stop.triggered:
             break
         stop.controller = session.controller
-        run = session.run(index, start)
+        result = session.run(index, start)
         stop.controller = None
-        result = RunResult(
-            index=index,
-            start_m=run.start_m.copy(),
-            final_m=run.final_m.copy(),
-            success=run.success,
-            distance_to_goal_m=run.distance_to_goal_m,
-            peak_force_n=run.peak_force_n,
-            duration_s=run.duration_s,
-            stop_reason=run.stop_reason,
-            held_periods=run.held_periods,
-            scene=session.scene.name,
-        )
         results.append(result)
         if on_result is not None:
             on_result(result)
