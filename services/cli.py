@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -145,6 +146,8 @@ def demo(
         if unknown:
             raise CliError(f"--primitive {unknown[0]!r}: expected one of {', '.join(known)}")
         lessons = tuple(known[name] for name in primitive) if primitive else LESSONS
+        # SIGTERM unwinds like Ctrl-C, so that the demo's services are stopped, not orphaned.
+        signal.signal(signal.SIGTERM, _exit_on_signal)
         console = Console()
         if not console.is_terminal:  # a log or a pipe: wide enough for the summary table
             console = Console(width=120)
@@ -156,6 +159,10 @@ def demo(
             backend="zenoh" if backend == "zenoh" else "sim",
             lessons=lessons,
         )
+
+
+def _exit_on_signal(signum: int, _frame: object) -> None:
+    raise SystemExit(128 + signum)
 
 
 def _register_services() -> None:

@@ -7,12 +7,15 @@ the figures, the report and the execution reports in the database.
 """
 
 import json
+import signal
 import sqlite3
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
+import psutil
 from mcap.reader import make_reader
 
 CPRIM = str(Path(sys.executable).parent / "cprim")
@@ -90,3 +93,26 @@ def test_demo_refuses_an_unknown_lesson(tmp_path):
     assert result.stderr.strip().splitlines() == [
         "cprim: error: --primitive 'peg': expected one of funnel, groove"
     ]
+
+
+def test_sigterm_stops_the_demo_and_every_service_it_started(tmp_path):
+    out = tmp_path / "demo"
+    demo = psutil.Popen(
+        [CPRIM, "demo", "--out", str(out), "--primitive", "groove"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline_s = time.monotonic() + 60
+    teacher_log = out / "logs" / "teacher_groove.log"
+    while not (teacher_log.exists() and "teaching" in teacher_log.read_text()):
+        assert demo.poll() is None, demo.stderr.read()
+        assert time.monotonic() < deadline_s
+        time.sleep(0.1)
+    children = demo.children(recursive=True)
+    assert len(children) >= 4  # API, worker, ingest, teaching robot
+    demo.send_signal(signal.SIGTERM)
+    assert demo.wait(30) == 128 + signal.SIGTERM
+    _gone, alive = psutil.wait_procs(children, timeout=10)
+    assert alive == []
+    assert "ingest: stopped" in (out / "logs" / "ingest.log").read_text()
