@@ -8,10 +8,11 @@
    marking each demonstration with teach events; the ingest records them into MCAP files.
 3. **Learning**: for each lesson, the segments the API cuts from the closed logs by their
    teach events go to ``POST /primitives``; the worker learns the version.
-4. **Execution**: the executor pulls ``<lesson>@latest`` (ETag, disk cache), runs it on a
-   simulated robot over Zenoh (``--backend zenoh``: set-point and 3x3 K, D to the robot's
-   1 kHz impedance loop) or in-process (``--backend sim``) from random starts on changed
-   workpieces (the funnel shifted and tilted, the groove), and reports every run to the API.
+4. **Execution**: the executor pulls ``<lesson>@latest`` (ETag, disk cache) and runs it
+   from random starts on changed workpieces (the funnel shifted and tilted, the groove),
+   reporting every run to the API: over Zenoh (``--backend zenoh``) on one simulated robot
+   per workpiece, all at once (set-point and 3x3 K, D to each robot's 1 kHz impedance
+   loop), or in-process on the cell (``--backend sim``).
 5. **Results**: a table, the learning and execution figures and ``report.md``; every
    service is stopped with ``SIGTERM`` and must exit cleanly.
 """
@@ -22,6 +23,7 @@ import re
 import secrets
 import shutil
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -45,8 +47,6 @@ from services.executor.run import (
 from services.sim.scenes import build_scene
 
 Backend = Literal["zenoh", "sim"]
-#: The robot that executes (the teachers are ``teacher_<lesson>``).
-EXECUTING_ROBOT = "sim_robot"
 _TAUGHT = re.compile(r"^demonstration \d+", re.MULTILINE)
 
 
@@ -198,55 +198,51 @@ def _learn(run: _Run) -> None:
 
 
 def _execute(run: _Run) -> list[Row]:
-    """Pull each primitive, run it from the random starts on each scene, report the runs."""
+    """Run each primitive on each of its scenes, all at once: one robot per scene.
+
+    Over Zenoh every scene has its own simulated robot (``robot_<scene>``), as a fleet
+    would; each robot's executor runs in its own thread. In-process the runs are sequential
+    (they take a fraction of a second).
+    """
     plan = [(lesson, scene) for lesson in run.lessons for scene in lesson.run_on]
-    task = run.progress.add_task(f"executing ({run.backend})", total=run.starts * len(plan))
-    robot: ZenohRobot | None = None
-    if run.backend == "zenoh":
-        endpoint = run.stack.start_robot(EXECUTING_ROBOT, plan[0][1], seed=run.seed)
-        robot = ZenohRobot.connect(EXECUTING_ROBOT, connect=[endpoint])
-    rows = []
-    try:
-        for lesson, scene in plan:
-            pulled = pull(
-                f"{lesson.name}@latest", run.url, token=run.token, cache_dir=run.out / "cache"
-            )
-            assert pulled.name is not None  # pulled from the API, so named and numbered
-            assert pulled.version is not None
-            run.progress.update(task, description=f"executing {lesson.name} on {scene}")
+    if run.backend == "sim":
+        return [_execute_one(run, lesson, scene, None) for lesson, scene in plan]
+    robots = {}
+    for _lesson, scene in plan:
+        name = "robot_" + scene.replace("-", "_")
+        robots[scene] = (name, run.stack.start_robot(name, scene, seed=run.seed))
+    with ThreadPoolExecutor(max_workers=len(plan), thread_name_prefix="cprim-demo") as pool:
+        futures = [
+            pool.submit(_execute_one, run, lesson, scene, robots[scene]) for lesson, scene in plan
+        ]
+        return [future.result() for future in futures]
 
-            def advance(_result: RunResult) -> None:
-                run.progress.advance(task)
 
-            if robot is not None:
-                results = run_zenoh(
-                    pulled.record,
-                    robot,
-                    count=run.starts,
-                    seed=run.seed,
-                    scene=scene,
-                    on_result=advance,
-                )
-            else:
-                results = run_sim(
-                    pulled.record, scene, count=run.starts, seed=run.seed, on_result=advance
-                )
-            who = EXECUTING_ROBOT if robot is not None else "cell"
-            reports = reports_of(results, who)
-            post_reports(
-                run.url,
-                pulled.name,
-                pulled.version,
-                reports,
-                token=run.token,
-                cache_dir=run.out / "cache",
+def _execute_one(run: _Run, lesson: Lesson, scene: str, robot: tuple[str, str] | None) -> Row:
+    """Pull ``lesson``'s primitive, run it from the random starts on ``scene``, report."""
+    who = f"cell/{scene}" if robot is None else robot[0]
+    task = run.progress.add_task(f"{who}: {lesson.name}", total=run.starts)
+    pulled = pull(f"{lesson.name}@latest", run.url, token=run.token, cache_dir=run.out / "cache")
+    assert pulled.name is not None  # pulled from the API, so named and numbered
+    assert pulled.version is not None
+
+    def advance(_result: RunResult) -> None:
+        run.progress.advance(task)
+
+    if robot is None:
+        results = run_sim(pulled.record, scene, count=run.starts, seed=run.seed, on_result=advance)
+    else:
+        with ZenohRobot.connect(robot[0], connect=[robot[1]]) as link:
+            results = run_zenoh(
+                pulled.record, link, count=run.starts, seed=run.seed, on_result=advance
             )
-            count = len(run.api.executions(pulled.name, pulled.version))
-            rows.append(_row(lesson, pulled.record, pulled.version, scene, results, count))
-    finally:
-        if robot is not None:
-            robot.close()
-    return rows
+    cache_dir = run.out / "cache"
+    reports = reports_of(results, who)
+    post_reports(
+        run.url, pulled.name, pulled.version, reports, token=run.token, cache_dir=cache_dir
+    )
+    count = sum(1 for e in run.api.executions(pulled.name, pulled.version) if e["robot"] == who)
+    return _row(lesson, pulled.record, pulled.version, scene, results, count)
 
 
 def _wait_for_segments(

@@ -33,7 +33,7 @@ LEGEND = (
     "axes: learned (expected). success: runs that stopped by the stall or travel rule "
     "within 2 mm of the goal (the funnel's bottom, the groove's line), of the random starts. "
     "median mm: median final distance to the goal. peak N: largest contact force of the runs. "
-    "reports: execution reports the API holds for the version."
+    "reports: the execution reports the API holds from the row's robot."
 )
 
 

@@ -67,10 +67,14 @@ def test_demo_teaches_over_zenoh_learns_through_the_api_and_executes(tmp_path):
     report = (out / "report.md").read_text()
     rows = [line for line in report.splitlines() if line.startswith("| funnel |")]
     assert [row.split(" | ")[4] for row in rows] == ["funnel-shifted", "funnel-tilted"]
+    assert [row.split(" | ")[8].strip(" |") for row in rows] == ["3", "3"]  # reports per robot
     with sqlite3.connect(out / "data" / "catalog.sqlite") as db:
         reports = db.execute("select robot, success, stop_reason from executions").fetchall()
     assert len(reports) == 6
-    assert {robot for robot, _ok, _why in reports} == {"sim_robot"}
+    assert (
+        sorted(robot for robot, _ok, _why in reports)
+        == ["robot_funnel_shifted"] * 3 + ["robot_funnel_tilted"] * 3
+    )
     assert all(ok or why == "stale_state" for _robot, ok, why in reports), reports
     assert sum(ok for _robot, ok, _why in reports) >= 5, reports
     successes = [int(row.split(" | ")[5].split("/")[0]) for row in rows]
@@ -78,7 +82,8 @@ def test_demo_teaches_over_zenoh_learns_through_the_api_and_executes(tmp_path):
 
     # Every service stopped with status 0 (the demo fails otherwise) and said so in its log.
     assert "ingest: stopped" in (out / "logs" / "ingest.log").read_text()
-    assert "sim_robot stopped" in (out / "logs" / "sim_robot.log").read_text()
+    for robot in ("robot_funnel_shifted", "robot_funnel_tilted"):
+        assert f"{robot} stopped" in (out / "logs" / f"{robot}.log").read_text()
 
 
 def test_demo_refuses_an_unknown_lesson(tmp_path):
