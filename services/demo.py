@@ -34,7 +34,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from schemas import PrimitiveRecord
 from services.demo_report import LEGEND, Row, plot_executions, table, write_report
-from services.demo_stack import ApiClient, DemoError, Stack
+from services.demo_stack import DemoApi, DemoError, Stack
 from services.executor.run import (
     RunResult,
     ZenohRobot,
@@ -95,7 +95,7 @@ class _Run:
     backend: Backend
     lessons: tuple[Lesson, ...]
     stack: Stack
-    api: ApiClient
+    api: DemoApi
     url: str
     token: str
     progress: Progress
@@ -127,7 +127,7 @@ def run_demo(
         mark = time.perf_counter()
         url = stack.start_api()
         stack.start_ingest()
-        api = ApiClient(url, token)
+        api = DemoApi(url, token)
         run = _Run(out, seed, starts, backend, lessons, stack, api, url, token, progress)
         timings["start services"] = time.perf_counter() - mark
         mark = time.perf_counter()
@@ -245,9 +245,7 @@ def _execute_one(run: _Run, lesson: Lesson, scene: str, robot: tuple[str, str] |
     return _row(lesson, pulled.record, pulled.version, scene, results, count)
 
 
-def _wait_for_segments(
-    api: ApiClient, robot: str, label: str, timeout_s: float = 30.0
-) -> list[str]:
+def _wait_for_segments(api: DemoApi, robot: str, label: str, timeout_s: float = 30.0) -> list[str]:
     """Segment ids of the robot's demonstrations labelled ``label``, once all are closed."""
     deadline_s = time.monotonic() + timeout_s
     found: list[str] = []

@@ -5,7 +5,7 @@ defaults (SQLite and MCAP files under one data directory, Zenoh peers on loopbac
 picked free), with its output in ``<out>/logs/<name>.log``, and stops them all with
 ``SIGTERM`` (a clean shutdown: the ingest finishes and catalogues its files, the robots
 undeclare) when the ``with`` block ends, in the reverse order of their start.
-:class:`ApiClient` is the few REST calls the demo makes.
+:class:`DemoApi` is the few REST calls the demo makes.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import httpx
 
 from services.api.launch import ChildProcess, ServerProcess, free_port, worker_process
 from services.errors import ServiceError
+from services.executor.api_client import ApiClient, api_message
 
 
 class DemoError(ServiceError):
@@ -160,8 +161,8 @@ def _last_line(text: str) -> str:
     return lines[-1] if lines else "(no output)"
 
 
-class ApiClient:
-    """The REST calls of the demo, with one-line errors.
+class DemoApi:
+    """The REST calls of the demo, on the executor's API client (one-line errors).
 
     Parameters
     ----------
@@ -172,54 +173,50 @@ class ApiClient:
     """
 
     def __init__(self, url: str, token: str) -> None:
-        self._client = httpx.Client(
-            base_url=url, headers={"Authorization": f"Bearer {token}"}, timeout=120.0
-        )
+        self._api = ApiClient(url, token, timeout_s=150.0)  # POST ?wait= holds the request
 
-    def _json(self, method: str, path: str, **kwargs: Any) -> Any:
-        response = self._client.request(method, path, **kwargs)
-        if response.status_code >= 400:
-            raise DemoError(f"{method} {path}: {response.status_code} {response.text[:300]}")
-        return response.json()
+    def _answer(self, method: str, path: str, expected: int = 200, **kwargs: Any) -> httpx.Response:
+        response = self._api.request(method, path, **kwargs)
+        if response.status_code != expected:
+            raise DemoError(
+                f"{method} {path}: HTTP {response.status_code}: {api_message(response)}"
+            )
+        return response
 
     def closed_logs(self, robot: str) -> list[dict[str, Any]]:
         """The robot's closed logs, oldest first."""
-        logs = self._json("GET", "/logs", params={"robot": robot, "status": "closed"})["logs"]
+        params = {"robot": robot, "status": "closed"}
+        logs: list[dict[str, Any]] = self._answer("GET", "/logs", params=params).json()["logs"]
         return sorted(logs, key=lambda log: log["created_at"])
 
     def segments(self, log_id: str) -> list[dict[str, Any]]:
         """The segments of a log (cut by its teach events)."""
-        segments: list[dict[str, Any]] = self._json("GET", f"/logs/{log_id}/segments")["segments"]
+        segments: list[dict[str, Any]] = self._answer("GET", f"/logs/{log_id}/segments").json()[
+            "segments"
+        ]
         return segments
 
     def learn(self, name: str, segment_ids: list[str], wait_s: float = 120.0) -> dict[str, Any]:
         """``POST /primitives?wait=`` and return the version's record (HTTP 201)."""
         body = {"name": name, "demonstrations": [{"segment_id": s} for s in segment_ids]}
-        response = self._client.post("/primitives", params={"wait": wait_s}, json=body)
-        if response.status_code != 201:
-            raise DemoError(
-                f"POST /primitives {name}: {response.status_code} {response.text[:300]}"
-            )
+        response = self._answer("POST", "/primitives", 201, params={"wait": wait_s}, json=body)
         record: dict[str, Any] = response.json()
         record["_version"] = int(response.headers["Cprim-Version"])
         return record
 
     def figure(self, name: str, version: int) -> bytes:
         """The learning figures of a version (PNG)."""
-        response = self._client.get(f"/primitives/{name}/versions/{version}/figure.png")
-        if response.status_code != 200:
-            raise DemoError(f"figure of {name} v{version}: {response.status_code}")
-        return response.content
+        return self._answer("GET", f"/primitives/{name}/versions/{version}/figure.png").content
 
     def executions(self, name: str, version: int) -> list[dict[str, Any]]:
         """The execution reports of a version."""
         path = f"/primitives/{name}/versions/{version}/executions"
-        reports: list[dict[str, Any]] = self._json("GET", path)["executions"]
+        reports: list[dict[str, Any]] = self._answer("GET", path).json()["executions"]
         return reports
 
     def close(self) -> None:
-        """Close the connection pool."""
-        self._client.close()
+        """Close the connections."""
+        self._api.close()
 
 
-__all__ = ["ApiClient", "DemoError", "Stack"]
+__all__ = ["DemoApi", "DemoError", "Stack"]
