@@ -23,6 +23,9 @@ from services.sim.plates import FloatArray, Plate, Pose
 
 #: A chosen start point is on a surface when it is this close to a plate's top face, metres.
 ON_SURFACE_TOLERANCE_M = 0.001
+#: Faces whose planes are this close to a point, relative to the nearest, are tied: the
+#: point lies where they meet, and rounding alone orders them, metres.
+TIE_M = 1e-9
 #: Projection sweeps that move a tool centre out of every plate it would penetrate.
 _PROJECTION_SWEEPS = 50
 
@@ -129,22 +132,30 @@ class Scene:
         gaps: FloatArray = normals @ point - offsets
         return gaps
 
-    def touching_plate(self, point_m: npt.ArrayLike, tolerance_m: float) -> Plate | None:
-        """The plate whose top face the surface point lies on, or ``None``.
+    def touching_plates(self, point_m: npt.ArrayLike, tolerance_m: float) -> tuple[Plate, ...]:
+        """The plates whose top faces the surface point lies on, nearest first; may be empty.
 
         A point lies on a face when it is within ``tolerance_m`` of its plane, inside its
-        extent, and above every other plate's plane (not covered by a neighbour).
+        extent, and no plate's plane is more than ``tolerance_m`` above it (not covered by
+        a neighbour). Where faces meet (an edge, a funnel's vertex) the point is on all of
+        them: their gaps differ only by rounding (0 and 3.5e-18 m at the funnel's vertex,
+        with the order changing between CPUs), so faces within ``TIE_M`` of the nearest are
+        all returned, in the scene's plate order. No decision rests on which of them is
+        nearest.
         """
         point = np.asarray(point_m, dtype=np.float64)
         gaps = self.surface_gaps_m(point)
         if gaps.size == 0 or gaps.min() < -tolerance_m:
-            return None
-        best: tuple[float, Plate] | None = None
-        for gap, plate in zip(gaps, self.plates, strict=True):
-            on_face = abs(gap) <= tolerance_m and plate.covers(point, tolerance_m)
-            if on_face and (best is None or abs(gap) < best[0]):
-                best = (abs(float(gap)), plate)
-        return None if best is None else best[1]
+            return ()
+        on_face = [
+            (abs(float(gap)), plate)
+            for gap, plate in zip(gaps, self.plates, strict=True)
+            if abs(gap) <= tolerance_m and plate.covers(point, tolerance_m)
+        ]
+        if not on_face:
+            return ()
+        nearest = min(gap for gap, _ in on_face)
+        return tuple(plate for gap, plate in on_face if gap <= nearest + TIE_M)
 
     def tool_centre_m(
         self, surface_point_m: npt.ArrayLike, tolerance_m: float = ON_SURFACE_TOLERANCE_M
@@ -164,8 +175,8 @@ class Scene:
             raise StartOffSurfaceError(f"start {shown} is not 3 finite coordinates")
         if not self.plates:
             return point.copy()
-        plate = self.touching_plate(point, tolerance_m)
-        if plate is None:
+        plates = self.touching_plates(point, tolerance_m)
+        if not plates:
             gaps = self.surface_gaps_m(point)
             raise StartOffSurfaceError(
                 f"start {shown} m is off the surfaces of scene {self.name!r} (nearest plane "
@@ -173,8 +184,12 @@ class Scene:
                 f"{1e3 * float(gaps.min()):+.1f} mm; a start must lie on a plate within "
                 f"{1e3 * tolerance_m:g} mm)"
             )
-        centre = point + self.tool_radius_m * plate.normal
-        return self._out_of_plates(centre)
+        # On an edge or a vertex the tool approaches along the mean of the faces' normals
+        # (then moves out of any plate it would still penetrate): symmetric, so the
+        # answer does not depend on which face rounding puts first.
+        normal = np.mean([plate.normal for plate in plates], axis=0)
+        normal /= np.linalg.norm(normal)
+        return self._out_of_plates(point + self.tool_radius_m * normal, normal)
 
     def check_tool_centre(
         self, centre_m: npt.ArrayLike, tolerance_m: float = ON_SURFACE_TOLERANCE_M
@@ -210,15 +225,31 @@ class Scene:
             )
         return centre.copy()
 
-    def _out_of_plates(self, centre_m: FloatArray) -> FloatArray:
-        """Move a tool centre out of every plate's half-space it penetrates."""
+    def _out_of_plates(self, centre_m: FloatArray, approach: FloatArray) -> FloatArray:
+        """Move a tool centre out of every plate's half-space it penetrates.
+
+        Lifted along ``approach`` (unit) just far enough, when that frees it from every
+        plate it penetrates: exact, and at a funnel's vertex or a groove's line it is the
+        rest point. Otherwise (a plate it cannot rise from, e.g. the other wall of a 90
+        degree groove) plate by plate along their normals.
+        """
+        normals = np.array([plate.normal for plate in self.plates])
+        offsets = np.array([plate.offset_m for plate in self.plates])
+        penetration = offsets + self.tool_radius_m - normals @ centre_m
+        inside = penetration > 1e-12
+        if not inside.any():
+            return centre_m.copy()
+        rise = normals[inside] @ approach
+        if (rise > 1e-6).all():
+            lifted: FloatArray = centre_m + float(np.max(penetration[inside] / rise)) * approach
+            return lifted
         centre = centre_m.copy()
         for _ in range(_PROJECTION_SWEEPS):
             moved = False
             for plate in self.plates:
-                penetration = plate.offset_m + self.tool_radius_m - float(plate.normal @ centre)
-                if penetration > 1e-12:
-                    centre += penetration * plate.normal
+                depth = plate.offset_m + self.tool_radius_m - float(plate.normal @ centre)
+                if depth > 1e-12:
+                    centre += depth * plate.normal
                     moved = True
             if not moved:
                 break

@@ -1,5 +1,6 @@
 """The cell's scenes and parameters: they build, place the tool, reject bad input."""
 
+import dataclasses
 import math
 
 import mujoco
@@ -118,6 +119,26 @@ def test_tool_centre_from_a_chosen_surface_point():
     normal = np.array([-1.0, 0.0, 1.0]) / math.sqrt(2.0)
     np.testing.assert_allclose(centre, [0.05, 0.0, 0.05] + 0.005 * normal, atol=1e-12)
     assert np.array_equal(build_scene("free").tool_centre_m([1.0, 2.0, 3.0]), [1.0, 2.0, 3.0])
+
+
+@pytest.mark.parametrize("name", ["funnel", "funnel-tilted", "funnel-shifted"])
+def test_a_start_at_the_funnel_vertex_is_the_rest_point_whatever_the_plate_order(name):
+    # At the vertex every wall's gap is 0 up to rounding (0 or 3.5e-18 m, the order
+    # depending on the CPU): the tie rule must not pick a wall by those digits.
+    scene = build_scene(name)
+    vertex = scene.pose.point([0.0, 0.0, 0.0])
+    centre = scene.tool_centre_m(vertex)
+    assert scene.goal.distance_m(centre) < 1e-9
+    for shift in range(1, len(scene.plates)):
+        rolled = dataclasses.replace(scene, plates=scene.plates[shift:] + scene.plates[:shift])
+        np.testing.assert_allclose(rolled.tool_centre_m(vertex), centre, rtol=0, atol=1e-12)
+
+
+def test_a_start_on_the_groove_line_is_the_rest_line():
+    scene = build_scene("groove")
+    for x_m in (-0.02, 0.0, 0.03):  # points of the line where the two walls meet
+        centre = scene.tool_centre_m(scene.pose.point([x_m, 0.0, 0.0]))
+        assert scene.goal.distance_m(centre) < 1e-9
 
 
 @pytest.mark.parametrize(
