@@ -1,19 +1,55 @@
 """The number of compliant axes and their directions (Alg. 4, DESIGN step 6).
 
-Each demonstration's mean motion direction is seen from the learned direction: rotated so
-that the direction is +z and projected (Alg. 2) to a point ``phi_j``. Motion away from the
-desired direction must come from compliance, so:
+The paper's assumption: motion away from the desired direction is caused by contact, and
+calls for compliance. Alg. 4 as printed takes *all* of each demonstration's deviation from
+the learned direction as caused by contact; under a person's teaching error (sigma = 0.03
+rad^2, about 10 degrees) that reads human error as compliance: two free-space motions 12
+degrees apart already choose 2 axes. The rule here uses the evidence Alg. 4 ignores, the
+contact force: **a contact can deflect the motion only along the force it exerts**.
 
-- 0 axes: the error of ``phi_j`` is ``phi_j`` itself;
+Seen from the learned direction ``d`` (rotated to +z and projected, Alg. 2), a window's
+motion is a point ``delta_w`` of the compliance plane. Sliding on a surface with outward
+normal ``n`` turns the push away from the surface, along ``n``'s sideways part (across
+``d``). The measured force is ``F = N n - mu N v``: its part across the motion ``v`` is the
+normal force ``N n`` (friction only slows the tool, along ``v``), and the sideways part
+``f_w`` of that normal force, in the same plane, marks the line contact can deflect along.
+So the part of the deflection contact explains is
+``psi_w = max(0, delta_w . f_w / |f_w|) f_w / |f_w|``: along the force, and away from the
+surface (a passive contact pushes, it never pulls). The rest, across the force, is the
+teacher's error. A window without contact (free space: a force below ``contact_force_n``,
+indistinguishable from the sensor's residual, see :class:`schemas.params.LearningParams`)
+explains nothing: ``psi_w = 0``. Each demonstration's point ``psi_j`` is the mean of
+``psi_w`` over its contact windows (``0`` if it has none).
+
+The sensor's residual ``rho`` (half of ``contact_force_n``, the threshold's own
+justification) turns the measured force, and so ``psi_j``'s line, by up to
+``s_j = rho / |f_j|`` radians (``|f_j|`` the mean sideways normal force): ``psi_j`` may lie
+off a line it truly belongs to by ``|psi_j| s_j``. Its variance is therefore
+``sigma + (|psi_j| s_j)^2`` instead of the paper's ``sigma``.
+
+The paper's models and BIC are then applied to ``psi_j`` instead of ``phi_j`` (``phi_j``,
+the projected mean motion, is kept for the evidence and the figures):
+
+- 0 axes: the error of ``psi_j`` is ``psi_j`` itself;
 - 1 axis: a line through the origin (total least squares); the error is the distance to it;
-- 2 axes: any motion is explained; the error is 0.
+- 2 axes: any contact-explained motion is explained; the error is 0.
 
-Errors are isotropic 2-D normal with variance ``sigma`` (rad^2), and
+Errors are isotropic 2-D normal with that variance ``var_j`` (rad^2), and
 ``BIC = k ln n - 2 ln L`` with ``n`` demonstrations. The paper does not state ``k``; here
-``k`` is the number of axis parameters, 0, 1 or 2. With the common ``-n ln(2 pi sigma)``
-dropped, the decision compares ``S0 = sum |phi|^2``, ``S1 = sum d^2`` (distances to the line)
-and 0: 1 axis beats 0 when ``S0 - S1 > sigma ln n``, 2 beat 1 when ``S1 > sigma ln n`` and 2
-beat 0 when ``S0 > 2 sigma ln n``. Ties go to the model with fewer axes.
+``k`` is the number of axis parameters, 0, 1 or 2. With the common normalisation dropped,
+the decision compares ``S0 = sum |psi_j|^2 / var_j``, ``S1 = sum d_j^2 / var_j`` (``d_j``
+the distance to the line, fitted with weights ``1 / var_j``) and 0: 1 axis beats 0 when
+``S0 - S1 > ln n``, 2 beat 1 when ``S1 > ln n`` and 2 beat 0 when ``S0 > 2 ln n`` (with the
+paper's constant ``sigma``: ``S0 - S1 > sigma ln n`` in unscaled sums, and so on). Ties go
+to the model with fewer axes. What follows:
+
+- free space (no window with sideways contact) always gives 0 axes, however much the
+  motions scatter;
+- contacts that all push along one line (a wall; the two walls of a groove, whose sideways
+  normals are opposite) give at most 1 axis: the points lie on the line, ``S1`` ~ 0;
+- 2 axes need contacts pushing along two different lines (two sides of a funnel) with
+  deflections that one line cannot explain (``S1 > ln n``); lines that differ by no more
+  than the sensor can turn them count as one.
 """
 
 from __future__ import annotations
@@ -24,7 +60,7 @@ import numpy as np
 import numpy.typing as npt
 
 from pipeline.geometry import rotation_to_z, vectors_to_angles
-from schemas.arrays import FloatArray
+from schemas.arrays import FloatArray, IntArray
 
 #: k of the 0-, 1- and 2-axis models in BIC.
 BIC_PARAMETERS = (0, 1, 2)
@@ -40,6 +76,8 @@ class ComplianceModel:
         Shape (n_axes, 3): unit compliant axes in the base frame, orthogonal to the direction.
     phi_rad
         Shape (n, 2): each demonstration's mean direction in the compliance plane, radians.
+    psi_rad
+        Shape (n, 2): the part of it contact explains (the points the models are fitted to).
     used
         Shape (n,), bool: the demonstrations the models were fitted to.
     line_rad
@@ -50,6 +88,7 @@ class ComplianceModel:
 
     axes: FloatArray
     phi_rad: FloatArray
+    psi_rad: FloatArray
     used: npt.NDArray[np.bool_]
     line_rad: FloatArray
     bic: FloatArray
@@ -78,7 +117,9 @@ def fit_line(phi_rad: FloatArray) -> FloatArray:
     return line if first > 0 else -line
 
 
-def bic_scores(phi_rad: FloatArray, sigma_rad2: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+def bic_scores(
+    phi_rad: FloatArray, sigma_rad2: float | FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """BIC and log-likelihood of the 0-, 1- and 2-axis models (eqs. 4-5).
 
     Parameters
@@ -86,7 +127,8 @@ def bic_scores(phi_rad: FloatArray, sigma_rad2: float) -> tuple[FloatArray, Floa
     phi_rad
         Shape (n, 2): per-demonstration points.
     sigma_rad2
-        Variance of the isotropic human error, rad^2.
+        Variance of the isotropic error, rad^2: one for every point (the paper's), or
+        shape (n,), one per point. The line is then fitted with weights ``1 / sigma``.
 
     Returns
     -------
@@ -94,30 +136,108 @@ def bic_scores(phi_rad: FloatArray, sigma_rad2: float) -> tuple[FloatArray, Floa
         Shapes (3,), (3,) and (2,): the line is the fitted 1-axis direction ``u``.
     """
     n = len(phi_rad)
-    line = fit_line(phi_rad)
+    variance = np.broadcast_to(np.asarray(sigma_rad2, dtype=np.float64), (n,))
+    line = fit_line(phi_rad / np.sqrt(variance)[:, None])
     across = np.array([-line[1], line[0]])
-    squared = np.array([np.sum(phi_rad**2), np.sum((phi_rad @ across) ** 2), 0.0], dtype=np.float64)
-    log_likelihood = -n * np.log(2.0 * np.pi * sigma_rad2) - squared / (2.0 * sigma_rad2)
+    squared = np.stack([np.sum(phi_rad**2, axis=1), (phi_rad @ across) ** 2, np.zeros(n)], axis=0)
+    log_likelihood = -np.sum(np.log(2.0 * np.pi * variance)) - np.sum(
+        squared / (2.0 * variance), axis=1
+    )
     bic = np.asarray(BIC_PARAMETERS, dtype=np.float64) * np.log(n) - 2.0 * log_likelihood
     return bic, log_likelihood, line
+
+
+def contact_deflections(
+    direction: FloatArray,
+    window_direction: FloatArray,
+    window_force_n: FloatArray,
+    *,
+    contact: npt.NDArray[np.bool_],
+    owner: IntArray,
+    count: int,
+    residual_n: float,
+) -> tuple[FloatArray, FloatArray]:
+    """Each demonstration's contact-explained deflection ``psi_j`` and its line's spread.
+
+    Parameters
+    ----------
+    direction
+        Shape (3,): the learned desired direction, base frame.
+    window_direction
+        Shape (W, 3): unit motion direction of each window, base frame.
+    window_force_n
+        Shape (W, 3): mean measured force of each window, newtons, base frame.
+    contact
+        Shape (W,), bool: windows in contact (not free space).
+    owner
+        Shape (W,), int: the demonstration of each window, ``0 .. count - 1``.
+    count
+        Number of demonstrations.
+    residual_n
+        Force the sensor may be off by after compensation, newtons: it turns the normal
+        force's direction by up to ``residual_n / |f_j|`` radians.
+
+    Returns
+    -------
+    psi_rad, spread_rad
+        Shapes (count, 2) and (count,): the mean contact-explained deflection of each
+        demonstration in the compliance plane (``0`` without contact), and the angular
+        uncertainty of its line, ``min(1, residual_n / mean |f_j|)`` (``0`` without
+        contact), radians.
+    """
+    to_z = rotation_to_z(direction)
+    delta = vectors_to_angles(window_direction @ to_z.T)
+    # The normal force: the part of the force across the motion (friction acts along it).
+    along = np.einsum("ij,ij->i", window_force_n, window_direction)
+    normal_n = window_force_n - along[:, None] * window_direction
+    side = (normal_n @ to_z.T)[:, :2]
+    side_n = np.linalg.norm(side, axis=1)
+    pushes = contact & (side_n > 1e-9)
+    unit = side[pushes] / side_n[pushes, None]
+    # A passive contact pushes the tool away from the surface, never into it.
+    reach = np.maximum(np.einsum("ij,ij->i", delta[pushes], unit), 0.0)
+    psi_w = np.zeros_like(delta)
+    psi_w[pushes] = reach[:, None] * unit
+
+    def per_demo(values: FloatArray) -> FloatArray:
+        total = np.bincount(owner[pushes], weights=values, minlength=count)
+        return np.asarray(total, dtype=np.float64)
+
+    pushing = per_demo(np.ones(int(pushes.sum())))
+    psi: FloatArray = np.stack([per_demo(psi_w[pushes, axis]) for axis in range(2)], axis=1)
+    psi /= np.maximum(pushing, 1.0)[:, None]
+    mean_side_n = per_demo(side_n[pushes]) / np.maximum(pushing, 1.0)
+    spread: FloatArray = np.where(
+        pushing > 0, np.minimum(1.0, residual_n / np.maximum(mean_side_n, 1e-12)), 0.0
+    )
+    return psi, spread
 
 
 def fit_compliance(
     mean_directions: FloatArray,
     direction: FloatArray,
     sigma_rad2: float,
+    *,
+    psi_rad: FloatArray,
+    spread_rad: FloatArray,
     used: npt.NDArray[np.bool_] | None = None,
 ) -> ComplianceModel:
-    """Choose 0, 1 or 2 compliant axes for ``direction`` (Alg. 4).
+    """Choose 0, 1 or 2 compliant axes for ``direction`` (Alg. 4 on ``psi``).
 
     Parameters
     ----------
     mean_directions
-        Shape (n, 3): unit mean motion direction of each demonstration, base frame.
+        Shape (n, 3): unit mean motion direction of each demonstration, base frame (their
+        projections ``phi`` are kept for the evidence).
     direction
         Shape (3,): the learned desired direction, base frame.
     sigma_rad2
         Variance of the human error, rad^2.
+    psi_rad, spread_rad
+        Shapes (n, 2) and (n,): each demonstration's contact-explained deflection and the
+        angular uncertainty of its line (:func:`contact_deflections`). A point's variance
+        is ``sigma + (|psi_j| spread_j)^2``: the teacher's error plus how far the point may
+        lie off its line because the sensor turned the force.
     used
         Shape (n,), bool: the demonstrations the direction was learned from (Alg. 4 uses
         those only); all by default. At least one.
@@ -132,10 +252,17 @@ def fit_compliance(
     to_z = rotation_to_z(direction)
     phi = vectors_to_angles(mean_directions @ to_z.T)
     used = np.ones(len(phi), dtype=bool) if used is None else used
-    bic, log_likelihood, line = bic_scores(phi[used], sigma_rad2)
+    variance = sigma_rad2 + (np.linalg.norm(psi_rad, axis=1) * spread_rad) ** 2
+    bic, log_likelihood, line = bic_scores(psi_rad[used], variance[used])
     n_axes = int(np.argmin(bic))
     first = to_z.T @ np.array([line[0], line[1], 0.0])
     axes = np.stack([first, np.cross(direction, first)])[:n_axes]
     return ComplianceModel(
-        axes=axes, phi_rad=phi, used=used, line_rad=line, bic=bic, log_likelihood=log_likelihood
+        axes=axes,
+        phi_rad=phi,
+        psi_rad=psi_rad,
+        used=used,
+        line_rad=line,
+        bic=bic,
+        log_likelihood=log_likelihood,
     )

@@ -132,8 +132,8 @@ def intersection(polygons: Polygons, inliers: np.ndarray) -> FloatArray:
     return np.asarray(ring, dtype=np.float64)
 
 
-def _halfplanes(vertices: FloatArray) -> tuple[FloatArray, FloatArray]:
-    # Inward unit normals n and offsets c of a CCW convex polygon: inside is n.x >= c.
+def halfplanes(vertices: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Inward unit normals (E, 2) and offsets (E,) of a CCW convex polygon: inside is n.x >= c."""
     edges = np.roll(vertices, -1, axis=0) - vertices
     length = np.linalg.norm(edges, axis=1)
     keep = length > 1e-12
@@ -199,7 +199,7 @@ def chebyshev_center(vertices: FloatArray, tolerance_rad: float) -> tuple[FloatA
     center, radius
         Shape (2,) and the radius (the margin of the chosen direction), radians.
     """
-    normals, offsets = _halfplanes(vertices)
+    normals, offsets = halfplanes(vertices)
     # maximise r subject to n_i . x - r >= c_i  <=>  -n_i . x + r <= -c_i
     a_ub = np.hstack([-normals, np.ones((len(normals), 1))])
     result = linprog(

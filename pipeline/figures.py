@@ -116,7 +116,10 @@ def _draw_polygons(ax: Axes, result: LearningResult, labels: list[str]) -> None:
     margin = float(np.degrees(result.margin_rad))
     text = f"inscribed circle, margin {margin:.2f}°"
     ax.add_patch(Circle((center[0], center[1]), margin, fill=False, ec="gold", lw=1.8, label=text))
-    _mark(ax, center, "o gold", 7, r"Chebyshev centre $\phi^*$", markeredgecolor="black")
+    _mark(ax, center, "o gold", 7, r"Chebyshev centre of $\Phi$", markeredgecolor="black")
+    chosen = np.degrees(result.chosen_rad)
+    text = r"chosen direction $\phi^*$ (least squares in $\Phi$)"
+    _mark(ax, chosen, "* red", 12, text, markeredgecolor="black")
     _angular_axes(ax, r"\theta", _square_limits(result))
     ax.set_title(r"(a) constraint polygons $\Theta$ and feasible region $\Phi$")
     _legend_right(ax, handles + ax.get_legend_handles_labels()[0])
@@ -158,6 +161,8 @@ def _draw_compliance(ax: Axes, result: LearningResult, labels: list[str]) -> Non
     _mark(ax, np.zeros(2), "o black", 8, text, markerfacecolor="none", markeredgewidth=1.5)
     used = model.used
     _mark(ax, phi[used], "x green", 11, r"$\phi_a$ of each demonstration")
+    psi = np.degrees(model.psi_rad)
+    _mark(ax, psi[used], "o blue", 6, r"$\psi$: the part contact explains (fitted)")
     if not used.all():
         _mark(ax, phi[~used], "x 0.5", 11, r"$\phi_a$ left out (disagrees)")
     if len(labels) <= 2 * _MAX_NAMED:

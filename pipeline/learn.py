@@ -9,7 +9,13 @@ from importlib.metadata import PackageNotFoundError, version
 import numpy as np
 import numpy.typing as npt
 
-from pipeline.compliance import BIC_PARAMETERS, ComplianceModel, fit_compliance
+from pipeline.agreement import agreed_direction
+from pipeline.compliance import (
+    BIC_PARAMETERS,
+    ComplianceModel,
+    contact_deflections,
+    fit_compliance,
+)
 from pipeline.constraints import Polygons, project_regions
 from pipeline.direction import VoteGrid, chebyshev_center, consensus_point, intersection, vote
 from pipeline.errors import EmptyIntersectionError, InvalidDemonstrationError
@@ -27,6 +33,10 @@ from schemas import (
 )
 from schemas.arrays import FloatArray, IntArray
 
+#: The sensor's residual after compensation, as a share of ``contact_force_n``: the
+#: threshold is set at about twice the residual (0.5-1 N for a 1-2 kg tool against 2 N,
+#: :class:`schemas.params.LearningParams`).
+RESIDUAL_SHARE = 0.5
 #: Mean of the demonstrations' unit directions shorter than this: they cancel (two
 #: demonstrations more than 174 degrees apart), and no projection centre exists.
 _CANCEL = 0.05
@@ -58,6 +68,8 @@ class LearningResult:
         Shape (V, 2): the feasible region Phi (counter-clockwise vertices).
     center_rad, margin_rad
         The Chebyshev centre (2,) and radius of Phi.
+    chosen_rad
+        Shape (2,): the chosen direction in Phi (:func:`pipeline.agreement.agreed_direction`).
     compliance
         The compliance model.
     """
@@ -73,6 +85,7 @@ class LearningResult:
     phi_rad: FloatArray
     center_rad: FloatArray
     margin_rad: float
+    chosen_rad: FloatArray
     compliance: ComplianceModel
 
 
@@ -146,11 +159,35 @@ def analyse(
         )
     phi = intersection(polygons, inliers)
     center_rad, margin_rad = chebyshev_center(phi, np.radians(params.grid_deg))
-    direction = projection_from_base.T @ angles_to_vectors(center_rad)
+    chosen_rad = agreed_direction(
+        np.concatenate([w.direction for w in windows])[inliers],
+        np.concatenate([w.force_n for w in windows])[inliers],
+        np.concatenate([w.free_space for w in windows])[inliers],
+        owner[inliers],
+        projection_from_base=projection_from_base,
+        phi_rad=phi,
+        center_rad=center_rad,
+        margin_rad=margin_rad,
+    )
+    direction = projection_from_base.T @ angles_to_vectors(chosen_rad)
     # Alg. 4 uses the demonstrations the direction was learned from: not those that disagree.
     inlier_share = np.bincount(owner, weights=inliers) / np.bincount(owner)
+    psi_rad, spread_rad = contact_deflections(
+        direction,
+        np.concatenate([w.direction for w in windows])[inliers],
+        np.concatenate([w.force_n for w in windows])[inliers],
+        contact=~np.concatenate([w.free_space for w in windows])[inliers],
+        owner=owner[inliers],
+        count=len(windows),
+        residual_n=RESIDUAL_SHARE * params.contact_force_n,
+    )
     compliance = fit_compliance(
-        mean_directions, direction, params.sigma_rad2, inlier_share >= DISAGREE_SHARE
+        mean_directions,
+        direction,
+        params.sigma_rad2,
+        psi_rad=psi_rad,
+        spread_rad=spread_rad,
+        used=inlier_share >= DISAGREE_SHARE,
     )
 
     per_demo = [
@@ -162,6 +199,7 @@ def analyse(
             n_inliers=int(inliers[owner == i].sum()),
             mean_direction=tuple(mean_directions[i]),
             phi_rad=tuple(compliance.phi_rad[i]),
+            contact_deflection_rad=tuple(compliance.psi_rad[i]),
             used_for_axes=bool(compliance.used[i]),
             travel_m=w.travel_m,
         )
@@ -175,6 +213,7 @@ def analyse(
         projection_from_base=tuple(tuple(row) for row in projection_from_base),
         feasible_region_rad=[tuple(p) for p in phi],
         chebyshev_center_rad=tuple(center_rad),
+        direction_rad=tuple(chosen_rad),
         margin_rad=margin_rad,
         bic=tuple(compliance.bic),
         bic_parameters=BIC_PARAMETERS,
@@ -209,6 +248,7 @@ def analyse(
         phi_rad=phi,
         center_rad=center_rad,
         margin_rad=margin_rad,
+        chosen_rad=chosen_rad,
         compliance=compliance,
     )
 

@@ -63,6 +63,11 @@ class DemonstrationEvidence(BaseModel):
     n_inliers: int = Field(ge=0)
     mean_direction: UnitVector3 = Field(description="mean motion direction, base frame")
     phi_rad: Point2 = Field(description="mean direction in the compliance plane (Alg. 4)")
+    contact_deflection_rad: Point2 | None = Field(
+        None,
+        description="the part of the deflection the contact force explains: the point the "
+        "axis models are fitted to (pipeline.compliance)",
+    )
     used_for_axes: bool = Field(description="counted in the choice of compliant axes")
     travel_m: FiniteFloat = Field(ge=0.0)
 
@@ -81,6 +86,12 @@ class Evidence(BaseModel):
     )
     feasible_region_rad: list[Point2] = Field(description="Phi, angular coordinates, radians")
     chebyshev_center_rad: Point2
+    direction_rad: Point2 | None = Field(
+        None,
+        description="the chosen direction in Phi, angular coordinates of the projection frame "
+        "(least squares to every window's evidence, pipeline.agreement); older records: the "
+        "Chebyshev centre",
+    )
     margin_rad: FiniteFloat = Field(ge=0.0, description="Chebyshev radius of Phi")
     bic: tuple[FiniteFloat, FiniteFloat, FiniteFloat] = Field(description="models 0, 1, 2 axes")
     bic_parameters: tuple[int, int, int] = Field(description="k of each model in BIC")
