@@ -60,3 +60,15 @@ class ToolConfigError(PipelineError):
 
 class SegmentationError(PipelineError):
     """Teach events or segmentation input cannot be interpreted."""
+
+
+class ImplausibleForceError(PipelineError):
+    """The force breaks passivity: it looks negated or in the wrong frame."""
+
+
+class DirectionAgainstMotionError(ImplausibleForceError):
+    """The learned direction points more than 90 degrees from most demonstrations' motion."""
+
+
+class AmbiguousPhasesError(PipelineError):
+    """A recording holds motions in opposite directions and none is clearly the primitive."""

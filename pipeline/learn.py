@@ -15,12 +15,16 @@ from pipeline.direction import VoteGrid, chebyshev_center, consensus_point, inte
 from pipeline.errors import EmptyIntersectionError, InvalidDemonstrationError
 from pipeline.evidence import DISAGREE_SHARE, execution_params, learning_warnings
 from pipeline.geometry import angles_to_vectors, normalize, rotation_to_z
+from pipeline.phases import choose_primitive, cut_warning, outlier_spans, released, split_phases
+from pipeline.sanity import check_direction, check_passivity, passivity_warning
 from pipeline.windows import Windows, make_windows
 from schemas import (
+    CutSpan,
     Demonstration,
     DemonstrationEvidence,
     Evidence,
     LearningParams,
+    LearningWarning,
     PrimitiveRecord,
     Provenance,
     SourceRange,
@@ -118,6 +122,21 @@ def analyse(
         raise InvalidDemonstrationError("no demonstrations given")
     frame_id = _frame_id(demonstrations)
     windows = tuple(make_windows(demo, params) for demo in demonstrations)
+    names = [demo.source or f"demonstration {i + 1}" for i, demo in enumerate(demonstrations)]
+    t0_ns = [min(int(d.pose_t_ns[0]), int(d.wrench_t_ns[0])) for d in demonstrations]
+    phases = [split_phases(w, params.window_s) for w in windows]
+    passivity = [  # physical sanity before any answer (pipeline.sanity)
+        check_passivity(w, released(p, len(w)), name)
+        for w, p, name in zip(windows, phases, names, strict=True)
+    ]
+    choices = [
+        choose_primitive(w, p, name, t0, params.window_s)
+        for w, p, name, t0 in zip(windows, phases, names, t0_ns, strict=True)
+    ]
+    windows = tuple(
+        w.subset(c.keep, params.window_s) if c.cut else w
+        for w, c in zip(windows, choices, strict=True)
+    )
     mean_directions = np.stack([_mean_direction(w) for w in windows])
     center = mean_directions.sum(axis=0)
     if np.linalg.norm(center) < _CANCEL * len(windows):
@@ -139,14 +158,21 @@ def analyse(
     inliers = polygons.contains(consensus)
     share = float(inliers.mean())
     if share <= params.min_inlier_fraction:
+        disagree = "; ".join(
+            outlier_spans(w, ~inliers[owner == i], names[i], t0_ns[i], params.window_s)
+            for i, w in enumerate(windows)
+            if not inliers[owner == i].all()
+        )
         raise EmptyIntersectionError(
             f"the constraints do not intersect: at most {int(inliers.sum())} of {len(polygons)} "
             f"windows ({share:.0%}) agree on a direction, not above min_inlier_fraction = "
-            f"{params.min_inlier_fraction}; the demonstrations contradict each other"
+            f"{params.min_inlier_fraction}; the demonstrations contradict each other; "
+            f"windows outside the consensus: {disagree}"
         )
     phi = intersection(polygons, inliers)
     center_rad, margin_rad = chebyshev_center(phi, np.radians(params.grid_deg))
     direction = projection_from_base.T @ angles_to_vectors(center_rad)
+    against_motion = check_direction(direction, mean_directions, names)
     # Alg. 4 uses the demonstrations the direction was learned from: not those that disagree.
     inlier_share = np.bincount(owner, weights=inliers) / np.bincount(owner)
     compliance = fit_compliance(
@@ -164,8 +190,25 @@ def analyse(
             phi_rad=tuple(compliance.phi_rad[i]),
             used_for_axes=bool(compliance.used[i]),
             travel_m=w.travel_m,
+            used_start_ns=w.start_ns_total,
+            used_end_ns=w.end_ns_total,
+            cut=[CutSpan(start_ns=a, end_ns=b, reason=r) for a, b, r in choices[i].cut],
+            n_positive_work=passivity[i].n_positive,
         )
         for i, (demo, w) in enumerate(zip(demonstrations, windows, strict=True))
+    ]
+    sanity_warnings = [
+        *(
+            LearningWarning(code="force_doubtful", message=m)
+            for m in map(passivity_warning, passivity, names)
+            if m
+        ),
+        *(
+            LearningWarning(code="phases_cut", message=cut_warning(c, w, name, t0))
+            for c, w, name, t0 in zip(choices, windows, names, t0_ns, strict=True)
+            if c.cut
+        ),
+        *(LearningWarning(code="direction_against_motion", message=m) for m in against_motion),
     ]
     evidence = Evidence(
         n_demonstrations=len(demonstrations),
@@ -180,7 +223,10 @@ def analyse(
         bic_parameters=BIC_PARAMETERS,
         log_likelihood=tuple(compliance.log_likelihood),
         demonstrations=per_demo,
-        warnings=learning_warnings(per_demo, mean_directions, margin_rad, compliance, params),
+        warnings=[
+            *learning_warnings(per_demo, mean_directions, margin_rad, compliance, params),
+            *sanity_warnings,
+        ],
     )
     record = PrimitiveRecord(
         frame_id=frame_id,

@@ -57,6 +57,41 @@ class Windows:
     def __len__(self) -> int:
         return int(self.direction.shape[0])
 
+    def subset(self, keep: BoolArray, window_s: float) -> Windows:
+        """The windows where ``keep`` is true, as the windows of a shorter demonstration.
+
+        Parameters
+        ----------
+        keep
+            Shape (W,), bool: the windows to keep; at least one.
+        window_s
+            The window length the windows were cut with, seconds.
+
+        Returns
+        -------
+        Windows
+            ``start_ns_total``/``end_ns_total`` span the kept windows; ``travel_m`` is their
+            net displacement; ``n_dropped`` counts the windows dropped for not moving within
+            that span.
+        """
+        window_ns = round(window_s * 1e9)
+        start_ns = self.start_ns[keep]
+        span_start, span_end = int(start_ns[0]), int(start_ns[-1]) + window_ns
+        inside = (self.start_ns >= span_start) & (self.start_ns < span_end)
+        slots = (span_end - span_start) // window_ns
+        displacement_m = (self.direction[keep] * self.speed_m_s[keep, None]).sum(axis=0)
+        return Windows(
+            direction=self.direction[keep],
+            force_n=self.force_n[keep],
+            free_space=self.free_space[keep],
+            speed_m_s=self.speed_m_s[keep],
+            start_ns=start_ns,
+            n_dropped=int(slots - inside.sum()),
+            start_ns_total=span_start,
+            end_ns_total=span_end,
+            travel_m=float(np.linalg.norm(displacement_m) * window_s),
+        )
+
 
 def _integral_at(t: FloatArray, values: FloatArray, at: FloatArray) -> FloatArray:
     """Integral from ``t[0]`` to ``at`` of the piecewise-linear interpolant of ``values``.

@@ -6,6 +6,7 @@ This package imports neither ``pipeline`` nor ``services``.
 from schemas.demonstration import Demonstration
 from schemas.params import LearningParams, PolygonMode
 from schemas.primitive import (
+    CutSpan,
     DemonstrationEvidence,
     Evidence,
     ExecutionParams,
@@ -16,6 +17,7 @@ from schemas.primitive import (
 )
 
 __all__ = [
+    "CutSpan",
     "Demonstration",
     "DemonstrationEvidence",
     "Evidence",

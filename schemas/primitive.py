@@ -51,8 +51,26 @@ class LearningWarning(BaseModel):
     message: str = Field(min_length=1)
 
 
+class CutSpan(BaseModel):
+    """A time span of a demonstration left out of the learning, and why."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    start_ns: int
+    end_ns: int
+    reason: str = Field(
+        min_length=1, description="lead_in, lead_out, release or reverse (pipeline.phases)"
+    )
+
+
 class DemonstrationEvidence(BaseModel):
-    """Per-demonstration evidence."""
+    """Per-demonstration evidence.
+
+    ``used_start_ns``/``used_end_ns`` and ``cut`` say which span of the recording was the
+    primitive and what was left out; ``n_positive_work`` counts the contact windows in which
+    the force did clearly positive work on the tool (pipeline.sanity). Records written
+    before these fields existed read back with their defaults.
+    """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
@@ -65,6 +83,10 @@ class DemonstrationEvidence(BaseModel):
     phi_rad: Point2 = Field(description="mean direction in the compliance plane (Alg. 4)")
     used_for_axes: bool = Field(description="counted in the choice of compliant axes")
     travel_m: FiniteFloat = Field(ge=0.0)
+    used_start_ns: int | None = Field(None, description="start of the span learned from")
+    used_end_ns: int | None = Field(None, description="end of the span learned from")
+    cut: list[CutSpan] = Field(default_factory=list, description="spans left out")
+    n_positive_work: int = Field(0, ge=0, description="contact windows doing positive work")
 
 
 class Evidence(BaseModel):

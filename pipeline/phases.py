@@ -1,0 +1,248 @@
+"""Phases of a recording: which span is the primitive, and what is cut.
+
+A recording often holds more than the motion to learn: the hand brings the tool to the
+surface through free space (lead-in) and takes it away after (lead-out); a press onto a
+springy surface ends with a release in which the surface gives back the energy it stored;
+a person may stroke back and forth. :func:`split_phases` cuts the windows into runs with
+one contact state, one sign of work, and a consistent motion (no window more than 90
+degrees from the run's summed direction). A contact run doing positive work is a
+**release** when the energy it gives back is at most what the environment absorbed before
+it (a passive spring cannot give back more); otherwise it counts against the force
+(:func:`pipeline.sanity.check_passivity`).
+
+The rule of :func:`choose_primitive`: the primitive is made of the contact phases (free-space
+phases when the recording never touches anything: one free-space motion) that agree (less
+than 90 degrees) with the longest of them. Phases that move against it are strokes back;
+the agreeing ones must be at least ``DOMINANCE`` times as long in windows, or the recording
+is ambiguous and an :class:`~pipeline.errors.AmbiguousPhasesError` names the spans. Kept is
+the span from the first to the last agreeing phase, without the releases and the phases
+against the motion inside it; before it is a lead-in, after it a lead-out.
+
+Times in messages are seconds from the demonstration's first sample, as ``FILE@START:END``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.errors import AmbiguousPhasesError
+from pipeline.sanity import positive_work, work_j
+from pipeline.windows import BoolArray, Windows
+from schemas.arrays import FloatArray
+
+#: The agreeing phases must hold at least this many times the windows of those against.
+DOMINANCE = 2.0
+#: Why a span was cut, as the evidence records it, and how a message says it.
+REASONS = {
+    "lead_in": "lead-in, before the primitive",
+    "lead_out": "lead-out, after the primitive",
+    "release": "release: the surface gives back stored energy",
+    "reverse": "stroke against the main motion",
+}
+
+
+@dataclass(frozen=True)
+class Phase:
+    """A run of windows ``start:stop`` with one contact state, work sign and motion.
+
+    Attributes
+    ----------
+    start, stop
+        Window indices, ``stop`` exclusive.
+    kind
+        ``free``, ``contact`` or ``release``.
+    direction
+        Shape (3,): unit sum of the windows' motion directions, base frame.
+    """
+
+    start: int
+    stop: int
+    kind: str
+    direction: FloatArray
+
+    def __len__(self) -> int:
+        return self.stop - self.start
+
+
+@dataclass(frozen=True)
+class PhaseChoice:
+    """The windows that are the primitive, and the spans cut.
+
+    Attributes
+    ----------
+    keep
+        Shape (W,), bool: the windows to learn from.
+    cut
+        ``(start_ns, end_ns, reason)`` of each span cut, in time order; reasons are the
+        keys of :data:`REASONS`.
+    """
+
+    keep: BoolArray
+    cut: list[tuple[int, int, str]]
+
+
+def split_phases(windows: Windows, window_s: float) -> list[Phase]:
+    """Cut one demonstration's windows into phases (see the module docstring).
+
+    Parameters
+    ----------
+    windows
+        The windows of one demonstration, at least one.
+    window_s
+        The window length they were cut with, seconds.
+    """
+    contact = ~windows.free_space
+    positive = positive_work(windows)
+    runs: list[tuple[int, int]] = []
+    start, total = 0, windows.direction[0].copy()
+    for i in range(1, len(windows)):
+        same_state = contact[i] == contact[start] and positive[i] == positive[start]
+        if same_state and float(windows.direction[i] @ total) >= 0.0:
+            total += windows.direction[i]
+            continue
+        runs.append((start, i))
+        start, total = i, windows.direction[i].copy()
+    runs.append((start, len(windows)))
+    work = work_j(windows, window_s)
+    absorbed_j = -np.concatenate([[0.0], np.cumsum(work)])
+    phases = []
+    for begin, end in runs:
+        kind = "contact" if contact[begin] else "free"
+        if positive[begin] and float(work[begin:end].sum()) <= absorbed_j[begin]:
+            kind = "release"
+        summed = windows.direction[begin:end].sum(axis=0)
+        phases.append(Phase(begin, end, kind, summed / np.linalg.norm(summed)))
+    return phases
+
+
+def released(phases: list[Phase], n_windows: int) -> BoolArray:
+    """Shape (W,), bool: the windows of release phases."""
+    mask = np.zeros(n_windows, dtype=bool)
+    for phase in phases:
+        mask[phase.start : phase.stop] = phase.kind == "release"
+    return mask
+
+
+def seconds(start_ns: int, end_ns: int, t0_ns: int) -> str:
+    """A span as ``1.20-3.40 s`` from ``t0_ns``."""
+    return f"{(start_ns - t0_ns) * 1e-9:.2f}-{(end_ns - t0_ns) * 1e-9:.2f} s"
+
+
+def _span_ns(windows: Windows, start: int, stop: int, window_s: float) -> tuple[int, int]:
+    return int(windows.start_ns[start]), int(windows.start_ns[stop - 1]) + round(window_s * 1e9)
+
+
+def _ambiguous(
+    windows: Windows,
+    groups: tuple[list[Phase], list[Phase]],
+    where: str,
+    t0_ns: int,
+    window_s: float,
+) -> AmbiguousPhasesError:
+    parts = []
+    for phases in groups:
+        spans = [_span_ns(windows, p.start, p.stop, window_s) for p in phases]
+        along = ", ".join(f"{x:+.2f}" for x in phases[0].direction)
+        text = ", ".join(seconds(a, b, t0_ns) for a, b in spans)
+        parts.append(f"{text} ({sum(map(len, phases))} windows) along ({along})")
+    first = _span_ns(windows, groups[0][0].start, groups[0][0].stop, window_s)
+    example = f"{(first[0] - t0_ns) * 1e-9:.2f}:{(first[1] - t0_ns) * 1e-9:.2f}"
+    return AmbiguousPhasesError(
+        f"{where}: it holds motions in opposite directions of similar length, {parts[0]} and "
+        f"{parts[1]}: cannot tell which is the primitive; cut one out, e.g. "
+        f"cprim learn {where}@{example}"
+    )
+
+
+def choose_primitive(
+    windows: Windows, phases: list[Phase], where: str, t0_ns: int, window_s: float
+) -> PhaseChoice:
+    """The windows that are the primitive, by the rule of the module docstring.
+
+    Parameters
+    ----------
+    windows
+        The windows of one demonstration.
+    phases
+        Its phases (:func:`split_phases`).
+    where
+        The demonstration's name for messages (its file).
+    t0_ns
+        Time of its first sample, for messages.
+    window_s
+        The window length, seconds.
+
+    Raises
+    ------
+    AmbiguousPhasesError
+        When the phases against the main motion hold more than ``1 / DOMINANCE`` of the
+        agreeing phases' windows.
+    """
+    candidates = [p for p in phases if p.kind == "contact"] or [
+        p for p in phases if p.kind == "free"
+    ]
+    if not candidates:  # only releases: nothing to choose, keep everything
+        return PhaseChoice(np.ones(len(windows), dtype=bool), [])
+    main = max(candidates, key=len)
+    agree = [p for p in candidates if float(p.direction @ main.direction) > 0.0]
+    against = [p for p in candidates if float(p.direction @ main.direction) <= 0.0]
+    if against and sum(map(len, agree)) < DOMINANCE * sum(map(len, against)):
+        raise _ambiguous(windows, (agree, against), where, t0_ns, window_s)
+    first, last = agree[0].start, agree[-1].stop
+    keep = np.zeros(len(windows), dtype=bool)
+    reasons: list[str] = []
+    for phase in phases:
+        if phase.kind == "release":
+            reason = "release"
+        elif phase.stop <= first:
+            reason = "lead_in"
+        elif phase.start >= last:
+            reason = "lead_out"
+        elif float(phase.direction @ main.direction) <= 0.0:
+            reason = "reverse"
+        else:
+            reason = ""
+        keep[phase.start : phase.stop] = not reason
+        reasons.extend([reason] * len(phase))
+    cut: list[tuple[int, int, str]] = []
+    for i, reason in enumerate(reasons):
+        if not reason:
+            continue
+        if cut and cut[-1][2] == reason and reasons[i - 1] == reason:
+            cut[-1] = (cut[-1][0], _span_ns(windows, i, i + 1, window_s)[1], reason)
+        else:
+            cut.append((*_span_ns(windows, i, i + 1, window_s), reason))
+    return PhaseChoice(keep, cut)
+
+
+def cut_warning(choice: PhaseChoice, windows: Windows, where: str, t0_ns: int) -> str:
+    """One line naming the span learned from and the spans cut.
+
+    Parameters
+    ----------
+    choice
+        The choice, with at least one span cut.
+    windows
+        The kept windows (``Windows.subset``): their span is the span learned from.
+    where, t0_ns
+        The demonstration's name and first sample time, for the message.
+    """
+    used = seconds(windows.start_ns_total, windows.end_ns_total, t0_ns)
+    spans = ", ".join(f"{seconds(a, b, t0_ns)} ({REASONS[r]})" for a, b, r in choice.cut)
+    return f"{where}: learned from {used}; cut {spans}"
+
+
+def outlier_spans(
+    windows: Windows, outlier: BoolArray, where: str, t0_ns: int, window_s: float
+) -> str:
+    """``FILE 0.00-1.20 s, 3.00-3.40 s``: the runs of windows where ``outlier`` is true."""
+    spans: list[tuple[int, int]] = []
+    for i in np.flatnonzero(outlier):
+        start, end = _span_ns(windows, int(i), int(i) + 1, window_s)
+        if spans and i > 0 and outlier[i - 1]:
+            spans[-1] = (spans[-1][0], end)
+        else:
+            spans.append((start, end))
+    return f"{where} " + ", ".join(seconds(a, b, t0_ns) for a, b in spans)
