@@ -1,0 +1,166 @@
+"""Recordings that hold several motions: phases, the primitive among them, what is cut.
+
+The recordings are built here from piecewise motions and the force a passive environment
+gives: a springy surface (z = 0, stiffness 800 N/m, Coulomb friction mu = 0.25) that the
+tool presses into while sliding along +x, then lets go of; free space around it.
+"""
+
+import numpy as np
+import pytest
+
+from pipeline import analyse
+from pipeline.errors import AmbiguousPhasesError, EmptyIntersectionError
+from pipeline.geometry import angle_between_deg
+from pipeline.phases import choose_primitive, split_phases
+from pipeline.synthetic.sets import free_space_set, funnel_set
+from pipeline.windows import make_windows
+from schemas import Demonstration, LearningParams
+
+RATE_HZ = 100.0
+STIFFNESS_N_M = 800.0
+MU = 0.25
+
+
+def recording(velocities_m_s, durations_s, source, start_z_m, seed=0):
+    """Piecewise-constant velocities from ``(0, 0, start_z_m)``; the springy surface's force."""
+    rng = np.random.default_rng(seed)
+    steps = [np.tile(v, (round(d * RATE_HZ), 1)) for v, d in zip(velocities_m_s, durations_s)]
+    velocity = np.vstack(steps)
+    position = np.vstack([np.zeros(3), np.cumsum(velocity / RATE_HZ, axis=0)])
+    position[:, 2] += start_z_m
+    velocity = np.vstack([velocity, velocity[-1:]])
+    depth = np.maximum(-position[:, 2], 0.0)
+    normal_n = STIFFNESS_N_M * depth
+    tangential = velocity * np.array([1.0, 1.0, 0.0])
+    speed = np.linalg.norm(tangential, axis=1, keepdims=True)
+    friction = -MU * normal_n[:, None] * tangential / np.maximum(speed, 1e-12)
+    force = friction + normal_n[:, None] * np.array([0.0, 0.0, 1.0])
+    t_ns = np.round(np.arange(len(position)) * 1e9 / RATE_HZ).astype(np.int64)
+    return Demonstration(
+        frame_id="base",
+        source=source,
+        pose_t_ns=t_ns,
+        position_m=position + rng.normal(0.0, 5e-5, position.shape),
+        wrench_t_ns=t_ns.copy(),
+        force_n=force + rng.normal(0.0, 0.1, force.shape),
+    )
+
+
+def press_and_release(source="press.mcap", seed=0):
+    """Down through free space onto the surface, press in while sliding, let go, lift off."""
+    return recording(
+        [(0.0, 0.0, -0.03), (0.03, 0.0, -0.006), (0.03, 0.0, 0.012), (0.0, 0.0, 0.03)],
+        [1.0, 2.0, 1.0, 1.0],
+        source,
+        0.03,
+        seed,
+    )
+
+
+def test_a_press_is_learned_and_its_lead_in_release_and_lift_off_are_cut():
+    demo = press_and_release()
+    result = analyse([demo])
+    evidence = result.record.evidence.demonstrations[0]
+    assert [c.reason for c in evidence.cut] == ["lead_in", "release", "lead_out"]
+    # Contact starts when the spring holds 2 N (2.5 mm deep, 0.42 s into the press); the
+    # release starts at 3.0 s and the lift-off at 4.0 s, to the window.
+    lead_in, release, lead_out = evidence.cut
+    assert lead_in.start_ns == 0
+    assert 1.2e9 <= lead_in.end_ns == evidence.used_start_ns <= 1.6e9
+    assert release.start_ns == evidence.used_end_ns == pytest.approx(3.0e9, abs=0.2e9)
+    assert release.end_ns == pytest.approx(4.0e9, abs=0.2e9)
+    assert lead_out.end_ns == pytest.approx(5.0e9, abs=0.2e9)
+    # The primitive is the press: its direction lies between the pressing slide and the
+    # push (-F), in their plane, into the surface and forward.
+    press = np.array([0.03, 0.0, -0.006]) / np.linalg.norm([0.03, 0.0, -0.006])
+    push = np.array([MU, 0.0, -1.0]) / np.linalg.norm([MU, 0.0, -1.0])
+    direction = np.asarray(result.record.direction)
+    assert abs(direction[1]) < np.sin(np.radians(3.0))
+    spread = angle_between_deg(press, push)
+    assert angle_between_deg(direction, press) < spread
+    assert angle_between_deg(direction, push) < spread
+    assert result.record.execution.travel_m == pytest.approx(
+        np.linalg.norm([0.03, 0.0, -0.006])
+        * (evidence.used_end_ns - evidence.used_start_ns)
+        * 1e-9,
+        rel=0.05,
+    )
+    (warning,) = [w.message for w in result.record.evidence.warnings if w.code == "phases_cut"]
+    assert warning.startswith("press.mcap: learned from 1.")
+    assert "(release: the surface gives back stored energy)" in warning
+    assert "0.00-1." in warning and "(lead-in, before the primitive)" in warning
+    assert result.record.provenance.sources[0].start_ns == evidence.used_start_ns
+
+
+def test_without_the_cut_the_release_would_break_passivity():
+    windows = make_windows(press_and_release(), LearningParams())
+    phases = split_phases(windows, 0.2)
+    assert [p.kind for p in phases] == ["free", "contact", "release", "free"]
+
+
+def test_a_negated_press_is_not_taken_for_a_release():
+    # Negated, the press does positive work with nothing stored before it: no release.
+    demo = press_and_release()
+    negated = demo.model_copy(update={"force_n": -np.asarray(demo.force_n)})
+    windows = make_windows(negated, LearningParams())
+    kinds = [p.kind for p in split_phases(windows, 0.2)]
+    assert "release" not in kinds
+
+
+def test_strokes_back_and_forth_name_the_spans_and_how_to_cut():
+    demo = recording(
+        [(0.0, 0.0, -0.03), (0.03, 0.0, 0.0), (-0.03, 0.0, 0.0)],
+        [0.5, 2.0, 2.0],
+        "strokes.mcap",
+        0.01,
+    )
+    with pytest.raises(AmbiguousPhasesError) as caught:
+        analyse([demo])
+    message = str(caught.value)
+    assert "\n" not in message
+    assert message.startswith("strokes.mcap: it holds motions in opposite directions")
+    # The window at the turn moves less than 1 mm and is dropped.
+    assert "0.40-2.40 s (10 windows) along (+1.00" in message
+    assert "2.60-4.40 s (9 windows) along (-1.00" in message
+    assert message.endswith("cprim learn strokes.mcap@0.40:2.40")
+
+
+def test_a_short_stroke_back_at_the_end_is_cut_as_lead_out():
+    demo = recording(
+        [(0.0, 0.0, -0.03), (0.03, 0.0, 0.0), (-0.03, 0.0, 0.0)],
+        [0.5, 3.0, 0.6],
+        "back.mcap",
+        0.01,
+    )
+    windows = make_windows(demo, LearningParams())
+    choice = choose_primitive(windows, split_phases(windows, 0.2), "back.mcap", 0, 0.2)
+    assert [reason for _, _, reason in choice.cut] == ["lead_in", "lead_out"]
+    assert choice.cut[1][:2] == (3_600_000_000, 4_000_000_000)
+
+
+def test_a_free_space_recording_is_one_motion():
+    result = analyse(free_space_set(2))
+    assert all(not d.cut for d in result.record.evidence.demonstrations)
+
+
+def test_a_funnel_recording_is_kept_whole():
+    result = analyse(funnel_set([0, 90]))
+    for evidence, windows in zip(result.record.evidence.demonstrations, result.windows):
+        assert evidence.cut == []
+        assert (evidence.used_start_ns, evidence.used_end_ns) == (
+            windows.start_ns_total,
+            windows.end_ns_total,
+        )
+
+
+def test_constraints_that_do_not_intersect_name_the_files_and_spans():
+    down = free_space_set(1)[0].model_copy(update={"source": "down.csv"})
+    side = free_space_set(1, seed=1, direction=np.array([1.0, 0.0, 0.0]))[0]
+    side = side.model_copy(update={"source": "side.csv"})
+    with pytest.raises(EmptyIntersectionError) as caught:
+        analyse([down, side])
+    message = str(caught.value)
+    assert "do not intersect" in message
+    assert "windows outside the consensus: " in message
+    named = message.split("windows outside the consensus: ")[1]
+    assert ("down.csv 0.00-3.00 s" in named) != ("side.csv 0.00-3.00 s" in named)
