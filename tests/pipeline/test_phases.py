@@ -24,7 +24,10 @@ MU = 0.25
 def recording(velocities_m_s, durations_s, source, start_z_m, seed=0):
     """Piecewise-constant velocities from ``(0, 0, start_z_m)``; the springy surface's force."""
     rng = np.random.default_rng(seed)
-    steps = [np.tile(v, (round(d * RATE_HZ), 1)) for v, d in zip(velocities_m_s, durations_s)]
+    steps = [
+        np.tile(v, (round(d * RATE_HZ), 1))
+        for v, d in zip(velocities_m_s, durations_s, strict=True)
+    ]
     velocity = np.vstack(steps)
     position = np.vstack([np.zeros(3), np.cumsum(velocity / RATE_HZ, axis=0)])
     position[:, 2] += start_z_m
@@ -88,7 +91,8 @@ def test_a_press_is_learned_and_its_lead_in_release_and_lift_off_are_cut():
     (warning,) = [w.message for w in result.record.evidence.warnings if w.code == "phases_cut"]
     assert warning.startswith("press.mcap: learned from 1.")
     assert "(release: the surface gives back stored energy)" in warning
-    assert "0.00-1." in warning and "(lead-in, before the primitive)" in warning
+    assert "0.00-1." in warning
+    assert "(lead-in, before the primitive)" in warning
     assert result.record.provenance.sources[0].start_ns == evidence.used_start_ns
 
 
@@ -145,7 +149,9 @@ def test_a_free_space_recording_is_one_motion():
 
 def test_a_funnel_recording_is_kept_whole():
     result = analyse(funnel_set([0, 90]))
-    for evidence, windows in zip(result.record.evidence.demonstrations, result.windows):
+    for evidence, windows in zip(
+        result.record.evidence.demonstrations, result.windows, strict=True
+    ):
         assert evidence.cut == []
         assert (evidence.used_start_ns, evidence.used_end_ns) == (
             windows.start_ns_total,
