@@ -223,3 +223,15 @@ def test_not_an_mcap(tmp_path):
     path = tmp_path / "text.mcap"
     path.write_text("hello, this is not a log\n" * 10)
     assert_one_line_error(cprim("learn", path), "text.mcap")
+
+
+def test_a_negated_force_is_one_line_naming_the_file(tmp_path):
+    demo = funnel_set([0])[0]
+    negated = demo.model_copy(update={"force_n": -np.asarray(demo.force_n)})
+    path = write_demonstration_mcap(tmp_path / "pushed.mcap", negated)
+    assert_one_line_error(
+        cprim("learn", path, "--json"),
+        f"{path}: the force does positive work on the tool in 100 % of contact windows",
+        "it looks negated or in the wrong frame",
+        "the force of the environment on the tool, gravity-compensated, in the frame of the pose",
+    )
