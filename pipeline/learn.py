@@ -45,7 +45,8 @@ class LearningResult:
     record
         The primitive record.
     windows
-        One per demonstration.
+        One per demonstration: the windows of the span learned from (``pipeline.phases``
+        cuts lead-ins, lead-outs, releases and strokes back).
     projection_from_base
         Shape (3, 3): rotation into the projection frame (mean motion direction -> +z).
     polygons
