@@ -5,13 +5,18 @@ force there is the environment's on the tool, so it does no positive work; negat
 turning friction along the motion or rotating it into another frame must be refused.
 """
 
+import functools
+
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, seed, settings
+from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from pipeline import analyse, learn
 from pipeline.errors import DirectionAgainstMotionError, ImplausibleForceError
 from pipeline.sanity import POSITIVE_WORK_DEG, check_direction, positive_work
+from pipeline.synthetic import rotate_demonstration
 from pipeline.synthetic.sets import funnel_set, groove_set, wall_slide_set
 from pipeline.windows import make_windows
 from schemas import Demonstration, LearningParams
@@ -118,3 +123,26 @@ def test_direction_against_most_motions_is_refused_and_a_minority_warned():
     assert check_direction(down, motions[:2], ["a.mcap", "b.mcap"]) == []
     with pytest.raises(DirectionAgainstMotionError, match=r"2 of 3 demonstrations: a.mcap \(143"):
         check_direction(-down, motions, ["a.mcap", "b.mcap", "c.mcap"])
+
+
+@functools.cache
+def wall() -> Demonstration:
+    return wall_slide_set(1)[0]
+
+
+rotations = st.integers(0, 2**32 - 1).map(lambda s: Rotation.random(random_state=s).as_matrix())
+
+
+@seed(5)
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(rotations)
+def test_passivity_does_not_depend_on_the_base_frame(rotation):
+    # F . v is invariant under a rotation of both: a turned world is accepted, and its
+    # negated force refused, whatever the turn.
+    turned = rotate_demonstration(wall(), rotation)
+    windows = make_windows(turned, LearningParams())
+    assert positive_work(windows).sum() == 0
+    negated = with_force(turned, -np.asarray(turned.force_n))
+    assert positive_work(make_windows(negated, LearningParams())).all()
+    with pytest.raises(ImplausibleForceError, match=r"wall-0: .* in 100 % of contact windows"):
+        learn([negated])
