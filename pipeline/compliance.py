@@ -21,8 +21,9 @@ indistinguishable from the sensor's residual, see :class:`schemas.params.Learnin
 explains nothing: ``psi_w = 0``. Each demonstration's point ``psi_j`` is the mean of
 ``psi_w`` over its contact windows (``0`` if it has none).
 
-The sensor's residual ``rho`` (half of ``contact_force_n``, the threshold's own
-justification) turns the measured force, and so ``psi_j``'s line, by up to
+The sensor's residual, at most ``rho`` = 1 N (twice
+:attr:`schemas.LearningParams.force_residual_n`, half ``contact_force_n``: the threshold's
+own justification) turns the measured force, and so ``psi_j``'s line, by up to
 ``s_j = rho / |f_j|`` radians (``|f_j|`` the mean sideways normal force): ``psi_j`` may lie
 off a line it truly belongs to by ``|psi_j| s_j``. Its variance is therefore
 ``sigma + (|psi_j| s_j)^2`` instead of the paper's ``sigma``.

@@ -37,10 +37,6 @@ from schemas import (
 )
 from schemas.arrays import FloatArray, IntArray
 
-#: The sensor's residual after compensation, as a share of ``contact_force_n``: the
-#: threshold is set at about twice the residual (0.5-1 N for a 1-2 kg tool against 2 N,
-#: :class:`schemas.params.LearningParams`).
-RESIDUAL_SHARE = 0.5
 #: Mean of the demonstrations' unit directions shorter than this: they cancel (two
 #: demonstrations more than 174 degrees apart), and no projection centre exists.
 _CANCEL = 0.05
@@ -138,9 +134,9 @@ def analyse(
     windows = tuple(make_windows(demo, params) for demo in demonstrations)
     names = [demo.source or f"demonstration {i + 1}" for i, demo in enumerate(demonstrations)]
     t0_ns = [min(int(d.pose_t_ns[0]), int(d.wrench_t_ns[0])) for d in demonstrations]
-    phases = [split_phases(w, params.window_s) for w in windows]
+    phases = [split_phases(w, params.window_s, params.force_residual_n) for w in windows]
     passivity = [  # physical sanity before any answer (pipeline.sanity)
-        check_passivity(w, released(p, len(w)), name)
+        check_passivity(w, released(p, len(w)), name, params.force_residual_n)
         for w, p, name in zip(windows, phases, names, strict=True)
     ]
     choices = [
@@ -206,7 +202,7 @@ def analyse(
         contact=~np.concatenate([w.free_space for w in windows])[inliers],
         owner=owner[inliers],
         count=len(windows),
-        residual_n=RESIDUAL_SHARE * params.contact_force_n,
+        residual_n=2.0 * params.force_residual_n,
     )
     compliance = fit_compliance(
         mean_directions,

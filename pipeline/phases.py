@@ -12,7 +12,9 @@ it (a passive spring cannot give back more); otherwise it counts against the for
 
 The rule of :func:`choose_primitive`: the primitive is made of the contact phases (free-space
 phases when the recording never touches anything: one free-space motion) that agree (less
-than 90 degrees) with the longest of them. Phases that move against it are strokes back;
+than 90 degrees) with the longest of them and lie between the releases on either side of
+it (a release ends the primitive: the hand let go). Phases that move against it are strokes
+back;
 the agreeing ones must be at least ``DOMINANCE`` times as long in windows, or the recording
 is ambiguous and an :class:`~pipeline.errors.AmbiguousPhasesError` names the spans. Kept is
 the span from the first to the last agreeing phase, without the releases and the phases
@@ -83,7 +85,7 @@ class PhaseChoice:
     cut: list[tuple[int, int, str]]
 
 
-def split_phases(windows: Windows, window_s: float) -> list[Phase]:
+def split_phases(windows: Windows, window_s: float, residual_n: float) -> list[Phase]:
     """Cut one demonstration's windows into phases (see the module docstring).
 
     Parameters
@@ -94,7 +96,7 @@ def split_phases(windows: Windows, window_s: float) -> list[Phase]:
         The window length they were cut with, seconds.
     """
     contact = ~windows.free_space
-    positive = positive_work(windows)
+    positive = positive_work(windows, residual_n)
     runs: list[tuple[int, int]] = []
     start, total = 0, windows.direction[0].copy()
     for i in range(1, len(windows)):
@@ -107,11 +109,20 @@ def split_phases(windows: Windows, window_s: float) -> list[Phase]:
     runs.append((start, len(windows)))
     work = work_j(windows, window_s)
     absorbed_j = -np.concatenate([[0.0], np.cumsum(work)])
-    phases = []
-    for begin, end in runs:
+    phases: list[Phase] = []
+    for run_begin, end in runs:
+        begin = run_begin
         kind = "contact" if contact[begin] else "free"
         if positive[begin] and float(work[begin:end].sum()) <= absorbed_j[begin]:
             kind = "release"
+        elif (
+            kind == "contact"
+            and phases
+            and phases[-1].kind == "release"
+            and float(work[begin:end].sum()) > 0.0
+        ):
+            # The end of a release: still giving energy back, by less than the residual.
+            begin, kind = phases.pop().start, "release"
         summed = windows.direction[begin:end].sum(axis=0)
         phases.append(Phase(begin, end, kind, summed / np.linalg.norm(summed)))
     return phases
@@ -186,7 +197,13 @@ def choose_primitive(
     if not candidates:  # only releases: nothing to choose, keep everything
         return PhaseChoice(np.ones(len(windows), dtype=bool), [])
     main = max(candidates, key=len)
-    agree = [p for p in candidates if float(p.direction @ main.direction) > 0.0]
+    # A release ends the primitive: the hand let go. Look no further than the releases
+    # on either side of the main phase.
+    at = phases.index(main)
+    low = max((i for i in range(at) if phases[i].kind == "release"), default=-1)
+    high = min((i for i in range(at, len(phases)) if phases[i].kind == "release"), default=None)
+    between = [p for p in phases[low + 1 : high] if p in candidates]
+    agree = [p for p in between if float(p.direction @ main.direction) > 0.0]
     against = [p for p in candidates if float(p.direction @ main.direction) <= 0.0]
     if against and sum(map(len, agree)) < DOMINANCE * sum(map(len, against)):
         raise _ambiguous(windows, (agree, against), where, t0_ns, window_s)

@@ -13,23 +13,24 @@ in the sensor frame): :func:`check_passivity` refuses it. A direction learned mo
 degrees from the demonstrated motion is the same mistake seen at the end of the chain:
 :func:`check_direction` refuses it when most demonstrations disagree with it.
 
-Threshold. A window does clearly positive work when the cosine of the angle between its
-mean force ``F_m`` and its unit motion ``v_a`` exceeds ``sin(POSITIVE_WORK_DEG)``, i.e. the
-force leans more than 5 degrees towards the motion from the perpendicular. The budget of
-that angle, per window, in quadrature:
+Threshold. A window does clearly positive work when the part of its mean force ``F_m``
+along its unit motion ``v_a`` exceeds what noise and the sensor's residual can put there:
+``F_m . v_a > sin(POSITIVE_WORK_DEG) |F_m| + residual_n``. Two budgets:
 
-- motion direction: position noise 5e-5 m per axis at both ends of a window that moves
-  4 mm (2 cm/s, the slow end of DESIGN's sliding speeds, over 0.2 s): ``sqrt(2) 5e-5 /
-  4e-3`` = 1.0 degree;
-- force direction: 0.1 N of noise per sample averaged over 20 samples, at the 2 N contact
-  threshold: 0.6 degree;
-- force bias: a tared wrist sensor's bias, drift and gravity-compensation residual
-  (:data:`pipeline.synthetic.person.HUMAN`: 0.3, 0.2 and up to 0.5 N, 0.62 N together)
-  against the paper's typical push of 7.5 N: 4.7 degrees.
+- directions, an angle (in quadrature): the motion's direction from position noise 5e-5 m
+  per axis at both ends of a window that moves 4 mm (2 cm/s, the slow end of DESIGN's
+  sliding speeds, over 0.2 s), ``sqrt(2) 5e-5 / 4e-3`` = 1.0 degree, and the force's from
+  0.1 N of noise per sample averaged over 20 samples at the 2 N contact threshold, 0.6
+  degree: 1.2 degrees, rounded up to 2;
+- the residual, a force: a tared wrist sensor's bias, drift and gravity-compensation
+  residual add a force of their own whatever the contact force is (0.3, 0.2 and up to
+  0.5 N in :data:`pipeline.synthetic.person.HUMAN`, 0.62 N together); the learning allows
+  :attr:`schemas.LearningParams.force_residual_n` (half ``contact_force_n``, 1 N).
 
-Together 4.9 degrees: 5. Coulomb friction with mu = 0.25 leans the force 14 degrees from
-the perpendicular, well beyond it; the real contour recordings of ``../shared/data``
-(mu about 0.05) have 0-4 % of their windows beyond it, negated 0-37 %.
+Coulomb friction with mu = 0.25 gives ``F_m . v_a = -mu N``: well below it. A negated force
+gives ``+mu N``: refused once the friction exceeds the residual (``N > 4 N`` at mu = 0.25);
+surfaces with little friction (the real contour recordings, mu about 0.05) cannot show a
+flipped sign this way.
 """
 
 from __future__ import annotations
@@ -43,8 +44,8 @@ from pipeline.errors import DirectionAgainstMotionError, ImplausibleForceError
 from pipeline.windows import BoolArray, Windows
 from schemas.arrays import FloatArray
 
-#: Lean of the force towards the motion, from the perpendicular, beyond noise, degrees.
-POSITIVE_WORK_DEG = 5.0
+#: Lean of the force towards the motion, from the perpendicular, that noise can give, degrees.
+POSITIVE_WORK_DEG = 2.0
 #: More than this share of contact windows doing positive work: the force is refused.
 REFUSE_SHARE = 0.5
 #: More than this share (but not above REFUSE_SHARE): the record carries a warning. The
@@ -57,22 +58,27 @@ CONVENTION = (
 )
 
 
-def positive_work(windows: Windows) -> BoolArray:
+def positive_work(windows: Windows, residual_n: float) -> BoolArray:
     """Contact windows whose force does clearly positive work on the tool.
 
     Parameters
     ----------
     windows
         The windows of one demonstration.
+    residual_n
+        What the force may be off by after compensation, newtons
+        (:attr:`schemas.LearningParams.force_residual_n`).
 
     Returns
     -------
     numpy.ndarray
-        Shape (W,), bool: not free space and ``cos(F_m, v_a) > sin(POSITIVE_WORK_DEG)``.
+        Shape (W,), bool: not free space and
+        ``F_m . v_a > sin(POSITIVE_WORK_DEG) |F_m| + residual_n``.
     """
     force_norm_n = np.linalg.norm(windows.force_n, axis=1)
     along_n = np.einsum("ij,ij->i", windows.force_n, windows.direction)
-    leans = along_n > np.sin(np.radians(POSITIVE_WORK_DEG)) * force_norm_n
+    noise_n = np.sin(np.radians(POSITIVE_WORK_DEG)) * force_norm_n + residual_n
+    leans = along_n > noise_n
     return np.asarray(~windows.free_space & leans)
 
 
@@ -124,7 +130,9 @@ class Passivity:
         )
 
 
-def check_passivity(windows: Windows, released: BoolArray, where: str) -> Passivity:
+def check_passivity(
+    windows: Windows, released: BoolArray, where: str, residual_n: float
+) -> Passivity:
     """Refuse a demonstration whose force does positive work in most contact windows.
 
     Parameters
@@ -149,7 +157,8 @@ def check_passivity(windows: Windows, released: BoolArray, where: str) -> Passiv
     """
     contact = ~windows.free_space
     passivity = Passivity(
-        n_contact=int(contact.sum()), n_positive=int((positive_work(windows) & ~released).sum())
+        n_contact=int(contact.sum()),
+        n_positive=int((positive_work(windows, residual_n) & ~released).sum()),
     )
     if passivity.share > REFUSE_SHARE:
         raise ImplausibleForceError(

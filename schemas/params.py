@@ -52,3 +52,15 @@ class LearningParams(BaseModel):
     min_inlier_fraction: float = Field(
         0.5, ge=0.0, lt=1.0, description="the consensus must hold more than this share of windows"
     )
+
+    @property
+    def force_residual_n(self) -> float:
+        """A compensated wrist sensor's typical residual, newtons: a quarter of the threshold.
+
+        The class docstring puts the residual at 0.5-1 N against the 2 N threshold. The
+        passivity check allows its typical size (0.5 N, the low end; the simulated person's
+        bias, drift and residual add to 0.62 N): a force component along the motion this
+        small is not held against the force. The compliant-axis decision allows its bound,
+        twice this (the high end), for how far it can turn the normal force's line.
+        """
+        return 0.25 * self.contact_force_n

@@ -20,6 +20,8 @@ RATE_HZ = 100.0
 STIFFNESS_N_M = 800.0
 MU = 0.25
 
+RESIDUAL_N = LearningParams().force_residual_n
+
 
 def recording(velocities_m_s, durations_s, source, start_z_m, seed=0):
     """Piecewise-constant velocities from ``(0, 0, start_z_m)``; the springy surface's force."""
@@ -98,7 +100,7 @@ def test_a_press_is_learned_and_its_lead_in_release_and_lift_off_are_cut():
 
 def test_without_the_cut_the_release_would_break_passivity():
     windows = make_windows(press_and_release(), LearningParams())
-    phases = split_phases(windows, 0.2)
+    phases = split_phases(windows, 0.2, RESIDUAL_N)
     assert [p.kind for p in phases] == ["free", "contact", "release", "free"]
 
 
@@ -107,7 +109,7 @@ def test_a_negated_press_is_not_taken_for_a_release():
     demo = press_and_release()
     negated = demo.model_copy(update={"force_n": -np.asarray(demo.force_n)})
     windows = make_windows(negated, LearningParams())
-    kinds = [p.kind for p in split_phases(windows, 0.2)]
+    kinds = [p.kind for p in split_phases(windows, 0.2, RESIDUAL_N)]
     assert "release" not in kinds
 
 
@@ -137,7 +139,7 @@ def test_a_short_stroke_back_at_the_end_is_cut_as_lead_out():
         0.01,
     )
     windows = make_windows(demo, LearningParams())
-    choice = choose_primitive(windows, split_phases(windows, 0.2), "back.mcap", 0, 0.2)
+    choice = choose_primitive(windows, split_phases(windows, 0.2, RESIDUAL_N), "back.mcap", 0, 0.2)
     assert [reason for _, _, reason in choice.cut] == ["lead_in", "lead_out"]
     assert choice.cut[1][:2] == (3_600_000_000, 4_000_000_000)
 

@@ -21,6 +21,8 @@ from pipeline.synthetic.sets import funnel_set, groove_set, wall_slide_set
 from pipeline.windows import make_windows
 from schemas import Demonstration, LearningParams
 
+RESIDUAL_N = LearningParams().force_residual_n
+
 
 def with_force(demo: Demonstration, force_n: np.ndarray) -> Demonstration:
     return demo.model_copy(update={"force_n": force_n})
@@ -30,7 +32,7 @@ def test_coulomb_demonstrations_do_no_positive_work():
     for demo in [*funnel_set([0, 90]), *groove_set(), *wall_slide_set(2)]:
         windows = make_windows(demo, LearningParams())
         assert (~windows.free_space).sum() > 10, demo.source
-        assert positive_work(windows).sum() == 0, demo.source
+        assert positive_work(windows, RESIDUAL_N).sum() == 0, demo.source
     record = learn(funnel_set([0, 90]))
     assert all(d.n_positive_work == 0 for d in record.evidence.demonstrations)
     codes = {w.code for w in record.evidence.warnings}
@@ -79,7 +81,7 @@ def test_a_turn_about_the_vertical_is_not_seen_by_passivity():
         windows = make_windows(
             with_force(demo, turn.apply(np.array(demo.force_n))), LearningParams()
         )
-        assert positive_work(windows).sum() == 0
+        assert positive_work(windows, RESIDUAL_N).sum() == 0
 
 
 def test_the_threshold_separates_coulomb_friction_from_noise():
@@ -141,8 +143,8 @@ def test_passivity_does_not_depend_on_the_base_frame(rotation):
     # negated force refused, whatever the turn.
     turned = rotate_demonstration(wall(), rotation)
     windows = make_windows(turned, LearningParams())
-    assert positive_work(windows).sum() == 0
+    assert positive_work(windows, RESIDUAL_N).sum() == 0
     negated = with_force(turned, -np.asarray(turned.force_n))
-    assert positive_work(make_windows(negated, LearningParams())).all()
+    assert positive_work(make_windows(negated, LearningParams()), RESIDUAL_N).all()
     with pytest.raises(ImplausibleForceError, match=r"wall-0: .* in 100 % of contact windows"):
         learn([negated])

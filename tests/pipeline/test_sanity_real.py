@@ -92,7 +92,7 @@ def test_the_recordings_as_recorded_are_accepted_but_one():
         "peg/data_demo_a_6.dat"
     }
     assert all(d == "accepted" for d in decisions.values() if d.startswith("accepted"))
-    assert "in 100 % of contact windows (4 of 4)" in decisions["peg/data_demo_a_6.dat"]
+    assert "the force does positive work on the tool" in decisions["peg/data_demo_a_6.dat"]
 
 
 @pytest.mark.parametrize("name", [n for n in PEG if not n.endswith("a_6.dat")])
@@ -103,11 +103,15 @@ def test_a_negated_peg_recording_is_refused_with_the_convention(name):
     assert "the force of the environment on the tool" in message
 
 
-def test_a_negated_contour_recording_is_not_seen():
-    # A limit, pinned: the contour's friction is too small for passivity to tell the sign
-    # (below half of the contact windows lean beyond the noise), and the direction learned
-    # from a negated contour stays within 90 degrees of its motion.
-    assert not any(refused(name, "negated") for name in CONTOUR)
+def test_a_negated_contour_recording_is_mostly_flagged_but_seldom_refused():
+    # A limit, pinned: the contour's friction (mu about 0.05) is small against the 0.5 N
+    # residual the check allows, so few windows show the flipped sign beyond it; the
+    # direction learned from a negated contour stays within 90 degrees of its motion.
+    flagged = [
+        refused(n, "negated") or decision(n, "negated") == "accepted, doubtful" for n in CONTOUR
+    ]
+    assert sum(flagged) >= 7
+    assert sum(refused(n, "negated") for n in CONTOUR) <= 2
 
 
 def test_a_force_left_in_the_sensor_frame_is_refused_or_warned():
@@ -118,4 +122,4 @@ def test_a_force_left_in_the_sensor_frame_is_refused_or_warned():
 
 
 def test_a_force_turned_upside_down_is_refused_on_the_peg():
-    assert sum(refused(n, "x180") for n in PEG) >= 10
+    assert sum(refused(n, "x180") for n in PEG) >= 9
