@@ -5,6 +5,13 @@ demonstrate in a scene and writes ROS 2 MCAP files; ``cprim sim reproduce`` runs
 primitive record on the cell from many starts and reports how each run ended; ``cprim sim
 robot`` runs the cell as a long-running robot on Zenoh (rmw_zenoh keys), teaching and
 following the executor's impedance commands in real time.
+
+``--teacher`` (``demonstrate`` and ``robot``) picks the simulated teacher: ``precise`` (the
+default) is the earlier teacher with fixed parameters (constant push, a few degrees of
+error, a clean sensor, the tool starting on the surface); ``human`` draws each
+demonstration's teacher from :data:`pipeline.synthetic.person.HUMAN` (a person's error,
+varying push, pauses, tremor, a free-space approach and retreat, a real sensor's bias,
+drift and gravity residual); the explicit teacher and sensor options override the draw.
 """
 
 from __future__ import annotations
@@ -26,6 +33,13 @@ TimestepOption = Annotated[
 MassOption = Annotated[float | None, typer.Option("--tool-mass-kg", help="Tool mass, kg (0.5).")]
 RadiusOption = Annotated[
     float | None, typer.Option("--tool-radius-m", help="Tool radius, m (0.005).")
+]
+TeacherOption = Annotated[
+    str,
+    typer.Option(
+        "--teacher",
+        help="precise (fixed parameters) or human (each demonstration drawn from a person).",
+    ),
 ]
 StartOption = Annotated[
     list[str] | None,
@@ -99,6 +113,7 @@ def demonstrate(
         str | None, typer.Option("--direction", help="Desired push direction X,Y,Z.")
     ] = None,
     robot: Annotated[str, typer.Option("--robot", help="Robot name (topic namespace).")] = "sim",
+    teacher: TeacherOption = "precise",
 ) -> None:
     """Let the simulated teacher demonstrate in a scene; write one MCAP file each."""
     with _errors():
@@ -109,6 +124,7 @@ def demonstrate(
             out=out,
             count=count,
             seed=seed,
+            teacher_name=teacher,
             cell_values={
                 "mu": mu,
                 "timestep_s": timestep_s,
@@ -224,6 +240,7 @@ def robot(
     position_noise_m: Annotated[
         float | None, typer.Option("--position-noise-m", help="Position noise std, m (5e-5).")
     ] = None,
+    teacher: TeacherOption = "precise",
 ) -> None:
     """Run the cell as a simulated robot on Zenoh until SIGINT or SIGTERM."""
     with _errors():
@@ -232,6 +249,7 @@ def robot(
         run_robot(
             robot=robot,
             scene=scene,
+            teacher_name=teacher,
             mode=mode,
             listen=["tcp/127.0.0.1:7448"] if listen is None else listen,
             connect=["tcp/127.0.0.1:7447"] if connect is None else connect,

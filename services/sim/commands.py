@@ -19,7 +19,7 @@ from rich.table import Table
 from services.errors import InvalidParameterError, InvalidRecordError
 from services.executor.records import load_record
 from services.executor.reproduce import SUCCESS_RADIUS_M, reproduce, summarize
-from services.sim.params import CellParams, SensorParams, TeacherParams, make_params
+from services.sim.params import CellParams, choose_teacher, make_params
 from services.sim.plates import FloatArray
 from services.sim.scene import GoalKind
 from services.sim.scenes import SCENES, build_scene
@@ -70,6 +70,7 @@ def run_demonstrate(
     out: Path,
     count: int,
     seed: int,
+    teacher_name: str,
     cell_values: dict[str, object],
     teacher_values: dict[str, object],
     sensor_values: dict[str, object],
@@ -81,8 +82,7 @@ def run_demonstrate(
 ) -> None:
     """``cprim sim demonstrate``: write the demonstrations and print a table of them."""
     cell = make_params(CellParams, cell_values, "cell parameter")
-    teacher = make_params(TeacherParams, teacher_values, "teacher parameter")
-    sensor = make_params(SensorParams, sensor_values, "sensor parameter")
+    teacher, sensor = choose_teacher(teacher_name, teacher_values, sensor_values)
     points = [parse_point(text, "--start") for text in starts]
     desired = None if direction is None else parse_point(direction, "--direction")
     written = record_demonstrations(

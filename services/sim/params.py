@@ -9,10 +9,13 @@ InvalidParameterError` that also names the value, for the command line.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Annotated, Any, TypeVar
+from dataclasses import dataclass, field
+from typing import Annotated, Any, Self, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from pipeline.synthetic.person import STYLES, TeachingDraw, TeachingStyle
 from services.errors import InvalidParameterError
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
@@ -48,19 +51,43 @@ class CellParams(BaseModel):
     frame_id: str = Field("base", min_length=1)
 
 
+def _teacher_values(draw: TeachingDraw) -> dict[str, Any]:
+    """The fields of :class:`TeacherParams` a draw sets."""
+    low_n, high_n = draw.push_n
+    return {
+        "push_n": low_n,
+        "push_max_n": high_n if high_n > low_n else None,
+        "speed_m_s": draw.speed_m_s,
+        "deviation_deg": draw.wander_deg,
+        "bias_deg": draw.bias_deg,
+        "max_error_deg": draw.max_error_deg,
+        "pauses_per_s": draw.pauses_per_s,
+        "pause_s": draw.pause_s,
+        "tremor_n": draw.tremor_n,
+        "tremor_hz": draw.tremor_hz,
+        "approach_m": draw.approach_m,
+        "retreat_m": draw.retreat_m,
+    }
+
+
 class TeacherParams(BaseModel):
     """How the simulated teacher pushes the tool (DESIGN "Simulation", paper Sec. IV).
 
     The teacher applies ``F = push - c v`` on the slide joints: a push of ``push_n`` along
     the desired direction, deviated by a slowly varying angle (peak ``deviation_deg``) and a
-    constant per-demonstration bias (``bias_deg``, random azimuth), minus the damping of the
-    hand ``c = push_n / speed_m_s`` (so ``speed_m_s`` is the free-space speed; sliding on a
-    45-degree wall with ``mu = 0.25`` runs at about half of it).
+    constant per-demonstration bias (``bias_deg``, random azimuth), their sum capped at
+    ``max_error_deg``, minus the damping of the hand ``c = push / speed_m_s`` (so
+    ``speed_m_s`` is the free-space speed; sliding on a 45-degree wall with ``mu = 0.25``
+    runs at about half of it). A person's teacher (:meth:`from_draw`) also varies the push
+    over ``[push_n, push_max_n]``, pauses, trembles, approaches the start through free space
+    and retreats after the end (:mod:`pipeline.synthetic.hand`); the defaults are the
+    earlier precise teacher, without any of these.
 
     Attributes
     ----------
     push_n
-        Magnitude of the push, newtons (5-10 N in the paper's demonstrations).
+        Magnitude of the push, newtons (5-10 N in the paper's demonstrations); the low end
+        of the range with ``push_max_n``.
     speed_m_s
         Speed the push reaches in free space, m/s.
     deviation_deg
@@ -70,9 +97,23 @@ class TeacherParams(BaseModel):
     goal_radius_m
         The demonstration ends when the tool is this close to the scene's goal, metres.
     stall_speed_m_s, stall_time_s
-        The demonstration ends when the tool is slower than ``stall_speed_m_s`` this long.
+        The demonstration ends when the tool is slower than ``stall_speed_m_s`` this long
+        while the hand pushes (pauses do not count).
     max_duration_s
-        Longest demonstration, seconds; ``None`` uses the scene's own duration.
+        Longest approach and stroke, seconds; ``None`` uses the scene's own duration.
+    max_error_deg
+        Cap of the deviation plus the bias, degrees.
+    push_max_n
+        If set, the push's magnitude wanders over ``[push_n, push_max_n]`` (periods 1-3 s).
+    pauses_per_s, pause_s
+        Rate of the pauses (Poisson, over the pushing time) and the range of their lengths;
+        in a pause the push is 0-20 % of its magnitude.
+    tremor_n, tremor_hz
+        Amplitude (N) and frequency (Hz) of the tremor along the push.
+    approach_m
+        The tool starts this far back from the start, against the push, metres.
+    retreat_m
+        After the end the hand pulls the tool back, against its push, this far, metres.
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
@@ -85,6 +126,52 @@ class TeacherParams(BaseModel):
     stall_speed_m_s: FiniteFloat = Field(0.002, ge=0.0)
     stall_time_s: FiniteFloat = Field(0.5, gt=0.0)
     max_duration_s: FiniteFloat | None = Field(None, gt=0.0, le=600.0)
+    max_error_deg: FiniteFloat = Field(90.0, gt=0.0, le=90.0)
+    push_max_n: FiniteFloat | None = Field(None, gt=0.0, le=100.0)
+    pauses_per_s: FiniteFloat = Field(0.0, ge=0.0, le=10.0)
+    pause_s: tuple[FiniteFloat, FiniteFloat] = (0.3, 1.0)
+    tremor_n: FiniteFloat = Field(0.0, ge=0.0, le=10.0)
+    tremor_hz: FiniteFloat = Field(10.0, gt=0.0, le=40.0)
+    approach_m: FiniteFloat = Field(0.0, ge=0.0, le=0.2)
+    retreat_m: FiniteFloat = Field(0.0, ge=0.0, le=0.2)
+
+    @model_validator(mode="after")
+    def _ranges(self) -> Self:
+        if self.push_max_n is not None and self.push_max_n < self.push_n:
+            raise ValueError(f"push_max_n {self.push_max_n} is below push_n {self.push_n}")
+        if not 0.0 < self.pause_s[0] <= self.pause_s[1]:
+            raise ValueError(f"pause_s {list(self.pause_s)} is not a range 0 < low <= high")
+        return self
+
+    @classmethod
+    def from_draw(cls, draw: TeachingDraw, **overrides: Any) -> TeacherParams:
+        """The teacher of one demonstration drawn from a person's style.
+
+        Parameters
+        ----------
+        draw
+            The demonstration's values (:meth:`pipeline.synthetic.person.TeachingStyle.draw`).
+        **overrides
+            Fields set instead of the draw's or the defaults (``goal_radius_m``,
+            ``max_duration_s``, ...).
+
+        Raises
+        ------
+        pydantic.ValidationError
+            Naming the field, if a value is out of range or not a field.
+        """
+        return cls.model_validate(_teacher_values(draw) | overrides)
+
+
+def _sensor_values(draw: TeachingDraw) -> dict[str, Any]:
+    """The fields of :class:`SensorParams` a draw sets."""
+    return {
+        "force_noise_n": draw.force_noise_n,
+        "force_bias_n": draw.ft_bias_n,
+        "position_noise_m": draw.position_noise_m,
+        "force_drift_n": draw.ft_drift_n,
+        "gravity_residual_n": draw.gravity_residual_n,
+    }
 
 
 class SensorParams(BaseModel):
@@ -92,8 +179,12 @@ class SensorParams(BaseModel):
 
     The force reading is the contact constraint force on the tool (``qfrc_constraint`` of
     the three slide joints; the force of the environment on the tool, base frame) averaged
-    over each sample period, plus ``force_bias_n`` and white noise; the pose is the tool
-    centre at the sample instant plus white noise.
+    over each sample period, plus ``force_bias_n``, a gravity-compensation residual
+    ``gravity_residual_n`` along gravity (base ``-z``), a random-walk drift (standard
+    deviation ``force_drift_n`` per axis after 10 s, from 0 at each demonstration's start)
+    and white noise; the pose is the tool centre at the sample instant plus white noise.
+    The defaults are a clean sensor (no bias, residual or drift); :meth:`from_draw` gives a
+    real wrist sensor's.
 
     Attributes
     ----------
@@ -105,6 +196,10 @@ class SensorParams(BaseModel):
         Constant bias of the force reading, newtons, base frame.
     position_noise_m
         Standard deviation of the white noise on each position axis, metres.
+    force_drift_n
+        Standard deviation per axis of the drift after 10 s, newtons.
+    gravity_residual_n
+        Signed residual of the gravity compensation along base ``-z``, newtons.
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
@@ -113,6 +208,100 @@ class SensorParams(BaseModel):
     force_noise_n: FiniteFloat = Field(0.1, ge=0.0, le=100.0)
     force_bias_n: Vector3 = (0.0, 0.0, 0.0)
     position_noise_m: FiniteFloat = Field(5e-5, ge=0.0, le=0.01)
+    force_drift_n: FiniteFloat = Field(0.0, ge=0.0, le=10.0)
+    gravity_residual_n: FiniteFloat = Field(0.0, ge=-10.0, le=10.0)
+
+    @classmethod
+    def from_draw(cls, draw: TeachingDraw, **overrides: Any) -> SensorParams:
+        """The sensor of one demonstration drawn from a person's style.
+
+        Parameters
+        ----------
+        draw
+            The demonstration's values (:meth:`pipeline.synthetic.person.TeachingStyle.draw`).
+        **overrides
+            Fields set instead of the draw's or the defaults (``rate_hz``, ...).
+
+        Raises
+        ------
+        pydantic.ValidationError
+            Naming the field, if a value is out of range or not a field.
+        """
+        return cls.model_validate(_sensor_values(draw) | overrides)
+
+
+@dataclass(frozen=True)
+class StyledTeacher:
+    """A teacher drawn afresh for each demonstration from a person's style.
+
+    Attributes
+    ----------
+    style
+        The ranges (:data:`pipeline.synthetic.person.HUMAN`, ...).
+    teacher_overrides, sensor_overrides
+        Fields of :class:`TeacherParams` and :class:`SensorParams` set instead of the
+        draw's (an explicit ``--push-n``, ``--duration-s``, ``--rate-hz``, ...).
+    """
+
+    style: TeachingStyle
+    teacher_overrides: Mapping[str, Any] = field(default_factory=dict)
+    sensor_overrides: Mapping[str, Any] = field(default_factory=dict)
+
+    def draw(self, rng: np.random.Generator) -> tuple[TeacherParams, SensorParams]:
+        """One demonstration's teacher and sensor; the draw is the first use of ``rng``.
+
+        Raises
+        ------
+        InvalidParameterError
+            If an override does not fit the draw (``"invalid teacher parameter ..."``).
+        """
+        draw = self.style.draw(rng)
+        teacher = make_params(
+            TeacherParams, _teacher_values(draw) | dict(self.teacher_overrides), "teacher parameter"
+        )
+        sensor = make_params(
+            SensorParams, _sensor_values(draw) | dict(self.sensor_overrides), "sensor parameter"
+        )
+        return teacher, sensor
+
+
+#: The time limit of a styled teacher's approach and stroke unless one is given, seconds: a
+#: person may slide at 1 cm/s on a 45-degree wall (half of it) with pauses, after a 4 cm
+#: approach.
+STYLED_MAX_DURATION_S = 60.0
+
+
+def choose_teacher(
+    name: str, teacher_values: Mapping[str, Any], sensor_values: Mapping[str, Any]
+) -> tuple[TeacherParams | StyledTeacher, SensorParams | None]:
+    """The teacher ``--teacher NAME`` means, with the command's explicit values.
+
+    ``precise``: the fixed defaults of :class:`TeacherParams` and :class:`SensorParams` (the
+    earlier teacher), with the values given. ``human`` (any style of
+    :data:`pipeline.synthetic.person.STYLES` but ``precise``): a :class:`StyledTeacher`
+    whose draws the values given override (an explicit ``push_n`` makes the push
+    constant), with a time limit of :data:`STYLED_MAX_DURATION_S` unless one is given; its
+    sensor is drawn too (``None`` is returned for it).
+
+    Raises
+    ------
+    InvalidParameterError
+        For an unknown name or a bad value, in one line.
+    """
+    teacher = make_params(TeacherParams, teacher_values, "teacher parameter")
+    sensor = make_params(SensorParams, sensor_values, "sensor parameter")
+    if name == "precise":
+        return teacher, sensor
+    if name not in STYLES:
+        raise InvalidParameterError(
+            f"invalid --teacher {name!r}: known teachers are {', '.join(STYLES)}"
+        )
+    teacher_overrides = {key: v for key, v in teacher_values.items() if v is not None}
+    teacher_overrides.setdefault("max_duration_s", STYLED_MAX_DURATION_S)
+    if "push_n" in teacher_overrides:
+        teacher_overrides["push_max_n"] = None  # left at its default: a constant push
+    sensor_overrides = {key: v for key, v in sensor_values.items() if v is not None}
+    return StyledTeacher(STYLES[name], teacher_overrides, sensor_overrides), None
 
 
 class RobotParams(BaseModel):

@@ -49,7 +49,13 @@ from services.robotbus import keys
 from services.robotbus.messages import CommandMode, serialize_teach_event
 from services.robotbus.session import Mode
 from services.sim.cell import Cell
-from services.sim.params import CellParams, RobotParams, SensorParams, TeacherParams
+from services.sim.params import (
+    CellParams,
+    RobotParams,
+    SensorParams,
+    StyledTeacher,
+    TeacherParams,
+)
 from services.sim.plates import FloatArray
 from services.sim.robot_bus import RobotBus
 from services.sim.robot_control import (
@@ -82,7 +88,9 @@ class SimRobot:
     scene
         The scene's name (:data:`services.sim.scenes.SCENES`).
     params, cell_params, sensor, teacher
-        Robot, cell, sensor and teacher parameters (defaults if ``None``).
+        Robot, cell, sensor and teacher parameters (defaults if ``None``); a
+        :class:`~services.sim.params.StyledTeacher` draws each demonstration's teacher and
+        sensor (``--teacher human``), and the sensor keeps the last drawn one afterwards.
     mode, listen, connect
         The Zenoh session: peer or client, endpoints to listen on and to connect to.
     on_taught
@@ -103,7 +111,7 @@ class SimRobot:
         params: RobotParams | None = None,
         cell_params: CellParams | None = None,
         sensor: SensorParams | None = None,
-        teacher: TeacherParams | None = None,
+        teacher: TeacherParams | StyledTeacher | None = None,
         mode: Mode = "peer",
         listen: list[str] | None = None,
         connect: list[str] | None = None,
@@ -343,12 +351,14 @@ class SimRobot:
     def _begin_demonstration(self, teach: TeachSession, stamp_ns: int, now_s: float) -> None:
         try:
             lesson = teach.begin(self._cell, stamp_ns)
+            if teach.sensor is not None:
+                self._sensor.retare(teach.sensor)
         except ServiceError as exc:
             logger.error("sim robot: demonstration %d skipped: %s", teach.next_index + 1, exc)
             teach.abort(now_s)
             self._counts["faults"] += 1
             return
-        self._place(lesson.start_m)
+        self._place(lesson.reset_m)
         self._publish_event(stamp_ns, "start", teach.label)
 
     def _fault(self, exc: SimulationError, stamp_ns: int, now_s: float) -> None:

@@ -17,7 +17,7 @@ from types import FrameType
 from typing import Any, cast
 
 from services.robotbus.session import Mode
-from services.sim.params import CellParams, RobotParams, SensorParams, make_params
+from services.sim.params import CellParams, RobotParams, SensorParams, choose_teacher, make_params
 from services.sim.robot import SimRobot
 from services.sim.robot_teach import TaughtDemonstration
 
@@ -40,6 +40,7 @@ def run_robot(
     *,
     robot: str,
     scene: str,
+    teacher_name: str,
     mode: str,
     listen: list[str],
     connect: list[str],
@@ -59,7 +60,8 @@ def run_robot(
     )
     params = make_params(RobotParams, robot_values, "robot parameter")
     cell = make_params(CellParams, cell_values, "cell parameter")
-    sensor = make_params(SensorParams, sensor_values, "sensor parameter")
+    teacher, drawn_sensor = choose_teacher(teacher_name, {}, sensor_values)
+    sensor = drawn_sensor or make_params(SensorParams, sensor_values, "sensor parameter")
     bus_mode = cast("Mode", mode)  # checked by SimRobot
     sim = SimRobot(
         robot,
@@ -67,6 +69,7 @@ def run_robot(
         params=params,
         cell_params=cell,
         sensor=sensor,
+        teacher=teacher,
         mode=bus_mode,
         listen=listen,
         connect=connect,

@@ -6,7 +6,12 @@ push schedule comes from ``default_rng(SeedSequence(S).spawn(N + 1)[i + 1])``, t
 :func:`services.sim.session.record_demonstrations` gives it (so the true motion is the same;
 the robot's sensor noise has its own generator). The teacher is a
 :class:`~services.sim.teacher.Lesson`: ``F = push(t) - c v``, ended by the goal, a stall or
-the time limit.
+the time limit, after a free-space approach and followed by a retreat if the teacher has
+them; the ``start`` and ``stop`` events bracket all three. With a person's style
+(``cprim sim robot --teacher human``, a :class:`~services.sim.params.StyledTeacher`) each
+demonstration draws its own teacher and sensor first from that generator, as
+``cprim sim demonstrate --teacher human`` does, and the robot's sensor takes the drawn
+offsets (its drift from 0) when the demonstration starts.
 
 :class:`TeachSession` only keeps the programme and its clock (robot seconds): before the
 first demonstration it waits until someone subscribes to the teach events (a recorder),
@@ -23,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from services.sim.cell import Cell
-from services.sim.params import TeacherParams
+from services.sim.params import SensorParams, StyledTeacher, TeacherParams
 from services.sim.plates import FloatArray
 from services.sim.teacher import DemonstrationEnd, Lesson
 
@@ -43,7 +48,8 @@ class TaughtDemonstration:
     start_stamp_ns, stop_stamp_ns
         Stamps of its ``start`` and ``stop`` events, robot clock.
     start_m, end_m
-        Shape (3,): true tool centre at the start and at the end, metres, base frame.
+        Shape (3,): true tool centre at the start and at the end of the stroke (before the
+        retreat), metres, base frame.
     distance_to_goal_m
         Distance of ``end_m`` to the scene's goal, metres (``nan`` without a goal).
     """
@@ -76,7 +82,8 @@ class TeachSession:
     seed
         Seeds the push schedules (as ``record_demonstrations``).
     teacher
-        How the teacher pushes.
+        How the teacher pushes: the same parameters for every demonstration, or a style
+        each demonstration draws from.
     rate_hz
         The sensor rate (the push is held over each sample period).
     wait_s, pause_s
@@ -90,7 +97,7 @@ class TeachSession:
         *,
         label: str,
         seed: int,
-        teacher: TeacherParams,
+        teacher: TeacherParams | StyledTeacher,
         rate_hz: float,
         wait_s: float,
         pause_s: float,
@@ -105,6 +112,7 @@ class TeachSession:
         self._seeds = np.random.SeedSequence(seed).spawn(self.count + 1)[1:]
         self.next_index = 0
         self.lesson: Lesson | None = None
+        self.sensor: SensorParams | None = None
         self.start_stamp_ns = 0
         self._subscribed_at_s: float | None = None
         self._resume_at_s = math.inf
@@ -126,15 +134,18 @@ class TeachSession:
         return self.next_index >= self.count and now_s >= self._resume_at_s - 1e-9
 
     def begin(self, cell: Cell, stamp_ns: int) -> Lesson:
-        """The next demonstration's lesson; the caller resets the tool to its start."""
+        """The next demonstration's lesson; the caller resets the tool to its ``reset_m``.
+
+        With a style, :attr:`sensor` is the demonstration's drawn sensor for the caller to
+        take; otherwise ``None``.
+        """
         index = self.next_index
-        self.lesson = Lesson(
-            cell,
-            self.starts_m[index],
-            np.random.default_rng(self._seeds[index]),
-            teacher=self.teacher,
-            rate_hz=self.rate_hz,
-        )
+        rng = np.random.default_rng(self._seeds[index])
+        teacher = self.teacher
+        self.sensor = None
+        if isinstance(teacher, StyledTeacher):
+            teacher, self.sensor = teacher.draw(rng)
+        self.lesson = Lesson(cell, self.starts_m[index], rng, teacher=teacher, rate_hz=self.rate_hz)
         self.start_stamp_ns = stamp_ns
         return self.lesson
 
@@ -143,7 +154,7 @@ class TeachSession:
         lesson = self.lesson
         assert lesson is not None
         cell = lesson.cell
-        end_m = cell.position_m.copy()
+        end_m = cell.position_m.copy() if lesson.end_m is None else lesson.end_m.copy()
         taught = TaughtDemonstration(
             index=self.next_index,
             count=self.count,

@@ -6,17 +6,20 @@ physics steps since the previous sample (a box anti-aliasing filter, as a real s
 decimation filter). That is the force of the environment on the tool, in the base frame,
 and gravity-compensated by construction (``gravcomp="1"``) — the project's convention:
 while sliding, ``|F_t| = mu |F_n|`` and ``F_t`` opposes the motion.
-:meth:`FtSensor.demonstration` adds the configured bias and white noise (:func:`add_noise`)
+:meth:`FtSensor.demonstration` adds the configured offsets and white noise (:func:`add_noise`:
+the bias, the gravity-compensation residual along base ``-z``; then the random-walk drift,
+:func:`pipeline.synthetic.hand.drift_walk_n`, from 0 at the demonstration's first sample)
 and returns a :class:`schemas.Demonstration` on one clock, integer nanoseconds from 0. The
 simulated robot streams the same readings one sample at a time
-(:mod:`services.sim.streaming`), through the same :class:`ForceAverage` and
-:func:`add_noise`.
+(:mod:`services.sim.streaming`), through the same :class:`ForceAverage`, :func:`add_noise`
+and :class:`Drift`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from pipeline.synthetic.hand import drift_step_std_n, drift_walk_n, gravity_residual_vector_n
 from schemas import Demonstration
 from services.errors import InvalidParameterError
 from services.sim.cell import Cell
@@ -89,12 +92,15 @@ class ForceAverage:
 def add_noise(
     params: SensorParams, position_m: FloatArray, force_n: FloatArray, rng: np.random.Generator
 ) -> tuple[FloatArray, FloatArray]:
-    """The sensor's readings of true positions and forces: white noise and the force bias.
+    """The sensor's readings of true positions and forces: white noise and constant offsets.
+
+    The offsets are the force bias and the gravity-compensation residual (not the drift:
+    :class:`Drift`, :func:`pipeline.synthetic.hand.drift_walk_n`).
 
     Parameters
     ----------
     params
-        Noise and bias.
+        Noise and offsets.
     position_m, force_n
         Shape (3,) or (K, 3): true tool centres (m) and contact forces (N), base frame.
     rng
@@ -106,12 +112,35 @@ def add_noise(
         New arrays of the same shapes: measured positions (m) and forces (N).
     """
     position = position_m + rng.normal(0.0, params.position_noise_m, position_m.shape)
-    force = (
-        force_n
-        + np.asarray(params.force_bias_n)
-        + rng.normal(0.0, params.force_noise_n, force_n.shape)
+    offset_n = np.asarray(params.force_bias_n) + gravity_residual_vector_n(
+        params.gravity_residual_n
     )
+    force = force_n + offset_n + rng.normal(0.0, params.force_noise_n, force_n.shape)
     return position, force
+
+
+class Drift:
+    """The force reading's random-walk drift, one sample at a time.
+
+    :class:`FtSensor` draws a whole demonstration's at once instead
+    (:func:`pipeline.synthetic.hand.drift_walk_n`).
+
+    Parameters
+    ----------
+    params
+        ``force_drift_n`` and ``rate_hz``.
+    """
+
+    def __init__(self, params: SensorParams) -> None:
+        self.step_std_n = drift_step_std_n(params.force_drift_n, params.rate_hz)
+        self.value_n = np.zeros(3)
+
+    def take_n(self, rng: np.random.Generator) -> FloatArray:
+        """The drift at this sample (newtons, shape (3,)), then one step (no draw if off)."""
+        value = self.value_n.copy()
+        if self.step_std_n > 0.0:
+            self.value_n = self.value_n + rng.normal(0.0, self.step_std_n, 3)
+        return value
 
 
 class FtSensor(ForceAverage):
@@ -162,12 +191,13 @@ class FtSensor(ForceAverage):
         Parameters
         ----------
         rng
-            Source of the noise: position noise first, then force noise.
+            Source of the noise: position noise first, then force noise, then the drift.
         source, frame_id
             Labels of the demonstration.
         """
         count = self.count
         position, force = add_noise(self.params, self.position_m, self.force_n, rng)
+        force += drift_walk_n(count, self.params.rate_hz, self.params.force_drift_n, rng)
         t_ns = np.round(self._time_s[:count] * 1e9).astype(np.int64)
         t_ns -= t_ns[0]
         return Demonstration(
@@ -195,6 +225,7 @@ def path_length_m(position_m: FloatArray) -> float:
 
 
 __all__ = [
+    "Drift",
     "ForceAverage",
     "FtSensor",
     "add_noise",

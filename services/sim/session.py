@@ -19,7 +19,7 @@ import numpy.typing as npt
 from pipeline.logs import write_demonstration_mcap
 from services.errors import InvalidParameterError
 from services.sim.cell import Cell
-from services.sim.params import CellParams, SensorParams, TeacherParams
+from services.sim.params import CellParams, SensorParams, StyledTeacher, TeacherParams
 from services.sim.plates import FloatArray
 from services.sim.scene import Scene
 from services.sim.scenes import build_scene
@@ -85,7 +85,7 @@ def record_demonstrations(
     count: int = 2,
     seed: int = 0,
     cell_params: CellParams | None = None,
-    teacher: TeacherParams | None = None,
+    teacher: TeacherParams | StyledTeacher | None = None,
     sensor: SensorParams | None = None,
     surface_points_m: Sequence[npt.ArrayLike] = (),
     random_starts: bool = False,
@@ -106,7 +106,10 @@ def record_demonstrations(
         Seeds the random starts and each demonstration's own generator (push deviation,
         bias, sensor noise): the same seed gives the same files' data.
     cell_params, teacher, sensor
-        The cell, the teacher and the sensor (defaults if ``None``).
+        The cell, the teacher and the sensor (defaults if ``None``). A
+        :class:`~services.sim.params.StyledTeacher` (``--teacher human``) draws each
+        demonstration's teacher and sensor first from the demonstration's generator; then
+        ``sensor`` must be ``None`` (its overrides are the style's ``sensor_overrides``).
     surface_points_m
         Chosen start points on the scene's surfaces, used first.
     random_starts
@@ -124,6 +127,8 @@ def record_demonstrations(
     """
     if count < 1:
         raise InvalidParameterError(f"invalid count={count}: must be at least 1")
+    if isinstance(teacher, StyledTeacher) and sensor is not None:
+        raise InvalidParameterError("a styled teacher draws its sensor: give no sensor")
     if not robot or "/" in robot:
         raise InvalidParameterError(f"invalid robot={robot!r}: a non-empty name without '/'")
     params = cell_params or CellParams()
@@ -142,12 +147,19 @@ def record_demonstrations(
     written = []
     for index, start in enumerate(starts):
         path = directory / f"{scene.name}-{index:02d}.mcap"
+        rng = np.random.default_rng(seeds[index + 1])
+        fixed: TeacherParams | None = None
+        this_sensor: SensorParams | None = sensor
+        if isinstance(teacher, StyledTeacher):
+            fixed, this_sensor = teacher.draw(rng)
+        else:
+            fixed = teacher
         run = demonstrate(
             cell,
             start,
-            np.random.default_rng(seeds[index + 1]),
-            teacher=teacher,
-            sensor=sensor,
+            rng,
+            teacher=fixed,
+            sensor=this_sensor,
             direction=direction,
             source=str(path),
         )

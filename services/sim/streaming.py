@@ -5,8 +5,9 @@ The readings mean what :class:`~services.sim.sensor.FtSensor` records in a demon
 :func:`~services.sim.sensor.add_noise`): the force is the mean of ``qfrc_constraint`` of the
 three slide joints over the physics steps since the previous sample (the force of the
 environment on the tool, newtons, base frame, gravity-compensated by construction), plus the
-configured bias and white noise, torque 0; the pose is the tool centre at the sample instant
-plus white noise, orientation the identity (the tool is a sphere on slide joints).
+configured offsets (bias, gravity residual, drift) and white noise, torque 0; the pose is
+the tool centre at the sample instant plus white noise, orientation the identity (the tool
+is a sphere on slide joints).
 
 :class:`SensorStream` turns each sample into a ``geometry_msgs/WrenchStamped`` and a
 ``geometry_msgs/PoseStamped`` (CDR with the encapsulation header) stamped on the robot's
@@ -20,10 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.logs.ros2 import serialize_pose_stamped, serialize_wrench_stamped
+from services.errors import InvalidParameterError
 from services.sim.cell import Cell
 from services.sim.params import SensorParams
 from services.sim.plates import FloatArray
-from services.sim.sensor import ForceAverage, add_noise, steps_per_sample
+from services.sim.sensor import Drift, ForceAverage, add_noise, steps_per_sample
 
 _ZERO_TORQUE_NM = np.zeros(3)
 _IDENTITY_XYZW = np.array([0.0, 0.0, 0.0, 1.0])
@@ -60,11 +62,12 @@ class SensorStream(ForceAverage):
     cell
         The cell to read; :meth:`attach` replaces it (a new scene).
     params
-        Rate, noise and bias.
+        Rate, noise and offsets; :meth:`retare` replaces them.
     frame_id
         The base frame, the messages' header ``frame_id``.
     rng
-        Source of the noise (position noise, then force noise, at each sample).
+        Source of the noise (position noise, then force noise, then the drift's step, at
+        each sample).
 
     Attributes
     ----------
@@ -80,16 +83,34 @@ class SensorStream(ForceAverage):
         self.frame_id = frame_id
         self.steps_per_sample = steps_per_sample(params.rate_hz, cell.timestep_s)
         self._rng = rng
+        self._drift = Drift(params)
 
     def attach(self, cell: Cell) -> None:
         """Read ``cell`` from now on (same time step), starting a new mean."""
         self.cell = cell
         self.restart()
 
+    def retare(self, params: SensorParams) -> None:
+        """Take these offsets and noise from now on, the drift from 0 (a demonstration starts).
+
+        Raises
+        ------
+        InvalidParameterError
+            If ``params.rate_hz`` is not the rate the stream runs at.
+        """
+        if params.rate_hz != self.params.rate_hz:
+            raise InvalidParameterError(
+                f"invalid sensor parameter rate_hz={params.rate_hz:g}: the robot samples at "
+                f"{self.params.rate_hz:g} Hz"
+            )
+        self.params = params
+        self._drift = Drift(params)
+
     def readings(self) -> tuple[FloatArray, FloatArray]:
         """Take one sample: measured tool centre (m) and force (N), base frame, shape (3,)."""
         position = self.cell.position_m.copy()
-        return add_noise(self.params, position, self.take_mean_n(), self._rng)
+        position_m, force_n = add_noise(self.params, position, self.take_mean_n(), self._rng)
+        return position_m, force_n + self._drift.take_n(self._rng)
 
     def sample(self, stamp_ns: int) -> StateMessages:
         """Take one sample and serialise it with the header stamp ``stamp_ns``."""
