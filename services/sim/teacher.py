@@ -43,6 +43,10 @@ from services.sim.params import SensorParams, TeacherParams
 from services.sim.plates import FloatArray
 from services.sim.sensor import FtSensor, mean_force_n, steps_per_sample
 
+#: The hand's damping ``c`` is applied as an explicit force while ``c dt / m`` is at most
+#: this (accurate to a few percent per step), as MuJoCo joint damping (implicit) above.
+EXPLICIT_DAMPING_LIMIT = 0.5
+
 
 class DemonstrationEnd(StrEnum):
     """Why a simulated demonstration ended."""
@@ -184,6 +188,7 @@ class Lesson:
         self._dampings: list[float] = self.schedule.damping_n_s_m.tolist()
         self._paused: list[bool] = self.schedule.paused.tolist()
         self._retreat_m = teacher.retreat_m
+        self._step_per_mass = cell.timestep_s / cell.mass_kg
         self._goal_radius_m = teacher.goal_radius_m
         self._stall_speed2 = teacher.stall_speed_m_s**2
         self._stall_samples = math.ceil(teacher.stall_time_s * rate_hz - 1e-9)
@@ -193,17 +198,35 @@ class Lesson:
         self.periods_done = 0
 
     def run_period(self, accumulate: Callable[[], None]) -> None:
-        """Push for one sample period: ``F = push - c v`` at every step, then ``accumulate()``."""
+        """Push for one sample period: ``F = push - c v`` at every step, then ``accumulate()``.
+
+        The damping is the hand's force ``- c v`` from the last step's velocity (explicit)
+        while ``c dt / m`` is at most :data:`EXPLICIT_DAMPING_LIMIT`, as it always is for
+        the precise teacher; a stiffer hand (a person pushing 12 N at 1 cm/s: ``c dt / m``
+        up to 2.4, where the explicit force diverges) is the joints' damping for the
+        period, which MuJoCo's Euler integrator applies implicitly.
+        """
         cell = self.cell
         velocity, command, step = cell.velocity_m_s, cell.force_command_n, cell.step
         index = self.periods_done
         px, py, pz = (self._pushes if self._end is None else self._lifts)[index]
         damping = self._dampings[index]
-        for _ in range(self.steps_per_sample):
-            vx, vy, vz = velocity.tolist()
-            command[:] = (px - damping * vx, py - damping * vy, pz - damping * vz)
-            step()
-            accumulate()
+        if damping * self._step_per_mass > EXPLICIT_DAMPING_LIMIT:
+            joints = cell.model.dof_damping
+            command[:] = (px, py, pz)
+            joints[:] = damping
+            try:
+                for _ in range(self.steps_per_sample):
+                    step()
+                    accumulate()
+            finally:
+                joints[:] = 0.0
+        else:
+            for _ in range(self.steps_per_sample):
+                vx, vy, vz = velocity.tolist()
+                command[:] = (px - damping * vx, py - damping * vy, pz - damping * vz)
+                step()
+                accumulate()
         self.periods_done += 1
 
     def end_after_period(self) -> DemonstrationEnd | None:
