@@ -15,14 +15,18 @@ package's ``__init__``, so importing ``services.sim.cli`` stays free of MuJoCo:
 - :func:`services.sim.teacher.demonstrate` (``cell, start_m, rng``, teacher and sensor
   parameters) -> :class:`~services.sim.teacher.DemonstrationRun` holding a
   :class:`schemas.Demonstration`; :func:`services.sim.session.record_demonstrations`
-  writes a session of them as ROS 2 MCAP files.
+  writes a session of them as ROS 2 MCAP files. A person's demonstration:
+  ``draw = HUMAN.draw(rng)`` (:mod:`pipeline.synthetic.person`), then
+  ``demonstrate(cell, start_m, rng, teacher=TeacherParams.from_draw(draw, ...),
+  sensor=SensorParams.from_draw(draw))``; a :class:`~services.sim.params.StyledTeacher`
+  does that for each demonstration of a session or of the robot (``--teacher human``).
 - :class:`services.sim.robot.SimRobot` (``robot, scene``, ``RobotParams``, endpoints): the
   cell as a long-running robot on Zenoh (``cprim sim robot``): state on the rmw_zenoh keys
   in real time, the executor's impedance commands, a scripted teacher, and the
   ``<robot>/sim/reset`` and ``<robot>/sim/status`` queryables
   (:mod:`services.sim.robot_services`).
 - Parameters: :mod:`services.sim.params` (``CellParams``, ``TeacherParams``,
-  ``SensorParams``, ``RobotParams``).
+  ``SensorParams``, ``StyledTeacher``, ``RobotParams``).
 
 Reproduction lives in :mod:`services.executor` (:func:`services.executor.reproduce.
 reproduce`).
