@@ -90,7 +90,9 @@ class SimRobot:
     params, cell_params, sensor, teacher
         Robot, cell, sensor and teacher parameters (defaults if ``None``); a
         :class:`~services.sim.params.StyledTeacher` draws each demonstration's teacher and
-        sensor (``--teacher human``), and the sensor keeps the last drawn one afterwards.
+        sensor (``--teacher human``); the robot reads with the drawn sensor from a
+        demonstration's start until the next (its drift from 0 at each start), and with
+        ``sensor`` again once the session is over.
     mode, listen, connect
         The Zenoh session: peer or client, endpoints to listen on and to connect to.
     on_taught
@@ -344,6 +346,8 @@ class SimRobot:
         if teach.lesson is None and teach.done(now_s):
             self._teach = None
             self._teaching = self._inbox.teaching = False
+            if isinstance(teach.teacher, StyledTeacher):
+                self._sensor.retare(self.sensor_params)  # the drawn sensors were the lessons'
             self._idle()
             if self.params.exit_after_teach:
                 self._stop.set()

@@ -11,7 +11,8 @@ them; the ``start`` and ``stop`` events bracket all three. With a person's style
 (``cprim sim robot --teacher human``, a :class:`~services.sim.params.StyledTeacher`) each
 demonstration draws its own teacher and sensor first from that generator, as
 ``cprim sim demonstrate --teacher human`` does, and the robot's sensor takes the drawn
-offsets (its drift from 0) when the demonstration starts.
+offsets (its drift from 0) when the demonstration starts, and its own sensor back after
+the session.
 
 :class:`TeachSession` only keeps the programme and its clock (robot seconds): before the
 first demonstration it waits until someone subscribes to the teach events (a recorder),

@@ -290,6 +290,7 @@ def test_the_robot_teaches_as_a_person_with_events_around_approach_and_retreat(t
         robot.close()
     cell = cell_of("funnel")
     assert len(robot.taught) == 2
+    assert robot._sensor.params == robot.sensor_params  # its own sensor again after teaching
     for taught, item in zip(robot.taught, written, strict=True):
         run = item.run
         assert taught.end == run.end
