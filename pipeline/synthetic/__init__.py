@@ -4,7 +4,10 @@ No physics engine: a quasi-static teacher (:class:`Teacher`) pushes a tool along
 surfaces (:class:`FreeSpace`, :class:`Wall`, :class:`VGroove`, :class:`Cone`) and
 :func:`demonstrate` records the tool's position and the contact force the environment
 exerts on it, as a :class:`schemas.Demonstration`. While sliding the reading follows the
-paper's eq. (1) exactly: ``F_m = F_N + |mu F_N| (-v_a)``.
+paper's eq. (1) exactly: ``F_m = F_N + |mu F_N| (-v_a)``. ``Teacher()`` is the earlier
+precise teacher; ``Teacher.from_draw(HUMAN.draw(rng))`` (:mod:`pipeline.synthetic.person`)
+teaches like a person (:mod:`pipeline.synthetic.hand`: varying push, pauses, tremor, an
+approach and a retreat, a real sensor's offsets).
 
 :func:`rotate_demonstration` rotates a demonstration rigidly about the base origin, for
 the property "rotate every input by Q and the learned primitive rotates by Q".

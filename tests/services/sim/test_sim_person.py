@@ -24,6 +24,7 @@ from person_checks import (
     spectrum_peak_hz,
     window_speeds_m_s,
 )
+from pydantic import ValidationError
 from typer.testing import CliRunner
 
 from pipeline.logs import read_demonstration
@@ -31,13 +32,16 @@ from pipeline.synthetic.person import HUMAN, PRECISE
 from schemas import Demonstration
 from services.api.launch import free_port
 from services.cli import app
+from services.errors import InvalidParameterError
 from services.sim.cell import Cell
 from services.sim.params import (
+    STYLED_MAX_DURATION_S,
     CellParams,
     RobotParams,
     SensorParams,
     StyledTeacher,
     TeacherParams,
+    choose_teacher,
 )
 from services.sim.robot import SimRobot
 from services.sim.scenes import build_scene
@@ -257,6 +261,27 @@ def test_cprim_sim_demonstrate_teacher_human_records_approach_and_retreat(tmp_pa
     assert gap[0] > 0.005
     assert gap[-1] > 0.005
     assert (gap < 0.0).any()
+
+
+def test_choose_teacher_human_takes_explicit_values_over_the_draw():
+    teacher, sensor = choose_teacher(
+        "human", {"push_n": 6.0, "goal_radius_m": None}, {"rate_hz": 200.0, "force_noise_n": None}
+    )
+    assert isinstance(teacher, StyledTeacher)
+    assert sensor is None
+    drawn, drawn_sensor = teacher.draw(np.random.default_rng(0))
+    assert (drawn.push_n, drawn.push_max_n) == (6.0, None)  # an explicit push is constant
+    assert drawn.max_duration_s == STYLED_MAX_DURATION_S
+    assert drawn.approach_m > 0.0
+    assert drawn_sensor.rate_hz == 200.0
+    assert drawn_sensor.force_drift_n == HUMAN.ft_drift_n
+    precise, precise_sensor = choose_teacher("precise", {"push_n": 6.0}, {})
+    assert precise == TeacherParams(push_n=6.0)
+    assert precise_sensor == SensorParams()
+    with pytest.raises(InvalidParameterError, match="teacher parameter speed_m_s"):
+        choose_teacher("human", {"speed_m_s": 1.0}, {})
+    with pytest.raises(ValidationError, match="push_max_n"):
+        TeacherParams(push_n=8.0, push_max_n=5.0)
 
 
 @pytest.mark.parametrize("command", [["demonstrate", "--out", "unused"], ["robot"]])
