@@ -7,7 +7,8 @@ simulation. Each experiment module returns an :class:`Outcome` (claims, tables, 
 notes) that :mod:`bench.paper.report` turns into ``report.md`` and rich tables.
 
 This module holds what the experiments share: the run's sizes (:class:`Settings`), the
-per-demonstration variation of the simulated teacher, start points on a funnel, and the
+teacher and sensor of one demonstration (:func:`demonstration_params`, from a
+:class:`~pipeline.synthetic.person.TeachingStyle`), start points on a funnel, and the
 containers of the report.
 """
 
@@ -21,7 +22,8 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from services.sim.params import TeacherParams
+from pipeline.synthetic.person import TeachingStyle
+from services.sim.params import SensorParams, TeacherParams
 from services.sim.scene import Scene, envelope_point
 
 FloatArray = npt.NDArray[np.float64]
@@ -38,12 +40,15 @@ DOWN = np.array([0.0, 0.0, -1.0])
 
 @dataclass(frozen=True)
 class Settings:
-    """Sizes of one run; :meth:`full` is the report, :meth:`quick` a smoke test."""
+    """Sizes of one run; :meth:`full` is the report, :meth:`quick_run` a smoke test.
+
+    ``e2_pool`` demonstrations per scene from which ``e2_sets`` sets of each size are drawn.
+    """
 
     quick: bool
     e1_sessions: int
-    e2_demos: int
-    e2_pairs: int
+    e2_pool: int
+    e2_sets: int
     e3_pairs: int
     e3_set: int
     e4_starts: int
@@ -52,11 +57,11 @@ class Settings:
 
     @classmethod
     def full(cls) -> Settings:
-        return cls(False, 8, 30, 100, 100, 30, 100, 5)
+        return cls(False, 8, 64, 100, 100, 30, 100, 5)
 
     @classmethod
     def quick_run(cls) -> Settings:
-        return cls(True, 1, 10, 20, 8, 8, 6, 1)
+        return cls(True, 1, 16, 10, 8, 8, 6, 1)
 
     def rng(self, experiment: int, *more: int) -> np.random.Generator:
         """An independent, reproducible random stream for ``experiment`` (and sub-streams)."""
@@ -72,6 +77,7 @@ class Claim:
     measured: str
     goal: str
     met: bool | None  # None: a baseline, reported whatever it scores
+    teacher: str = ""  # the teaching style's name; "" when the claim does not depend on it
 
 
 @dataclass(frozen=True)
@@ -89,6 +95,7 @@ class Outcome:
 
     key: str
     title: str
+    teacher: str = ""  # as in Claim
     claims: list[Claim] = field(default_factory=list)
     tables: list[TableData] = field(default_factory=list)
     figures: list[tuple[Path, str]] = field(default_factory=list)
@@ -96,31 +103,58 @@ class Outcome:
     seconds: float = 0.0
 
 
-def varied_teacher(
+#: What today's cell takes of a draw in :func:`demonstration_params` (for the report).
+DRAW_USED = (
+    "push (constant, the middle of its range), speed, wander, bias, F/T bias and noise; "
+    "not yet the push's variation, pauses, tremor, approach/retreat, F/T drift or the "
+    "gravity residual"
+)
+
+
+def demonstration_params(
+    style: TeachingStyle,
     rng: np.random.Generator,
     *,
-    deviation_deg: tuple[float, float] = (2.0, 6.0),
-    bias_deg: tuple[float, float] = (0.0, 4.0),
-    push_n: tuple[float, float] = (5.0, 10.0),
-    speed_m_s: tuple[float, float] = (0.04, 0.06),
-    max_duration_s: float | None = None,
     goal_radius_m: float = 0.003,
-) -> TeacherParams:
-    """A teacher as one person on one demonstration: push, speed and errors drawn anew.
+    max_duration_s: float | None = None,
+) -> tuple[TeacherParams, SensorParams]:
+    """The teacher and sensor of one demonstration: ``style`` drawn anew from ``rng``.
 
-    The paper's teachers push with 5-10 N; the deviation (slow wander) and bias (constant
-    offset) of the push direction are a few degrees, well inside alpha = 20 degrees. The
-    free-space speed of 4-6 cm/s gives 2-3 cm/s sliding on a 45-degree wall (DESIGN: keep
-    sliding at 2-5 cm/s).
+    Every experiment gets its teachers here, so that one demonstration differs from the
+    next as one person's do (:mod:`pipeline.synthetic.person`).
+
+    Parameters
+    ----------
+    style
+        The teaching style (:data:`~pipeline.synthetic.person.HUMAN`, ``PRECISE``, ...).
+    rng
+        Source of the draw; the demonstration's own draws follow from the same stream.
+    goal_radius_m
+        The demonstration ends this close to the scene's goal, metres.
+    max_duration_s
+        Longest demonstration, seconds; ``None``: the scene's own duration.
+
+    Returns
+    -------
+    tuple[TeacherParams, SensorParams]
+        How the teacher pushes and how the F/T sensor and pose stream read it.
     """
-    return TeacherParams(
-        push_n=float(rng.uniform(*push_n)),
-        speed_m_s=float(rng.uniform(*speed_m_s)),
-        deviation_deg=float(rng.uniform(*deviation_deg)),
-        bias_deg=float(rng.uniform(*bias_deg)),
-        max_duration_s=max_duration_s,
+    draw = style.draw(rng)
+    # Today's cell takes a subset of the draw; the lead replaces this body by ``from_draw``.
+    teacher = TeacherParams(
+        push_n=0.5 * (draw.push_n[0] + draw.push_n[1]),
+        speed_m_s=draw.speed_m_s,
+        deviation_deg=draw.wander_deg,
+        bias_deg=draw.bias_deg,
         goal_radius_m=goal_radius_m,
+        max_duration_s=max_duration_s,
     )
+    sensor = SensorParams(
+        force_noise_n=draw.force_noise_n,
+        force_bias_n=draw.ft_bias_n,
+        position_noise_m=draw.position_noise_m,
+    )
+    return teacher, sensor
 
 
 def surface_start(scene: Scene, x_m: float, y_m: float) -> FloatArray:
@@ -138,13 +172,3 @@ def funnel_start(
         centre_m[0] + radius_m * math.cos(azimuth),
         centre_m[1] + radius_m * math.sin(azimuth),
     )
-
-
-def percentile_text(values: npt.ArrayLike, scale: float = 1.0, digits: int = 2) -> str:
-    """``"p25 / median / p75"`` of ``values`` times ``scale``."""
-    p25, p50, p75 = np.percentile(np.asarray(values, dtype=np.float64) * scale, [25, 50, 75])
-    return f"{p25:.{digits}f} / {p50:.{digits}f} / {p75:.{digits}f}"
-
-
-def yes_no(flag: bool) -> str:
-    return "MET" if flag else "NOT MET"

@@ -1,9 +1,12 @@
-"""``python -m bench.paper [--quick] [--out DIR]``: regenerate every table and figure.
+"""``python -m bench.paper [--quick] [--teacher NAME] [--compare] [--check] [--out DIR]``.
 
 Runs E1-E4 and the speed measurement with fixed seeds, shows progress bars, prints the
-tables and writes ``report.md`` with the PNG figures into ``--out`` (default
-``bench/results/paper``, which git ignores). ``--quick`` is a smoke test of the same code
-with small counts (under a minute); its numbers are not the report's.
+tables and writes ``report.md``, ``claims.json`` and the PNG figures into ``--out``
+(default ``bench/results/paper``, which git ignores). ``--teacher`` picks the teaching style
+of E1-E3 (``human``, the default, or ``precise``); ``--compare`` runs E1-E3 with both, the
+chosen one first. ``--check`` exits with status 1, naming them, when goals were missed.
+``--quick`` is a smoke test of the same code with small counts (under a minute); its
+numbers are not the report's.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from bench.paper import (
     report,
 )
 from bench.sim_speed import GOAL_RT, controller_run, rt_factors
+from pipeline.synthetic.person import STYLES, TeachingStyle
 from services.sim.scenes import build_scene
 
 DEFAULT_OUT = Path(__file__).resolve().parents[1] / "results" / "paper"
@@ -87,12 +91,28 @@ def speed(settings: Settings, data: e4_reproduce.E4Data, advance: Advance) -> Ou
     return outcome
 
 
+def teachers(name: str, compare: bool) -> list[TeachingStyle]:
+    """The styles E1-E3 run with: ``name``'s, then (with ``compare``) every other preset."""
+    chosen = STYLES[name]
+    return [chosen, *(s for s in STYLES.values() if s is not chosen)] if compare else [chosen]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="small counts, a smoke test")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output directory")
+    parser.add_argument(
+        "--teacher", choices=list(STYLES), default="human", help="teaching style of E1-E3"
+    )
+    parser.add_argument(
+        "--compare", action="store_true", help="run E1-E3 with every teacher, --teacher first"
+    )
+    parser.add_argument(
+        "--check", action="store_true", help="exit 1, naming them, when goals were missed"
+    )
     args = parser.parse_args(argv)
     settings = Settings.quick_run() if args.quick else Settings.full()
+    styles = teachers(args.teacher, args.compare)
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     console = Console()
@@ -111,12 +131,14 @@ def main(argv: list[str] | None = None) -> int:
             advance: Callable[[], None] = lambda: progress.advance(handle)  # noqa: E731
             return advance
 
-        step = task("E1 funnel sessions, groups", e1_direction.work_units(settings))
-        outcomes.append(e1_direction.run(settings, out, step))
-        step = task("E2 free/groove/funnel, pairs", e2_axes.work_units(settings))
-        outcomes.append(e2_axes.run(settings, out, step))
-        step = task("E3 groove side, pairs", e3_side.work_units(settings))
-        outcomes.append(e3_side.run(settings, out, step))
+        for experiment, label in (
+            (e1_direction, "E1 funnel sessions, sets"),
+            (e2_axes, "E2 free/wall/groove/funnel, sets"),
+            (e3_side, "E3 groove side, pairs"),
+        ):
+            for style in styles:
+                step = task(f"{label} ({style.name})", experiment.work_units(settings))
+                outcomes.append(experiment.run(settings, style, out, step))
         step = task("E4 reproductions", e4_reproduce.work_units(settings))
         e4_began = time.perf_counter()
         data = e4_reproduce.collect(settings, step)
@@ -127,12 +149,26 @@ def main(argv: list[str] | None = None) -> int:
         outcomes.append(e4_reproduce.outcome(data, figures, time.perf_counter() - e4_began))
         outcomes.append(speed(settings, data, task("speed (bench.sim_speed)", 1)))
     runtime = time.perf_counter() - began
-    path = report.write(out, outcomes, settings, runtime)
-    report.show(console, outcomes)
+    path = report.write(out, outcomes, styles, settings, runtime)
+    report.show(console, outcomes, styles)
     console.print(
         f"wrote {path} and {sum(len(o.figures) for o in outcomes)} figures in {runtime:.0f} s"
     )
-    return 0
+    return check(console, outcomes) if args.check else 0
+
+
+def check(console: Console, outcomes: list[Outcome]) -> int:
+    """``--check``: 1, with a line per missed goal, when any goal was missed; else 0."""
+    missed = report.missed(outcomes)
+    for claim in missed:
+        console.print(
+            f"goal missed: {claim.experiment} [{claim.teacher or '-'}] {claim.claim}: "
+            f"{claim.measured} (goal {claim.goal})",
+            markup=False,
+            highlight=False,
+            soft_wrap=True,
+        )
+    return 1 if missed else 0
 
 
 if __name__ == "__main__":

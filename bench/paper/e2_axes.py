@@ -1,28 +1,31 @@
-"""E2 (Figs. 9a-c): the number of compliant axes, free space / groove / funnel.
+"""E2 (Figs. 9a-c): the number of compliant axes in free space, on a wall, groove and funnel.
 
-Per scene ``Settings.e2_demos`` (30) demonstrations, each with its own teacher:
+Per scene a pool of ``Settings.e2_pool`` demonstrations, each with its own draw of the
+teacher (:func:`bench.paper.demonstration_params`):
 
-- ``free``: straight downward pushes from random points (truth: 0 axes);
+- ``free``: straight downward pushes from random points of a 10 cm cube (truth: 0 axes);
+- ``wall``: sliding along the vertical wall (the push +x, 40 degrees into it) from random
+  points of its face, 3-7 cm before its middle, +-5 cm in height (truth: 1 axis);
 - ``groove``: sliding down the V-groove, alternately from wall +y and wall -y, 3-5 cm from
   the groove line (truth: 1 axis, across the groove);
-- ``funnel``: into the funnel from azimuths 0/90/180/270 in turn (truth: 2 axes).
+- ``funnel``: into the funnel from azimuths 0/90/180/270 (+-5 degrees) in turn, 5.5-6.5 cm
+  from the axis (truth: 2 axes).
 
-The decision is evaluated on random pairs and on the full sets. The method needs one
-demonstration per approach direction (paper Sec. III-A), so a pair is what a teacher who
-follows that rule gives: in free space any two; in the groove one from each wall; in the
-funnel two from perpendicular sides. ``Settings.e2_pairs`` distinct pairs per scene.
+From each pool ``Settings.e2_sets`` distinct sets of 2, 4 and 8 are drawn (fixed seeds;
+the sets of one pool share demonstrations) and each set decides its number of axes. The
+method needs one demonstration per approach direction (paper Sec. III-A), so a set is what
+a teacher who follows that rule gives: in free space and on the wall any demonstrations; in
+the groove half from each wall; in the funnel two perpendicular sides (2), one from each
+side (4), two from each side (8).
 """
 
 from __future__ import annotations
 
-import itertools
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from bench.paper import (
     Advance,
@@ -31,35 +34,51 @@ from bench.paper import (
     Outcome,
     Settings,
     TableData,
+    demonstration_params,
     funnel_start,
     surface_start,
-    varied_teacher,
 )
+from bench.paper.e2_figure import bic_figure
 from pipeline.learn import analyse
+from pipeline.synthetic.person import TeachingStyle
 from schemas import Demonstration
 from services.sim.cell import Cell
 from services.sim.params import CellParams
 from services.sim.scenes import build_scene
 from services.sim.teacher import demonstrate
 
-#: Scene and its true number of compliant axes (paper Sec. IV-B).
-SCENES = (("free", 0), ("groove", 1), ("funnel", 2))
+#: Scene, its true number of compliant axes (paper Sec. IV-B) and its starts, for claims.
+SCENES = (
+    ("free", 0, "random starts in a 10 cm cube, push -z"),
+    ("wall", 1, "starts on the wall's face 3-7 cm before its middle, +-5 cm in height"),
+    ("groove", 1, "starts 3-5 cm from the line, half on each wall"),
+    ("funnel", 2, "starts 5.5-6.5 cm from the axis, azimuths 0/90/180/270 +- 5°"),
+)
+SIZES = (2, 4, 8)
 GOAL_CORRECT = 0.95
-_LABELS = {"free": "free space", "groove": "down the groove", "funnel": "into the funnel"}
+_DRAW_ATTEMPTS = 50
 
 
 @dataclass(frozen=True)
 class SceneDecisions:
-    """Decisions and BIC values for one scene."""
+    """Decisions and BIC values for one scene: per set size, and of the whole pool."""
 
     scene: str
     truth: int
-    pairs: list[tuple[int, int]]
-    pair_axes: FloatArray  # (P,)
-    pair_bic: FloatArray  # (P, 3)
+    starts: str
+    sets: dict[int, list[tuple[int, ...]]]
+    axes: dict[int, FloatArray]  # (S,) per size
+    bic: dict[int, FloatArray]  # (S, 3) per size
     full_axes: int
     full_bic: FloatArray  # (3,)
     n_demos: int
+
+    def counts(self, size: int) -> np.ndarray:
+        """How many sets of ``size`` chose 0, 1 and 2 axes, shape (3,)."""
+        return np.bincount(self.axes[size].astype(int), minlength=3)
+
+    def correct(self, size: int) -> float:
+        return float(np.mean(self.axes[size] == self.truth))
 
 
 def _start(scene_name: str, cell: Cell, index: int, rng: np.random.Generator) -> FloatArray:
@@ -67,6 +86,9 @@ def _start(scene_name: str, cell: Cell, index: int, rng: np.random.Generator) ->
     if scene_name == "free":
         start: FloatArray = rng.uniform(-0.05, 0.05, size=3)
         return start
+    if scene_name == "wall":
+        wall_start: FloatArray = scene.random_starts_m(1, rng)[0]
+        return wall_start
     if scene_name == "groove":
         side = 1.0 if index % 2 == 0 else -1.0
         return surface_start(scene, rng.uniform(-0.03, 0.03), side * rng.uniform(0.03, 0.05))
@@ -75,212 +97,183 @@ def _start(scene_name: str, cell: Cell, index: int, rng: np.random.Generator) ->
 
 
 def demonstrations(
-    scene_name: str, count: int, rng: np.random.Generator, advance: Advance
+    scene_name: str,
+    style: TeachingStyle,
+    count: int,
+    rng: np.random.Generator,
+    advance: Advance,
 ) -> list[Demonstration]:
+    """The pool of one scene: demonstration ``i`` starts as :func:`_start` says for ``i``."""
     cell = Cell(build_scene(scene_name), CellParams())
     demos = []
     for i in range(count):
         start = _start(scene_name, cell, i, rng)
-        run = demonstrate(cell, start, rng, teacher=varied_teacher(rng), source=f"{scene_name}-{i}")
+        teacher, sensor = demonstration_params(style, rng)
+        run = demonstrate(
+            cell, start, rng, teacher=teacher, sensor=sensor, source=f"{scene_name}-{i}"
+        )
         demos.append(run.demonstration)
         advance()
     return demos
 
 
-def candidate_pairs(scene_name: str, count: int) -> list[tuple[int, int]]:
-    """Every pair the rule above allows among ``count`` demonstrations."""
-    pairs = itertools.combinations(range(count), 2)
+def draw_set(scene_name: str, size: int, pool: int, rng: np.random.Generator) -> tuple[int, ...]:
+    """Indices into a pool of ``pool`` (a multiple of 4) of one set the rule above allows."""
+    indices = np.arange(pool)
     if scene_name == "groove":
-        return [(i, j) for i, j in pairs if (i - j) % 2 == 1]
-    if scene_name == "funnel":
-        return [(i, j) for i, j in pairs if (j - i) % 4 in (1, 3)]
-    return list(pairs)
+        chosen = [
+            rng.choice(indices[indices % 2 == side], size // 2, replace=False) for side in (0, 1)
+        ]
+    elif scene_name == "funnel" and size == 2:
+        first = int(rng.integers(4))
+        chosen = [rng.choice(indices[indices % 4 == c % 4], 1) for c in (first, first + 1)]
+    elif scene_name == "funnel":
+        chosen = [rng.choice(indices[indices % 4 == c], size // 4, replace=False) for c in range(4)]
+    else:
+        chosen = [rng.choice(indices, size, replace=False)]
+    return tuple(sorted(int(i) for i in np.concatenate(chosen)))
+
+
+def draw_sets(
+    scene_name: str, size: int, pool: int, count: int, rng: np.random.Generator
+) -> list[tuple[int, ...]]:
+    """Up to ``count`` distinct sets (fewer only if the pool allows fewer)."""
+    sets: list[tuple[int, ...]] = []
+    for _ in range(_DRAW_ATTEMPTS * count):
+        drawn = draw_set(scene_name, size, pool, rng)
+        if drawn not in sets:
+            sets.append(drawn)
+        if len(sets) == count:
+            break
+    return sets
 
 
 def decide(
-    scene_name: str, truth: int, settings: Settings, advance: Advance, index: int
+    scene: tuple[str, int, str],
+    style: TeachingStyle,
+    settings: Settings,
+    advance: Advance,
+    index: int,
 ) -> SceneDecisions:
-    demos = demonstrations(scene_name, settings.e2_demos, settings.rng(2, index), advance)
-    candidates = candidate_pairs(scene_name, len(demos))
+    """Give the pool of one scene and decide every set of every size, and the whole pool."""
+    name, truth, starts = scene
+    demos = demonstrations(name, style, settings.e2_pool, settings.rng(2, index), advance)
     rng = settings.rng(2, index, 1)
-    chosen = rng.choice(
-        len(candidates), size=min(settings.e2_pairs, len(candidates)), replace=False
-    )
-    pairs = [candidates[int(k)] for k in chosen]
-    axes, bic = [], []
-    for i, j in pairs:
-        model = analyse([demos[i], demos[j]]).compliance
-        axes.append(model.n_axes)
-        bic.append(model.bic)
-        advance()
+    sets, axes, bic = {}, {}, {}
+    for size in SIZES:
+        sets[size] = draw_sets(name, size, len(demos), settings.e2_sets, rng)
+        chosen, values = [], []
+        for members in sets[size]:
+            model = analyse([demos[i] for i in members]).compliance
+            chosen.append(model.n_axes)
+            values.append(model.bic)
+            advance()
+        axes[size] = np.array(chosen, dtype=np.float64)
+        bic[size] = np.array(values, dtype=np.float64).reshape(-1, 3)
     full = analyse(demos).compliance
     advance()
     return SceneDecisions(
-        scene_name,
-        truth,
-        pairs,
-        np.array(axes, dtype=np.float64),
-        np.array(bic),
-        full.n_axes,
-        np.asarray(full.bic),
-        len(demos),
+        name, truth, starts, sets, axes, bic, full.n_axes, np.asarray(full.bic), len(demos)
     )
 
 
 def work_units(settings: Settings) -> int:
-    return len(SCENES) * (settings.e2_demos + settings.e2_pairs + 1)
+    return len(SCENES) * (settings.e2_pool + len(SIZES) * settings.e2_sets + 1)
 
 
-def confusion(decisions: list[SceneDecisions]) -> np.ndarray:
-    """Rows truth 0/1/2, columns decided 0/1/2, counted over the pairs."""
-    matrix = np.zeros((3, 3), dtype=int)
+def _tables(decisions: list[SceneDecisions], style: TeachingStyle) -> list[TableData]:
+    confusion = []
     for d in decisions:
-        for n in d.pair_axes.astype(int):
-            matrix[d.truth, n] += 1
-    return matrix
-
-
-def bic_figure(decisions: list[SceneDecisions], path: Path) -> Path:
-    """Figs. 9a-c: BIC of the 0/1/2-axis models; top the full sets, bottom the pairs."""
-    fig = Figure(figsize=(13.0, 8.0), dpi=110, layout="constrained")
-    FigureCanvasAgg(fig)
-    grid = fig.subplots(2, len(decisions) + 1, width_ratios=[1.0] * len(decisions) + [0.8])
-    names = ["0 axes", "1 axis", "2 axes"]
-    for col, d in enumerate(decisions):
-        letter = "abc"[col]
-        top, bottom = grid[0, col], grid[1, col]
-        colours = ["tab:blue" if i == d.full_axes else "0.75" for i in range(3)]
-        bars = top.bar(names, d.full_bic, color=colours, edgecolor="black")
-        top.bar_label(bars, labels=[f"{v:.1f}" for v in d.full_bic], padding=3, fontsize=9)
-        low, high = min(0.0, float(d.full_bic.min())), max(0.0, float(d.full_bic.max()))
-        pad = 0.15 * max(high - low, 1.0)
-        top.set_ylim(low - pad, high + pad)
-        top.axhline(0.0, color="black", lw=0.7)
-        top.set_title(
-            f"(9{letter}) {_LABELS[d.scene]}: all {d.n_demos} demonstrations\n"
-            f"truth {d.truth}, chosen {d.full_axes} (lowest BIC)",
-            fontsize=10,
-        )
-        top.set_ylabel("BIC")
-        top.grid(visible=True, axis="y", ls=":", color="gray")
-        bottom.boxplot(
-            [d.pair_bic[:, i] for i in range(3)],
-            tick_labels=names,
-            widths=0.5,
-            boxprops={"color": "blue"},
-            medianprops={"color": "red"},
-            flierprops={"marker": "+", "markeredgecolor": "red"},
-        )
-        counts = np.bincount(d.pair_axes.astype(int), minlength=3)
-        bottom.set_title(
-            f"{len(d.pairs)} random pairs (n = 2)\ndecided 0/1/2 axes: "
-            f"{counts[0]}/{counts[1]}/{counts[2]}",
-            fontsize=10,
-        )
-        bottom.set_ylabel("BIC")
-        bottom.grid(visible=True, axis="y", ls=":", color="gray")
-    matrix = confusion(decisions)
-    ax = grid[0, -1]
-    ax.imshow(matrix, cmap="Blues")
-    for (i, j), value in np.ndenumerate(matrix):
-        colour = "white" if value > matrix.max() / 2 else "black"
-        ax.text(j, i, str(value), ha="center", va="center", color=colour, fontsize=12)
-    ax.set_xticks(range(3))
-    ax.set_yticks(range(3))
-    ax.set_xlabel("decided axes")
-    ax.set_ylabel("true axes")
-    ax.set_title("confusion over the pairs", fontsize=10)
-    text = grid[1, -1]
-    text.set_axis_off()
-    text.text(
-        0.0,
-        0.95,
-        "lowest BIC wins; dropping the\ncommon -n ln(2 pi sigma):\n\n"
-        "1 axis beats 0 when\n  S0 - S1 > sigma ln n\n2 axes beat 1 when\n  S1 > sigma ln n\n\n"
-        "S0 = sum |phi_a|^2\nS1 = sum of squared distances\n      to the fitted line\n\n"
-        "pairs: groove = one per wall,\nfunnel = two perpendicular sides",
-        va="top",
-        family="monospace",
-        fontsize=9,
-        transform=text.transAxes,
-    )
-    fig.suptitle(
-        "Figs. 9a-c re-measured: BIC = k ln n - 2 ln L, k = 0/1/2, sigma = 0.03 rad²",
-        fontsize=12,
-    )
-    fig.savefig(path)
-    return path
-
-
-def run(settings: Settings, out: Path, advance: Advance) -> Outcome:
-    began = time.perf_counter()
-    decisions = [
-        decide(name, truth, settings, advance, index) for index, (name, truth) in enumerate(SCENES)
-    ]
-    outcome = Outcome("e2", "E2 - number of compliant axes (Figs. 9a-c)")
-    outcome.figures.append((bic_figure(decisions, out / "e2_fig9_bic.png"), "Figs. 9a-c"))
-    matrix = confusion(decisions)
-    outcome.tables.append(
-        TableData(
-            f"E2: confusion matrix over random pairs (rows truth, columns decided), "
-            f"{settings.e2_pairs} pairs per scene",
-            ["truth \\ decided", "0", "1", "2", "correct"],
-            [
+        for size in SIZES:
+            counts = d.counts(size)
+            confusion.append(
                 [
-                    f"{t} ({SCENES[t][0]})",
-                    *(str(v) for v in matrix[t]),
-                    f"{matrix[t, t] / max(matrix[t].sum(), 1):.0%}",
+                    d.scene,
+                    str(d.truth),
+                    str(size),
+                    str(len(d.sets[size])),
+                    *(str(c) for c in counts),
+                    f"{d.correct(size):.0%}",
+                    "MET" if d.correct(size) >= GOAL_CORRECT else "NOT MET",
                 ]
-                for t in range(3)
-            ],
-        )
-    )
-    rows = []
-    for d in decisions:
-        med = np.median(d.pair_bic, axis=0)
-        rows.append(
-            [
-                d.scene,
-                str(d.truth),
-                f"{np.mean(d.pair_axes == d.truth):.0%}",
-                " / ".join(f"{v:.1f}" for v in med),
-                str(d.full_axes),
-                " / ".join(f"{v:.1f}" for v in d.full_bic),
-            ]
-        )
-    outcome.tables.append(
+            )
+    bic_rows = [
+        [
+            d.scene,
+            str(d.truth),
+            *(" / ".join(f"{v:.1f}" for v in np.median(d.bic[size], axis=0)) for size in SIZES),
+            str(d.full_axes),
+            " / ".join(f"{v:.1f}" for v in d.full_bic),
+        ]
+        for d in decisions
+    ]
+    return [
         TableData(
-            "E2: BIC of the 0 / 1 / 2-axis models",
+            f"E2: axes chosen per scene and set size (truth vs chosen), {style.name} teacher",
             [
                 "scene",
-                "truth",
-                "pairs correct",
-                "pairs: median BIC",
-                f"all {settings.e2_demos}: decided",
-                f"all {settings.e2_demos}: BIC",
+                "true axes",
+                "demos/set",
+                "sets",
+                "chose 0",
+                "chose 1",
+                "chose 2",
+                "correct",
+                f">= {GOAL_CORRECT:.0%}?",
             ],
-            rows,
-        )
+            confusion,
+        ),
+        TableData(
+            f"E2: BIC of the 0 / 1 / 2-axis models, {style.name} teacher",
+            [
+                "scene",
+                "true axes",
+                *(f"sets of {size}: median BIC" for size in SIZES),
+                f"whole pool ({decisions[0].n_demos}): chose",
+                "whole pool: BIC",
+            ],
+            bic_rows,
+        ),
+    ]
+
+
+def _claim(d: SceneDecisions, style: TeachingStyle) -> Claim:
+    sizes = "/".join(str(s) for s in SIZES)
+    counts = "/".join(str(len(d.sets[s])) for s in SIZES)
+    axes = f"{d.truth} {'axis' if d.truth == 1 else 'axes'}"
+    return Claim(
+        "E2",
+        f"{style.name} teacher, {d.scene}, sets of {sizes} demonstrations ({counts} sets from "
+        f"a pool of {d.n_demos}), {d.starts}: {axes} chosen",
+        ", ".join(f"{s}: {d.correct(s):.0%}" for s in SIZES) + " correct",
+        f">= {GOAL_CORRECT:.0%} at each set size",
+        all(d.correct(s) >= GOAL_CORRECT for s in SIZES),
+        style.name,
     )
-    correct = float(np.trace(matrix) / matrix.sum())
-    full_ok = sum(d.full_axes == d.truth for d in decisions)
-    outcome.claims.append(
-        Claim(
-            "E2",
-            "the classification (0 free space, 1 groove, 2 funnel) is correct",
-            f"{correct:.1%} of {matrix.sum()} pairs correct; full sets {full_ok}/3 correct",
-            f">= {GOAL_CORRECT:.0%} correct",
-            correct >= GOAL_CORRECT and full_ok == len(decisions),
-        )
+
+
+def run(settings: Settings, style: TeachingStyle, out: Path, advance: Advance) -> Outcome:
+    """E2 with the teacher ``style``: every scene, every set size."""
+    began = time.perf_counter()
+    decisions = [
+        decide(scene, style, settings, advance, index) for index, scene in enumerate(SCENES)
+    ]
+    outcome = Outcome(
+        "e2", f"E2 - number of compliant axes (Figs. 9a-c), {style.name} teacher", style.name
     )
+    figure = bic_figure(decisions, SIZES, style.name, out / f"e2_fig9_bic_{style.name}.png")
+    outcome.figures.append((figure, f"Figs. 9a-c, {style.name} teacher"))
+    outcome.tables += _tables(decisions, style)
+    outcome.claims += [_claim(d, style) for d in decisions]
     outcome.notes.append(
-        "Pairs follow the method's rule of one demonstration per approach direction: a groove "
-        "pair has one from each wall, a funnel pair two perpendicular sides (two "
-        "demonstrations from one wall of the groove are, to the method, a one-sided motion). "
-        "With k = 0/1/2 and n = 2, the 1-axis model beats 0 when S0 - S1 > sigma ln 2 = "
-        "0.021 rad² and 2 beats 1 when S1 > 0.021 rad² (S: sums of squared errors), i.e. "
-        "roughly when two motions leave the direction 6° apart or a line through the "
-        "origin misses them by 6°."
+        "Sets follow the method's rule of one demonstration per approach direction: a groove "
+        "set has half from each wall, a funnel set perpendicular sides (two demonstrations "
+        "from one wall of the groove are, to the method, a one-sided motion). The sets of a "
+        f"scene are distinct but drawn from one pool of {settings.e2_pool} demonstrations, so "
+        "they share demonstrations. With k = 0/1/2, the 1-axis model beats 0 when S0 - S1 > "
+        "sigma ln n and 2 beats 1 when S1 > sigma ln n (S: sums of squared errors, sigma = "
+        "0.03 rad²): for n = 2, roughly when two motions leave the direction 6° apart or a "
+        "line through the origin misses them by 6°."
     )
     outcome.seconds = time.perf_counter() - began
     return outcome

@@ -5,9 +5,13 @@ the groove line) and pushes along the groove line (+x) while pressing into the w
 direction ``unit(x + n_in)`` with ``n_in`` the wall's inward normal, for 3 s. The tool slides
 along the wall at about constant height. Two demonstrations make a pair:
 
-- *well aligned*: both teachers err little (deviation 1.5-2.5°, bias 0.5-1.5°);
-- *poorly aligned*: both err more (deviation 5-7°, bias 6-10°, the bias in a random
+- *well aligned*: both teachers err little (wander 1.5-2.5°, bias 0.5-1.5°);
+- *poorly aligned*: both err more (wander 5-7°, bias 6-10°, the bias in a random
   direction each time), so the two motions run in different directions along the wall.
+
+Both kinds are the chosen teaching style (its push, speed and sensor) with its wander and
+bias ranges replaced by the kind's: the experiment is about how well two demonstrations
+agree, so it sets that agreement itself.
 
 For every pair the method decides the number of axes; the figure shows one pair of each
 kind in the compliance plane (as Fig. 11) and, for all pairs, BIC(1) - BIC(2) against the
@@ -33,11 +37,12 @@ from bench.paper import (
     Outcome,
     Settings,
     TableData,
+    demonstration_params,
     surface_start,
-    varied_teacher,
 )
 from pipeline.geometry import angle_between_deg, rotation_to_z
 from pipeline.learn import LearningResult, analyse
+from pipeline.synthetic.person import TeachingStyle
 from schemas import Demonstration
 from services.sim.cell import Cell
 from services.sim.params import CellParams
@@ -47,13 +52,14 @@ from services.sim.teacher import demonstrate
 WALL_NORMAL = np.array([0.0, -math.sqrt(0.5), math.sqrt(0.5)])  # wall +y, out of the material
 PUSH = np.array([1.0, 0.0, 0.0]) - WALL_NORMAL
 PUSH /= np.linalg.norm(PUSH)
-#: Teacher errors of each kind of pair: (deviation range, bias range), degrees.
+#: Teacher errors of each kind of pair: (wander range, bias range), degrees.
 KINDS: dict[str, tuple[tuple[float, float], tuple[float, float]]] = {
     "good": ((1.5, 2.5), (0.5, 1.5)),
     "poor": ((5.0, 7.0), (6.0, 10.0)),
 }
 GOAL_GOOD_ONE_AXIS = 0.95
 DURATION_S = 3.0
+STARTS = "starts 6.5 +- 0.5 cm before the middle, 3.5-4.5 cm from the line"
 
 
 @dataclass(frozen=True)
@@ -66,14 +72,23 @@ class PairResult:
     result: LearningResult
 
 
-def side_demo(cell: Cell, kind: str, rng: np.random.Generator, source: str) -> Demonstration:
+def kind_style(style: TeachingStyle, kind: str) -> TeachingStyle:
+    """``style`` with the wander and bias ranges of the pair kind ``kind``."""
+    wander, bias = KINDS[kind]
+    return style.model_copy(
+        update={"name": f"{style.name} ({kind})", "wander_deg": wander, "bias_deg": bias}
+    )
+
+
+def side_demo(
+    cell: Cell, style: TeachingStyle, rng: np.random.Generator, source: str
+) -> Demonstration:
     start = surface_start(
         cell.scene, -0.065 + rng.uniform(-0.005, 0.005), rng.uniform(0.035, 0.045)
     )
-    deviation, bias = KINDS[kind]
-    teacher = varied_teacher(rng, deviation_deg=deviation, bias_deg=bias, max_duration_s=DURATION_S)
+    teacher, sensor = demonstration_params(style, rng, max_duration_s=DURATION_S)
     return demonstrate(
-        cell, start, rng, teacher=teacher, direction=PUSH, source=source
+        cell, start, rng, teacher=teacher, sensor=sensor, direction=PUSH, source=source
     ).demonstration
 
 
@@ -105,7 +120,7 @@ def work_units(settings: Settings) -> int:
 
 
 def collect(
-    settings: Settings, advance: Advance
+    settings: Settings, style: TeachingStyle, advance: Advance
 ) -> tuple[list[PairResult], dict[str, LearningResult]]:
     cell = Cell(build_scene("groove"), CellParams())
     pairs: list[PairResult] = []
@@ -114,8 +129,9 @@ def collect(
         rng = settings.rng(3, k)
         count = max(2 * settings.e3_pairs, settings.e3_set)
         demos = []
+        mine = kind_style(style, kind)
         for i in range(count):
-            demos.append(side_demo(cell, kind, rng, f"side-{kind}-{i}"))
+            demos.append(side_demo(cell, mine, rng, f"side-{kind}-{i}"))
             advance()
         for i in range(settings.e3_pairs):
             pairs.append(pair(demos[2 * i : 2 * i + 2], kind))
@@ -151,7 +167,7 @@ def _plane(ax: Axes, item: PairResult, title: str) -> None:
     ax.legend(loc="lower left", fontsize=8)
 
 
-def figure(pairs: list[PairResult], path: Path) -> Path:
+def figure(pairs: list[PairResult], teacher: str, path: Path) -> Path:
     fig = Figure(figsize=(15.0, 5.4), dpi=110, layout="constrained")
     FigureCanvasAgg(fig)
     left, middle, right = fig.subplots(1, 3)
@@ -174,16 +190,25 @@ def figure(pairs: list[PairResult], path: Path) -> Path:
     right.grid(visible=True, ls=":", color="gray")
     right.legend(loc="upper left")
     right.set_title("(c) every pair", fontsize=10)
-    fig.suptitle("Fig. 11 re-measured: sliding along the side of the groove", fontsize=12)
+    fig.suptitle(
+        f"Fig. 11 re-measured ({teacher} teacher): sliding along the side of the groove",
+        fontsize=12,
+    )
     fig.savefig(path)
     return path
 
 
-def run(settings: Settings, out: Path, advance: Advance) -> Outcome:
+def run(settings: Settings, style: TeachingStyle, out: Path, advance: Advance) -> Outcome:
+    """E3 with the teacher ``style`` (its wander and bias set per kind of pair)."""
     began = time.perf_counter()
-    pairs, sets = collect(settings, advance)
-    outcome = Outcome("e3", "E3 - sliding along the side of the groove (Fig. 11)")
-    outcome.figures.append((figure(pairs, out / "e3_fig11_side.png"), "Fig. 11"))
+    pairs, sets = collect(settings, style, advance)
+    outcome = Outcome(
+        "e3",
+        f"E3 - sliding along the side of the groove (Fig. 11), {style.name} teacher",
+        style.name,
+    )
+    png = figure(pairs, style.name, out / f"e3_fig11_side_{style.name}.png")
+    outcome.figures.append((png, f"Fig. 11, {style.name} teacher"))
     rows = []
     rates = {}
     for kind in KINDS:
@@ -206,7 +231,7 @@ def run(settings: Settings, out: Path, advance: Advance) -> Outcome:
         )
     outcome.tables.append(
         TableData(
-            "E3: sliding along the side of the groove, decisions per pair",
+            f"E3: sliding along the side of the groove, decisions per pair, {style.name} teacher",
             [
                 "pairs",
                 "count",
@@ -220,20 +245,27 @@ def run(settings: Settings, out: Path, advance: Advance) -> Outcome:
         )
     )
     good_rate = float(rates["good"])
+    good, poor = (KINDS[kind][0] + KINDS[kind][1] for kind in ("good", "poor"))
     outcome.claims += [
         Claim(
             "E3",
-            "well-aligned side demonstrations give exactly 1 compliant axis (Fig. 11a)",
+            f"{style.name} teacher with wander {good[0]:g}-{good[1]:g}° and bias "
+            f"{good[2]:g}-{good[3]:g}° (well aligned), pairs of {DURATION_S:g} s slides along "
+            f"groove wall +y, {STARTS}: exactly 1 compliant axis (Fig. 11a)",
             f"{good_rate:.0%} of {settings.e3_pairs} good pairs",
             f">= {GOAL_GOOD_ONE_AXIS:.0%} 1 axis",
             good_rate >= GOAL_GOOD_ONE_AXIS,
+            style.name,
         ),
         Claim(
             "E3",
-            "poorly aligned ones make the 2-axis model win (Fig. 11b)",
+            f"{style.name} teacher with wander {poor[0]:g}-{poor[1]:g}° and bias "
+            f"{poor[2]:g}-{poor[3]:g}° (poorly aligned), the same slides: the 2-axis model "
+            "wins (Fig. 11b)",
             f"{1.0 - float(rates['poor']):.0%} of {settings.e3_pairs} poor pairs not 1 axis",
             "reported (depends on how poor)",
             None,
+            style.name,
         ),
     ]
     good_axes = [p.axis_from_vertical_deg for p in pairs if p.kind == "good" and p.n_axes == 1]
