@@ -120,8 +120,8 @@ def demonstration_params(
 ) -> tuple[TeacherParams, SensorParams]:
     """The teacher and sensor of one demonstration: ``style`` drawn anew from ``rng``.
 
-    Every experiment gets its teachers here, so that one demonstration differs from the
-    next as one person's do (:mod:`pipeline.synthetic.person`).
+    E1-E3 get every teacher here, so that one demonstration differs from the next as one
+    person's do (:mod:`pipeline.synthetic.person`); E4 still learns from a fixed teacher.
 
     Parameters
     ----------

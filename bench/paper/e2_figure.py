@@ -60,12 +60,13 @@ def bic_figure(
                 labels, shares[:, axes], bottom=below, color=_COLOURS[axes], label=_NAMES[axes]
             )
             below += shares[:, axes]
-        bottom.set_ylim(0.0, 1.0)
+        bottom.set_ylim(0.0, 1.18)
+        bottom.set_yticks(np.linspace(0.0, 1.0, 6))
         bottom.set_xlabel("demonstrations per set")
         bottom.set_ylabel("share of sets")
         bottom.set_title(f"{d.scene}: chosen axes (truth {d.truth})", fontsize=10)
         if col == 0:
-            bottom.legend(loc="lower left", fontsize=8)
+            bottom.legend(loc="upper center", ncols=3, fontsize=8)
     correct = np.array([[d.correct(size) for size in sizes] for d in decisions])
     ax = grid[0, -1]
     ax.imshow(correct, cmap="RdYlGn", vmin=0.0, vmax=1.0, aspect="auto")
