@@ -105,9 +105,8 @@ class Outcome:
 
 #: What today's cell takes of a draw in :func:`demonstration_params` (for the report).
 DRAW_USED = (
-    "push (constant, the middle of its range), speed, wander, bias, F/T bias and noise; "
-    "not yet the push's variation, pauses, tremor, approach/retreat, F/T drift or the "
-    "gravity residual"
+    "every part of the draw: the push's direction error and its magnitude's variation, "
+    "speed, pauses, tremor, approach and retreat, F/T bias, drift and gravity residual, noise"
 )
 
 
@@ -140,20 +139,10 @@ def demonstration_params(
         How the teacher pushes and how the F/T sensor and pose stream read it.
     """
     draw = style.draw(rng)
-    # Today's cell takes a subset of the draw; the lead replaces this body by ``from_draw``.
-    teacher = TeacherParams(
-        push_n=0.5 * (draw.push_n[0] + draw.push_n[1]),
-        speed_m_s=draw.speed_m_s,
-        deviation_deg=draw.wander_deg,
-        bias_deg=draw.bias_deg,
-        goal_radius_m=goal_radius_m,
-        max_duration_s=max_duration_s,
+    teacher = TeacherParams.from_draw(
+        draw, goal_radius_m=goal_radius_m, max_duration_s=max_duration_s
     )
-    sensor = SensorParams(
-        force_noise_n=draw.force_noise_n,
-        force_bias_n=draw.ft_bias_n,
-        position_noise_m=draw.position_noise_m,
-    )
+    sensor = SensorParams.from_draw(draw)
     return teacher, sensor
 
 

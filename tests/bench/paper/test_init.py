@@ -5,6 +5,7 @@ import pytest
 
 from bench.paper import demonstration_params
 from pipeline.synthetic.person import HUMAN, PRECISE
+from services.sim.params import SensorParams, TeacherParams
 
 
 @pytest.mark.parametrize("style", [HUMAN, PRECISE], ids=lambda s: s.name)
@@ -13,15 +14,16 @@ def test_the_draw_is_mapped_field_by_field(style):
     teacher, sensor = demonstration_params(
         style, np.random.default_rng(7), goal_radius_m=0.0005, max_duration_s=3.0
     )
-    assert teacher.push_n == pytest.approx(0.5 * (draw.push_n[0] + draw.push_n[1]))
-    assert teacher.speed_m_s == draw.speed_m_s
+    assert teacher == TeacherParams.from_draw(draw, goal_radius_m=0.0005, max_duration_s=3.0)
+    assert sensor == SensorParams.from_draw(draw)
+    assert (teacher.push_n, teacher.push_max_n or teacher.push_n) == pytest.approx(draw.push_n)
     assert teacher.deviation_deg == draw.wander_deg
     assert teacher.bias_deg == draw.bias_deg
+    assert teacher.approach_m == draw.approach_m
+    assert teacher.retreat_m == draw.retreat_m
     assert teacher.goal_radius_m == 0.0005
     assert teacher.max_duration_s == 3.0
     assert sensor.force_bias_n == draw.ft_bias_n
-    assert sensor.force_noise_n == draw.force_noise_n
-    assert sensor.position_noise_m == draw.position_noise_m
 
 
 def test_each_demonstration_draws_anew_within_the_ranges():
