@@ -14,11 +14,12 @@ The rule of :func:`choose_primitive`: the primitive is made of the contact phase
 phases when the recording never touches anything: one free-space motion) that agree (less
 than 90 degrees) with the longest of them and lie between the releases on either side of
 it (a release ends the primitive: the hand let go). Phases that move against it are strokes
-back;
-the agreeing ones must be at least ``DOMINANCE`` times as long in windows, or the recording
-is ambiguous and an :class:`~pipeline.errors.AmbiguousPhasesError` names the spans. Kept is
-the span from the first to the last agreeing phase, without the releases and the phases
-against the motion inside it; before it is a lead-in, after it a lead-out.
+back; the agreeing ones must be at least ``DOMINANCE`` times as long in windows (in free
+space, where a person's lift-off reverses the motion as a stroke back would: longer), or
+the recording is ambiguous and an :class:`~pipeline.errors.AmbiguousPhasesError` names
+the spans. Kept is the span from the first to the last agreeing phase, without the
+releases and the phases against the motion inside it; before it is a lead-in, after it a
+lead-out.
 
 Times in messages are seconds from the demonstration's first sample, as ``FILE@START:END``.
 """
@@ -167,6 +168,14 @@ def _ambiguous(
     )
 
 
+def _undecided(main: Phase, agree: list[Phase], against: list[Phase]) -> bool:
+    """Whether the phases against the main motion leave the primitive undecided."""
+    agreeing, opposing = sum(map(len, agree)), sum(map(len, against))
+    if main.kind == "contact":
+        return agreeing < DOMINANCE * opposing
+    return opposing > 0 and agreeing <= opposing
+
+
 def choose_primitive(
     windows: Windows, phases: list[Phase], where: str, t0_ns: int, window_s: float
 ) -> PhaseChoice:
@@ -205,7 +214,9 @@ def choose_primitive(
     between = [p for p in phases[low + 1 : high] if p in candidates]
     agree = [p for p in between if float(p.direction @ main.direction) > 0.0]
     against = [p for p in candidates if float(p.direction @ main.direction) <= 0.0]
-    if against and sum(map(len, agree)) < DOMINANCE * sum(map(len, against)):
+    # Without contact, a person's lift-off after a free-space motion reverses it as a stroke
+    # back would: only a reverse at least as long as the motion leaves it undecided.
+    if _undecided(main, agree, against):
         raise _ambiguous(windows, (agree, against), where, t0_ns, window_s)
     first, last = agree[0].start, agree[-1].stop
     keep = np.zeros(len(windows), dtype=bool)

@@ -172,3 +172,18 @@ def test_constraints_that_do_not_intersect_name_the_files_and_spans():
     assert "windows outside the consensus: " in message
     named = message.split("windows outside the consensus: ")[1]
     assert ("down.csv 0.00-3.00 s" in named) != ("side.csv 0.00-3.00 s" in named)
+
+
+def test_a_free_space_motion_and_a_shorter_lift_off_learn_the_motion():
+    # High above the surface (no contact): 2.6 s down, 1.6 s back up, as a person lifts
+    # the tool away. Without contact the longer motion is the primitive.
+    demo = recording([(0.0, 0.0, -0.02), (0.0, 0.0, 0.02)], [2.6, 1.6], "free.mcap", 1.0)
+    record = analyse([demo]).record
+    assert record.direction[2] < -0.9
+    assert [c.reason for c in record.evidence.demonstrations[0].cut] == ["lead_out"]
+
+
+def test_free_space_strokes_of_equal_length_are_undecided():
+    demo = recording([(0.0, 0.0, -0.02), (0.0, 0.0, 0.02)], [2.0, 2.0], "free.mcap", 1.0)
+    with pytest.raises(AmbiguousPhasesError, match="free.mcap: it holds motions in opposite"):
+        analyse([demo])
