@@ -8,22 +8,133 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from pipeline.compliance import ComplianceModel
+from pipeline.stability import stability_warning
 from pipeline.windows import Windows
 from schemas import DemonstrationEvidence, ExecutionParams, LearningParams, LearningWarning
 from schemas.arrays import FloatArray
+from schemas.primitive import WindowStability
 
 #: Below this margin (Chebyshev radius of Phi) a small execution error leaves Phi.
 NARROW_MARGIN_DEG = 2.0
 #: A demonstration with fewer of its windows in the consensus disagrees with the rest.
 DISAGREE_SHARE = 0.5
-#: More than this share of windows dropped for not moving suggests pauses in the recording.
+#: More than this share of a demonstration's time at rest (dropped) is worth a warning.
 DROPPED_SHARE = 0.5
+#: At least this share of a demonstration's windows below ``contact_force_n``: no contact.
+NO_CONTACT_SHARE = 0.9
+#: Rest shorter than this (seconds) is not enough to judge the force at rest: a teacher
+#: stops for about half a second at the end of a stroke, pressing.
+MIN_REST_S = 1.0
+#: More than this share of the windows at rest reading contact suggests a bias.
+REST_CONTACT_SHARE = 0.5
+#: Spans listed in one warning; the rest are counted.
+MAX_SPANS = 6
 
 
 def _name(evidence: DemonstrationEvidence, index: int) -> str:
     return f"demonstration {index + 1}" + (f" ({evidence.source})" if evidence.source else "")
+
+
+def _runs_s(windows: Windows, selected: npt.NDArray[np.bool_]) -> list[tuple[float, float]]:
+    """Spans of the ``selected`` windows, back-to-back ones merged, seconds from the start."""
+    runs: list[tuple[int, int]] = []
+    for start, end in zip(
+        windows.start_ns[selected].tolist(), windows.end_ns[selected].tolist(), strict=True
+    ):
+        if runs and start <= runs[-1][1]:
+            runs[-1] = (runs[-1][0], end)
+        else:
+            runs.append((start, end))
+    origin = windows.start_ns_total
+    return [((a - origin) * 1e-9, (b - origin) * 1e-9) for a, b in runs]
+
+
+def _spans_text(spans: list[tuple[float, float]]) -> str:
+    text = ", ".join(f"{a:.1f}-{b:.1f} s" for a, b in spans[:MAX_SPANS])
+    more = len(spans) - MAX_SPANS
+    return text + (f" and {more} more" if more > 0 else "")
+
+
+def _per_demonstration(
+    evidence: DemonstrationEvidence,
+    index: int,
+    windows: Windows,
+    inliers: npt.NDArray[np.bool_],
+    params: LearningParams,
+) -> list[LearningWarning]:
+    """The warnings about one demonstration: its outliers, its pauses, its contact force."""
+    warnings: list[LearningWarning] = []
+    name = _name(evidence, index)
+    if evidence.n_windows and evidence.n_inliers < DISAGREE_SHARE * evidence.n_windows:
+        warnings.append(
+            LearningWarning(
+                code="demonstration_disagrees",
+                message=f"{name} disagrees with the rest: only {evidence.n_inliers} of "
+                f"its {evidence.n_windows} windows admit the learned direction, and it was left "
+                "out of the choice of axes; check it or remove it",
+            )
+        )
+    if not inliers.all():
+        spans = _runs_s(windows, ~inliers)
+        warnings.append(
+            LearningWarning(
+                code="outlier_windows",
+                message=f"{name}: {int((~inliers).sum())} of its {len(inliers)} windows do not "
+                f"admit the learned direction, at {_spans_text(spans)} from its start: a push "
+                "against the motion (a return stroke, the hand pulling back)? Cut them out "
+                "(cprim learn FILE@START:END) or check the demonstration there",
+            )
+        )
+    window_ns = round(params.window_s * 1e9)
+    total = evidence.n_dropped + int(np.sum((windows.end_ns - windows.start_ns) // window_ns))
+    if evidence.n_dropped > DROPPED_SHARE * total:
+        warnings.append(
+            LearningWarning(
+                code="windows_dropped",
+                message=f"{name}: {evidence.n_dropped} of its {total} windows of window_s = "
+                f"{params.window_s:g} s did not move min_displacement_m = "
+                f"{params.min_displacement_m * 1e3:g} mm even merged up to max_window_s = "
+                f"{params.max_window_s:g} s, and were dropped; if it moves slower than "
+                f"{params.min_displacement_m / params.max_window_s * 1e3:.2g} mm/s, lower "
+                "min_displacement_m or raise max_window_s",
+            )
+        )
+    force_norm = np.linalg.norm(windows.force_n, axis=1)
+    light = int(np.sum(force_norm < params.contact_force_n))
+    if len(windows) and light >= NO_CONTACT_SHARE * len(windows):
+        warnings.append(
+            LearningWarning(
+                code="no_contact",
+                message=f"{name}: {light} of its {len(windows)} windows have a mean force below "
+                f"contact_force_n = {params.contact_force_n:g} N (median "
+                f"{float(np.median(force_norm)):.2f} N), so they count as free space: if the "
+                "tool was meant to touch the workpiece, either the pushes were too light (push "
+                "harder, or lower contact_force_n) or the gravity compensation removed too "
+                "much (check the tool's mass and centre of gravity)",
+            )
+        )
+    rest_norm = np.linalg.norm(windows.rest_force_n, axis=1)
+    rest_contact = int(np.sum(rest_norm >= params.contact_force_n))
+    if (
+        evidence.n_dropped * params.window_s >= MIN_REST_S
+        and rest_contact > REST_CONTACT_SHARE * evidence.n_dropped
+    ):
+        mean = windows.rest_force_n.mean(axis=0)
+        vector = ", ".join(f"{v:+.2f}" for v in mean)
+        warnings.append(
+            LearningWarning(
+                code="force_at_rest",
+                message=f"{name}: {rest_contact} of its {evidence.n_dropped} windows at rest "
+                f"(no motion) read contact, mean force at rest [{vector}] N "
+                f"(|F| {float(np.linalg.norm(mean)):.2f} N): unless the tool was held pressed "
+                "against the workpiece then, the wrench has an uncompensated bias; compensate "
+                "it (the tool model's bias) or raise contact_force_n above it",
+            )
+        )
+    return warnings
 
 
 def learning_warnings(
@@ -32,8 +143,31 @@ def learning_warnings(
     margin_rad: float,
     compliance: ComplianceModel,
     params: LearningParams,
+    *,
+    windows: Sequence[Windows],
+    inliers: npt.NDArray[np.bool_],
+    stability: WindowStability | None = None,
 ) -> list[LearningWarning]:
-    """Warnings a person can act on, in a fixed order."""
+    """Warnings a person can act on, in a fixed order.
+
+    Parameters
+    ----------
+    demonstrations, windows
+        The evidence and the windows of each demonstration, in the same order.
+    mean_directions
+        Shape (D, 3): unit mean motion direction of each demonstration, base frame.
+    margin_rad
+        Chebyshev radius of Phi, radians.
+    compliance
+        The compliance model.
+    params
+        The learning parameters.
+    inliers
+        Shape (W,), bool: the windows of all demonstrations, concatenated in order, that
+        contain the consensus point.
+    stability
+        The learning at other window lengths, if it was checked.
+    """
     warnings: list[LearningWarning] = []
     n = len(demonstrations)
     if n == 1:
@@ -44,8 +178,7 @@ def learning_warnings(
                 f"({compliance.n_axes} chosen); give one demonstration per approach direction",
             )
         )
-    in_contact = sum(d.n_windows - d.n_free_space for d in demonstrations)
-    if n >= 2 and in_contact > 0.5 * sum(d.n_windows for d in demonstrations):
+    if n >= 2:
         cosines = np.clip(mean_directions @ mean_directions.T, -1.0, 1.0)
         spread = float(np.degrees(np.arccos(cosines.min())))
         if spread < params.alpha_deg:
@@ -57,26 +190,10 @@ def learning_warnings(
                     "the workpiece, demonstrate from them too",
                 )
             )
-    for i, demo in enumerate(demonstrations):
-        if demo.n_windows and demo.n_inliers < DISAGREE_SHARE * demo.n_windows:
-            warnings.append(
-                LearningWarning(
-                    code="demonstration_disagrees",
-                    message=f"{_name(demo, i)} disagrees with the rest: only {demo.n_inliers} of "
-                    f"its {demo.n_windows} windows admit the learned direction, and it was left "
-                    "out of the choice of axes; check it or remove it",
-                )
-            )
-        total = demo.n_windows + demo.n_dropped
-        if demo.n_dropped > DROPPED_SHARE * total:
-            warnings.append(
-                LearningWarning(
-                    code="windows_dropped",
-                    message=f"{_name(demo, i)}: {demo.n_dropped} of {total} windows moved less "
-                    f"than {params.min_displacement_m * 1e3:g} mm and were dropped; cut pauses "
-                    "out of the demonstration",
-                )
-            )
+    bounds = np.cumsum([0, *(len(w) for w in windows)])
+    for i, (demo, demo_windows) in enumerate(zip(demonstrations, windows, strict=True)):
+        own = inliers[bounds[i] : bounds[i + 1]]
+        warnings.extend(_per_demonstration(demo, i, demo_windows, own, params))
     margin_deg = float(np.degrees(margin_rad))
     if margin_deg < NARROW_MARGIN_DEG:
         warnings.append(
@@ -86,6 +203,9 @@ def learning_warnings(
                 "demonstrations barely agree, and a small error in execution leaves it",
             )
         )
+    unstable = stability_warning(stability, params)
+    if unstable is not None:
+        warnings.append(unstable)
     return warnings
 
 

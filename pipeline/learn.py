@@ -15,6 +15,7 @@ from pipeline.direction import VoteGrid, chebyshev_center, consensus_point, inte
 from pipeline.errors import EmptyIntersectionError, InvalidDemonstrationError
 from pipeline.evidence import DISAGREE_SHARE, execution_params, learning_warnings
 from pipeline.geometry import angles_to_vectors, normalize, rotation_to_z
+from pipeline.stability import window_stability
 from pipeline.windows import Windows, make_windows
 from schemas import (
     Demonstration,
@@ -167,6 +168,13 @@ def analyse(
         )
         for i, (demo, w) in enumerate(zip(demonstrations, windows, strict=True))
     ]
+    stability = window_stability(
+        lambda other: analyse(demonstrations, other).record,
+        params,
+        tuple(direction),
+        compliance.n_axes,
+        len(polygons),
+    )
     evidence = Evidence(
         n_demonstrations=len(demonstrations),
         n_windows=len(polygons),
@@ -180,7 +188,17 @@ def analyse(
         bic_parameters=BIC_PARAMETERS,
         log_likelihood=tuple(compliance.log_likelihood),
         demonstrations=per_demo,
-        warnings=learning_warnings(per_demo, mean_directions, margin_rad, compliance, params),
+        warnings=learning_warnings(
+            per_demo,
+            mean_directions,
+            margin_rad,
+            compliance,
+            params,
+            windows=windows,
+            inliers=inliers,
+            stability=stability,
+        ),
+        window_stability=stability,
     )
     record = PrimitiveRecord(
         frame_id=frame_id,

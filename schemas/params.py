@@ -4,7 +4,11 @@ from __future__ import annotations
 
 from enum import StrEnum
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+#: Window lengths ``cprim learn`` repeats the learning at, seconds: the paper's 0.2 s, half
+#: of it, and up to ``max_window_s``.
+STABILITY_WINDOWS_S = (0.1, 0.2, 0.5, 1.0)
 
 
 class PolygonMode(StrEnum):
@@ -33,6 +37,21 @@ class LearningParams(BaseModel):
     Kinematic and tracker position noise is about 0.05-0.1 mm, so a 1 mm displacement still
     has a direction error of at most ~6 degrees, well inside alpha = 20 degrees, while a
     teacher moving at 2-5 cm/s covers 4-10 mm in a 0.2 s window.
+
+    ``max_window_s`` = 1 s: a window that moves less than ``min_displacement_m`` grows
+    (consecutive windows merged) up to this length, so a slow but steady demonstration
+    keeps its motion down to 1 mm/s, the slow end of hand-held teaching (the real recordings
+    of this project move at 1-2 mm/s in places). A pause, where the teacher holds the tool
+    still to regrip or to look, lasts seconds, much longer than 1 s, and the tool drifts far
+    less than 1 mm meanwhile: it still gives no window. It is also the longest window of
+    ``stability_windows_s``; a ``window_s`` above it is used unmerged.
+
+    ``stability_windows_s``: the learning is repeated at these window lengths and the record
+    says whether the axis count and the direction hold (``pipeline/stability.py``). Each
+    length re-runs the whole chain (three more runs for :data:`STABILITY_WINDOWS_S`, about
+    4 times the learning time), so it is empty (not checked) by default here, which keeps
+    the learning-speed goals of ``bench/learn_speed.py``; ``cprim learn`` checks
+    :data:`STABILITY_WINDOWS_S` unless told otherwise. As text, a comma-separated list.
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
@@ -43,6 +62,9 @@ class LearningParams(BaseModel):
     grid_deg: float = Field(1.0, gt=0.0, le=10.0, description="vote grid cell size, degrees")
     contact_force_n: float = Field(2.0, ge=0.0, le=1000.0, description="free-space threshold")
     min_displacement_m: float = Field(0.001, ge=0.0, le=1.0, description="per window")
+    max_window_s: float = Field(
+        1.0, gt=0.0, le=60.0, description="a window moving too little grows up to this, seconds"
+    )
     polygon: PolygonMode = PolygonMode.ARCS
     edge_samples: int = Field(8, ge=2, le=64, description="points per great-circle edge")
     ring_points: int = Field(32, ge=8, le=256, description="points of a free-space polygon")
@@ -52,3 +74,23 @@ class LearningParams(BaseModel):
     min_inlier_fraction: float = Field(
         0.5, ge=0.0, lt=1.0, description="the consensus must hold more than this share of windows"
     )
+    stability_windows_s: tuple[float, ...] = Field(
+        (),
+        max_length=8,
+        description="window lengths the learning is repeated at, seconds (empty: none)",
+    )
+
+    @field_validator("stability_windows_s", mode="before")
+    @classmethod
+    def _split_list(cls, value: object) -> object:
+        if isinstance(value, str):
+            return tuple(item.strip() for item in value.split(",") if item.strip())
+        return value
+
+    @field_validator("stability_windows_s")
+    @classmethod
+    def _check_windows(cls, value: tuple[float, ...]) -> tuple[float, ...]:
+        for window_s in value:
+            if not 0.0 < window_s <= 10.0:
+                raise ValueError(f"window length {window_s} s is not in (0, 10]")
+        return value

@@ -67,6 +67,31 @@ class DemonstrationEvidence(BaseModel):
     travel_m: FiniteFloat = Field(ge=0.0)
 
 
+class StabilityRun(BaseModel):
+    """The learning repeated at one window length: what it gave, or why it failed."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    window_s: FiniteFloat = Field(gt=0.0, description="window length, seconds")
+    direction: UnitVector3 | None = Field(None, description="learned direction, base frame")
+    n_compliant_axes: int | None = Field(None, ge=0, le=2)
+    n_windows: int | None = Field(None, ge=0)
+    error: str | None = Field(None, description="why nothing was learned at this length")
+
+
+class WindowStability(BaseModel):
+    """How the learning depends on ``window_s`` (``pipeline/stability.py``)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    runs: list[StabilityRun] = Field(description="one per window length, shortest first")
+    max_angle_deg: FiniteFloat = Field(
+        ge=0.0, description="largest angle between two learned directions, degrees"
+    )
+    axis_counts_agree: bool = Field(description="every run learned the same number of axes")
+    stable: bool = Field(description="counts agree and directions within alpha / 2")
+
+
 class Evidence(BaseModel):
     """What the learned primitive rests on (DESIGN "Primitive record")."""
 
@@ -87,6 +112,9 @@ class Evidence(BaseModel):
     log_likelihood: tuple[FiniteFloat, FiniteFloat, FiniteFloat]
     demonstrations: list[DemonstrationEvidence]
     warnings: list[LearningWarning] = Field(default_factory=list)
+    window_stability: WindowStability | None = Field(
+        None, description="the learning repeated at other window lengths (absent: not checked)"
+    )
 
 
 class SourceRange(BaseModel):
