@@ -84,8 +84,8 @@ def _per_demonstration(
                 code="outlier_windows",
                 message=f"{name}: {int((~inliers).sum())} of its {len(inliers)} windows do not "
                 f"admit the learned direction, at {_spans_text(spans)} from its start: a push "
-                "against the motion (a return stroke, the hand pulling back)? Cut them out "
-                "(cprim learn FILE@START:END) or check the demonstration there",
+                "against the motion there (a return stroke, the hand pulling back)? Check "
+                "them, or learn from a span without them (cprim learn FILE@START:END)",
             )
         )
     window_ns = round(params.window_s * 1e9)
@@ -131,7 +131,7 @@ def _per_demonstration(
                 f"(no motion) read contact, mean force at rest [{vector}] N "
                 f"(|F| {float(np.linalg.norm(mean)):.2f} N): unless the tool was held pressed "
                 "against the workpiece then, the wrench has an uncompensated bias; compensate "
-                "it (the tool model's bias) or raise contact_force_n above it",
+                "it (the tool model's force_bias_n) or raise contact_force_n above it",
             )
         )
     return warnings
