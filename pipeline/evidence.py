@@ -38,16 +38,23 @@ def _name(evidence: DemonstrationEvidence, index: int) -> str:
     return f"demonstration {index + 1}" + (f" ({evidence.source})" if evidence.source else "")
 
 
-def _runs_s(windows: Windows, selected: npt.NDArray[np.bool_]) -> list[tuple[float, float]]:
-    """Spans of the ``selected`` windows, back-to-back ones merged, seconds from the start."""
+def _runs_s(
+    windows: Windows, selected: npt.NDArray[np.bool_], max_gap_ns: int
+) -> list[tuple[float, float]]:
+    """Spans of the ``selected`` windows, seconds from the start.
+
+    Selected windows next to each other are merged into one run, also across a gap of
+    dropped base windows up to ``max_gap_ns`` (no other window lies between them).
+    """
     runs: list[tuple[int, int]] = []
-    for start, end in zip(
-        windows.start_ns[selected].tolist(), windows.end_ns[selected].tolist(), strict=True
-    ):
-        if runs and start <= runs[-1][1]:
+    previous = -2
+    for index in np.flatnonzero(selected).tolist():
+        start, end = int(windows.start_ns[index]), int(windows.end_ns[index])
+        if index == previous + 1 and start - runs[-1][1] <= max_gap_ns:
             runs[-1] = (runs[-1][0], end)
         else:
             runs.append((start, end))
+        previous = index
     origin = windows.start_ns_total
     return [((a - origin) * 1e-9, (b - origin) * 1e-9) for a, b in runs]
 
@@ -78,7 +85,7 @@ def _per_demonstration(
             )
         )
     if not inliers.all():
-        spans = _runs_s(windows, ~inliers)
+        spans = _runs_s(windows, ~inliers, round(params.max_window_s * 1e9))
         warnings.append(
             LearningWarning(
                 code="outlier_windows",

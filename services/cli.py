@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+import re
 import signal
 import sys
 from collections.abc import Iterator
@@ -14,7 +16,8 @@ from pydantic import ValidationError
 from rich.console import Console
 
 from pipeline.errors import InvalidParameterError, PipelineError
-from schemas import LearningParams, LearningWarning
+from schemas import Demonstration, LearningParams, LearningWarning
+from schemas.params import STABILITY_WINDOWS_S
 from services.errors import ServiceError
 
 app = typer.Typer(
@@ -63,6 +66,75 @@ def learning_params(items: list[str]) -> LearningParams:
         raise InvalidParameterError(f"--param {name}={given}: {error['msg']}") from None
 
 
+#: ``FILE@START:END``: a trailing span (no ``/`` or ``@`` in it) after the last ``@``.
+_FILE_SPAN = re.compile(r"^(?P<path>.+)@(?P<span>[^@/]*:[^@/]*)$")
+_NUMBERS = re.compile(r"^[0-9eE.+\- ]*:[0-9eE.+\- ]*$")
+
+
+def split_file_span(argument: Path) -> tuple[Path, str | None]:
+    """``FILE@START:END`` -> (FILE, "START:END"); a path that exists is never split.
+
+    The tail is a span when the path before it exists or the tail is made of numbers, so
+    ``rec@home.mcap`` or an existing ``a@b:c.csv`` stay file names.
+    """
+    text = str(argument)
+    match = _FILE_SPAN.match(text)
+    if match is None or argument.exists():
+        return argument, None
+    path = Path(match["path"])
+    if path.exists() or _NUMBERS.match(match["span"]):
+        return path, match["span"]
+    return argument, None
+
+
+def parse_span(text: str, where: str) -> tuple[float | None, float | None]:
+    """``START:END`` in seconds, either end empty -> (start_s, end_s); one-line errors."""
+    start, sep, end = text.partition(":")
+    if not sep:
+        raise CliError(f"{where}: span {text!r}: expected START:END in seconds")
+    values: list[float | None] = []
+    for name, part in (("start", start.strip()), ("end", end.strip())):
+        if not part:
+            values.append(None)
+            continue
+        try:
+            value = float(part)
+        except ValueError:
+            raise CliError(
+                f"{where}: span {text!r}: {name} {part!r} is not a number of seconds"
+            ) from None
+        if not math.isfinite(value):
+            raise CliError(f"{where}: span {text!r}: {name} {part!r} is not a number of seconds")
+        values.append(value)
+    start_s, end_s = values
+    if start_s is not None and end_s is not None and end_s <= start_s:
+        raise CliError(f"{where}: span {text!r}: end {end_s:g} s is not after start {start_s:g} s")
+    return start_s, end_s
+
+
+def cut_seconds(demo: Demonstration, text: str, where: str) -> Demonstration:
+    """The part of ``demo`` in span ``text``, seconds from its first sample (either stream).
+
+    The cut keeps the samples with stamps in the span (``pipeline.segmentation.cut_span``);
+    its source becomes ``FILE@START:END``.
+    """
+    from pipeline.segmentation import cut_span
+
+    start_s, end_s = parse_span(text, where)
+    first_ns = min(int(demo.pose_t_ns[0]), int(demo.wrench_t_ns[0]))
+    last_ns = max(int(demo.pose_t_ns[-1]), int(demo.wrench_t_ns[-1]))
+    duration_s = (last_ns - first_ns) * 1e-9
+    low_s = 0.0 if start_s is None else start_s
+    high_s = duration_s if end_s is None else end_s
+    if low_s < 0.0 or low_s >= duration_s or high_s > duration_s:
+        raise CliError(
+            f"{where}: span {text!r} is outside the file, which covers 0-{duration_s:.3f} s "
+            "from its first sample"
+        )
+    cut = cut_span(demo, first_ns + round(low_s * 1e9), first_ns + round(high_s * 1e9))
+    return cut.model_copy(update={"source": f"{demo.source}@{text}"})
+
+
 @app.command()
 def learn(
     files: Annotated[
@@ -82,6 +154,14 @@ def learn(
         str | None, typer.Option(help="MCAP topic of the WrenchStamped.")
     ] = None,
     pose_topic: Annotated[str | None, typer.Option(help="MCAP topic of the PoseStamped.")] = None,
+    span: Annotated[
+        str | None,
+        typer.Option(
+            "--span",
+            help="Learn from START:END of every file, seconds from its first sample "
+            "(either end may be empty); FILE@START:END sets one file's own span.",
+        ),
+    ] = None,
 ) -> None:
     """Learn a primitive from demonstrations and print it."""
     from pipeline import analyse
@@ -89,12 +169,24 @@ def learn(
 
     console = Console(stderr=as_json)
     with _one_line_errors():
-        params = learning_params(param or [])
+        items = param or []
+        # A person reads this record: check the window lengths unless told otherwise.
+        if not any(item.partition("=")[0].strip() == "stability_windows_s" for item in items):
+            items = [*items, "stability_windows_s=" + ",".join(map(str, STABILITY_WINDOWS_S))]
+        params = learning_params(items)
+        if span is not None:
+            parse_span(span, "--span")
+        files_spans = [split_file_span(argument) for argument in files]
         loaded = [
             read_demonstration(path, wrench_topic=wrench_topic, pose_topic=pose_topic)
-            for path in files
+            for path, _ in files_spans
         ]
-        result = analyse([item.demonstration for item in loaded], params)
+        demonstrations = []
+        for item, (path, own) in zip(loaded, files_spans, strict=True):
+            chosen = own if own is not None else span  # a file's own span wins over --span
+            demo = item.demonstration
+            demonstrations.append(demo if chosen is None else cut_seconds(demo, chosen, str(path)))
+        result = analyse(demonstrations, params)
         record = result.record
         read_warnings = [
             LearningWarning(code="log_read", message=message)

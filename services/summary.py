@@ -9,12 +9,43 @@ from rich.table import Table
 from rich.text import Text
 
 from schemas import PrimitiveRecord
+from schemas.primitive import WindowStability
 
 _MODEL_NAMES = ("0 axes (stiff)", "1 axis", "2 axes")
 
 
 def _vector(values: tuple[float, ...] | list[float]) -> str:
     return "[" + ", ".join(f"{v:+.3f}" for v in values) + "]"
+
+
+def _stability_table(record: PrimitiveRecord, stability: WindowStability) -> Table:
+    """The learning at each window length, and whether it holds."""
+    verdict = "[green]stable[/]" if stability.stable else "[bold yellow]depends on window_s[/]"
+    table = Table(
+        title=f"window length: {verdict} (directions {stability.max_angle_deg:.1f} deg apart)",
+        title_justify="left",
+        box=None,
+        padding=(0, 2),
+    )
+    table.add_column("window_s", justify="right")
+    table.add_column("axes", justify="right")
+    table.add_column("direction", no_wrap=True)
+    table.add_column("off, deg", justify="right")
+    table.add_column("windows", justify="right")
+    own = np.asarray(record.direction)
+    for run in stability.runs:
+        if run.direction is None:
+            table.add_row(f"{run.window_s:g} s", "-", f"not learned: {run.error}", "", "")
+            continue
+        angle = np.degrees(np.arccos(np.clip(own @ np.asarray(run.direction), -1.0, 1.0)))
+        table.add_row(
+            f"{run.window_s:g} s",
+            str(run.n_compliant_axes),
+            _vector(run.direction),
+            f"{angle:.1f}",
+            "" if run.n_windows is None else str(run.n_windows),
+        )
+    return table
 
 
 def record_panel(record: PrimitiveRecord, title: str = "learned primitive") -> Panel:
@@ -54,6 +85,8 @@ def record_panel(record: PrimitiveRecord, title: str = "learned primitive") -> P
                 style=style,
             )
         parts.append(bic)
+        if evidence.window_stability is not None:
+            parts.append(_stability_table(record, evidence.window_stability))
         parts.extend(
             Text(f"warning [{w.code}]: {w.message}", style="yellow") for w in evidence.warnings
         )
