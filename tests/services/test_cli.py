@@ -12,6 +12,7 @@ from mcap.writer import Writer
 from pipeline.logs import write_demonstration_csv, write_demonstration_mcap
 from pipeline.synthetic.sets import free_space_set, funnel_set, groove_set
 from schemas import Demonstration
+from services.cli import CliError, cut_seconds, parse_span, split_file_span
 
 CPRIM = str(Path(sys.executable).parent / "cprim")
 
@@ -173,11 +174,127 @@ def test_never_moves(tmp_path):
 
 
 def test_all_windows_rejected(tmp_path):
-    # 3 mm/s: 0.6 mm per 0.2 s window, below the 1 mm minimum, but 9 mm in all.
-    t, p, f = steady(speed=0.003)
+    # 0.5 mm/s: 1.5 mm in all, but never the 1 mm minimum within the longest window (1 s).
+    t, p, f = steady(speed=0.0005)
     assert_one_line_error(
-        cprim("learn", write_csv(tmp_path / "slow.csv", t, p, f)), "slow.csv", "windows"
+        cprim("learn", write_csv(tmp_path / "slow.csv", t, p, f)),
+        "slow.csv",
+        "windows",
+        "max_window_s",
     )
+
+
+def test_slow_steady_motion_is_learned(tmp_path):
+    # 3 mm/s: 0.6 mm per 0.2 s window, below the 1 mm minimum; merged windows keep it.
+    t, p, f = steady(speed=0.003)
+    result = cprim("learn", write_csv(tmp_path / "slow.csv", t, p, f), "--json")
+    assert result.returncode == 0, result.stderr
+    evidence = json.loads(result.stdout)["evidence"]
+    assert evidence["n_windows"] >= 6
+    assert evidence["demonstrations"][0]["n_dropped"] <= 2
+
+
+@pytest.fixture(scope="module")
+def at_files(tmp_path_factory):
+    """The funnel pair, one of them in a file whose name holds an ``@``."""
+    directory = tmp_path_factory.mktemp("spans")
+    a, b = funnel_set([0, 90])
+    return (
+        write_demonstration_mcap(directory / "a.mcap", a),
+        write_demonstration_mcap(directory / "b@robot:7.mcap", b),
+        a,
+    )
+
+
+def test_file_spans_and_span_cut_the_recordings(at_files):
+    a_path, b_path, a = at_files
+    result = cprim("learn", f"{a_path}@1:3.5", b_path, "--span", "0.5:", "--json")
+    assert result.returncode == 0, result.stderr
+    record = json.loads(result.stdout)
+    a_source, b_source = record["provenance"]["sources"]
+    first_ns = int(min(a.pose_t_ns[0], a.wrench_t_ns[0]))
+    # A file's own span wins over --span; the kept samples lie inside it.
+    assert a_source["source"] == f"{a_path}@1:3.5"
+    assert first_ns + 10**9 <= a_source["start_ns"] < first_ns + 10**9 + 2 * 10**7
+    assert first_ns + 3_5 * 10**8 - 2 * 10**7 < a_source["end_ns"] <= first_ns + 3_5 * 10**8
+    assert b_source["source"] == f"{b_path}@0.5:"
+    names = [d["source"] for d in record["evidence"]["demonstrations"]]
+    assert names == [f"{a_path}@1:3.5", f"{b_path}@0.5:"]
+
+
+def test_json_and_summary_carry_the_window_stability(at_files):
+    a_path, b_path, _ = at_files
+    result = cprim("learn", a_path, b_path, "--json")
+    assert result.returncode == 0, result.stderr
+    stability = json.loads(result.stdout)["evidence"]["window_stability"]
+    assert [run["window_s"] for run in stability["runs"]] == [0.1, 0.2, 0.5, 1.0]
+    assert stability["stable"] is True
+    summary = cprim("learn", a_path, b_path, "--param", "stability_windows_s=0.1,1")
+    assert summary.returncode == 0, summary.stderr
+    assert "window length: stable" in summary.stdout
+    assert "0.1 s" in summary.stdout
+    off = cprim("learn", a_path, b_path, "--json", "--param", "stability_windows_s=")
+    assert json.loads(off.stdout)["evidence"]["window_stability"] is None
+
+
+@pytest.mark.parametrize(
+    ("span", "needles"),
+    [
+        ("@3:1", ["a.mcap", "'3:1'", "not after start"]),
+        ("@2:99", ["a.mcap", "outside the file", "covers 0-"]),
+        ("@x:2", ["a.mcap", "'x'", "not a number"]),
+    ],
+)
+def test_bad_file_spans(at_files, span, needles):
+    a_path, b_path, _ = at_files
+    assert_one_line_error(cprim("learn", f"{a_path}{span}", b_path), *needles)
+
+
+def test_bad_span_option(at_files):
+    a_path, b_path, _ = at_files
+    assert_one_line_error(cprim("learn", a_path, b_path, "--span", "5"), "--span", "START:END")
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("4:2", "not after start"),
+        ("1:inf", "not a number"),
+        ("nan:", "not a number"),
+        (":", None),
+        ("2.5:", None),
+        (":1e1", None),
+    ],
+)
+def test_span_syntax(text, needle):
+    if needle is None:
+        parse_span(text, "--span")
+    else:
+        with pytest.raises(CliError, match=needle):
+            parse_span(text, "--span")
+
+
+@pytest.mark.parametrize(
+    ("span", "needle"), [("99:", "outside the file"), ("-1:2", "outside the file")]
+)
+def test_spans_outside_the_recording(at_files, span, needle):
+    with pytest.raises(CliError, match=needle):
+        cut_seconds(at_files[2], span, "a.mcap")
+
+
+def test_file_names_with_an_at_sign(at_files, tmp_path):
+    a_path, b_path, _ = at_files
+    assert split_file_span(b_path) == (b_path, None)
+    assert split_file_span(Path(f"{b_path}@0:2")) == (b_path, "0:2")
+    assert split_file_span(Path(f"{a_path}@:")) == (a_path, ":")
+    assert split_file_span(tmp_path / "rec@home.mcap") == (tmp_path / "rec@home.mcap", None)
+    # A tail that is not numbers on a path that does not exist stays part of the name.
+    missing = tmp_path / "x@a:b"
+    assert split_file_span(missing) == (missing, None)
+
+
+def test_a_missing_file_with_a_span_names_the_file(tmp_path):
+    assert_one_line_error(cprim("learn", f"{tmp_path / 'nope.mcap'}@1:2"), "nope.mcap")
 
 
 def test_streams_that_do_not_overlap(tmp_path):
