@@ -195,7 +195,7 @@ def make_windows(demonstration: Demonstration, params: LearningParams) -> Window
             f"{where}: none of the {count} windows of {params.window_s} s moved "
             f"min_displacement_m = {params.min_displacement_m} m, even merged up to "
             f"max_window_s = {params.max_window_s} s (largest base window "
-            f"{largest_m * 1e3:.3f} mm); lower min_displacement_m or lengthen window_s"
+            f"{largest_m * 1e3:.3f} mm); lower min_displacement_m or raise max_window_s"
         )
     displacement_m = position_m[last] - position_m[first]
     distance_m = np.linalg.norm(displacement_m, axis=1)

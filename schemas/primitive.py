@@ -58,7 +58,9 @@ class DemonstrationEvidence(BaseModel):
 
     source: str
     n_windows: int = Field(ge=0, description="windows that moved enough to give a constraint")
-    n_dropped: int = Field(ge=0, description="windows dropped for moving too little")
+    n_dropped: int = Field(
+        ge=0, description="base windows dropped: not moving min_displacement_m within max_window_s"
+    )
     n_free_space: int = Field(ge=0, description="constraint windows without contact force")
     n_inliers: int = Field(ge=0)
     mean_direction: UnitVector3 = Field(description="mean motion direction, base frame")
