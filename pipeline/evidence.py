@@ -86,11 +86,13 @@ def _per_demonstration(
         )
     if not inliers.all():
         spans = _runs_s(windows, ~inliers, round(params.max_window_s * 1e9))
+        n_out = int((~inliers).sum())
         warnings.append(
             LearningWarning(
                 code="outlier_windows",
-                message=f"{name}: {int((~inliers).sum())} of its {len(inliers)} windows do not "
-                f"admit the learned direction, at {_spans_text(spans)} from its start: a push "
+                message=f"{name}: {n_out} of its {len(inliers)} windows "
+                f"{'does' if n_out == 1 else 'do'} not admit the learned direction, at "
+                f"{_spans_text(spans)} from its start: a push "
                 "against the motion there (a return stroke, the hand pulling back)? Check "
                 "them, or learn from a span without them (cprim learn FILE@START:END)",
             )
