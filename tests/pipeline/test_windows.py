@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, seed, settings
+from hypothesis import strategies as st
 
 from pipeline import learn
 from pipeline.errors import NoMotionError, NoUsableWindowsError
@@ -131,3 +133,33 @@ def test_slow_demonstrations_learn(path_demo) -> None:
     record = learn(demos)
     assert record.evidence.n_windows >= 16
     assert sum(d.n_dropped for d in record.evidence.demonstrations) <= 10
+
+
+@seed(20261218)
+# The fixture is a pure function: sharing it between examples is safe.
+@settings(
+    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    speeds=st.lists(st.sampled_from([0.0, 0.0005, 0.0015, 0.004, 0.03]), min_size=1, max_size=6),
+    durations=st.lists(st.floats(0.3, 3.0), min_size=6, max_size=6),
+    window_s=st.sampled_from([0.1, 0.2, 0.5]),
+)
+def test_windows_tile_the_recording(path_demo, speeds, durations, window_s) -> None:
+    # Any mix of pauses, slow and fast pieces: windows are ordered and disjoint, whole
+    # numbers of base windows no longer than the longest window, each moved enough, and
+    # every base window is in a window or counted as dropped.
+    pieces = [(d, scaled(X, v), CONTACT_N) for v, d in zip(speeds, durations, strict=False)]
+    pieces.append((1.0, scaled(X, 0.03), CONTACT_N))  # it moves somewhere
+    demo = path_demo(pieces, seed=1)
+    params = LearningParams(window_s=window_s)
+    windows = make_windows(demo, params)
+    base_ns = round(window_s * 1e9)
+    lengths = windows.end_ns - windows.start_ns
+    assert np.all(windows.start_ns[1:] >= windows.end_ns[:-1])
+    assert np.all(lengths % base_ns == 0)
+    assert np.all(lengths <= max(round(params.max_window_s * 1e9), base_ns))
+    assert np.all(windows.speed_m_s * lengths * 1e-9 >= params.min_displacement_m * (1 - 1e-9))
+    total = (windows.end_ns_total - windows.start_ns_total) // base_ns
+    assert int(lengths.sum() // base_ns) + windows.n_dropped == total
+    assert windows.rest_force_n.shape == (windows.n_dropped, 3)
