@@ -138,7 +138,11 @@ def cut_seconds(demo: Demonstration, text: str, where: str) -> Demonstration:
 @app.command()
 def learn(
     files: Annotated[
-        list[Path], typer.Argument(help="Demonstration files (.mcap or .csv), one each.")
+        list[Path],
+        typer.Argument(
+            help="Demonstration files (.mcap or .csv), one each; FILE@START:END: a span of "
+            "it, seconds from its first sample."
+        ),
     ],
     as_json: Annotated[
         bool, typer.Option("--json", help="Print the primitive record as JSON.")
