@@ -23,6 +23,7 @@ from pipeline.evidence import DISAGREE_SHARE, execution_params, learning_warning
 from pipeline.geometry import angles_to_vectors, normalize, rotation_to_z
 from pipeline.phases import choose_primitive, cut_warning, outlier_spans, released, split_phases
 from pipeline.sanity import check_direction, check_passivity, passivity_warning
+from pipeline.stability import window_stability
 from pipeline.windows import Windows, make_windows
 from schemas import (
     CutSpan,
@@ -245,6 +246,13 @@ def analyse(
         ),
         *(LearningWarning(code="direction_against_motion", message=m) for m in against_motion),
     ]
+    stability = window_stability(
+        lambda other: analyse(demonstrations, other).record,
+        params,
+        tuple(direction),
+        compliance.n_axes,
+        len(polygons),
+    )
     evidence = Evidence(
         n_demonstrations=len(demonstrations),
         n_windows=len(polygons),
@@ -260,9 +268,19 @@ def analyse(
         log_likelihood=tuple(compliance.log_likelihood),
         demonstrations=per_demo,
         warnings=[
-            *learning_warnings(per_demo, mean_directions, margin_rad, compliance, params),
+            *learning_warnings(
+                per_demo,
+                mean_directions,
+                margin_rad,
+                compliance,
+                params,
+                windows=windows,
+                inliers=inliers,
+                stability=stability,
+            ),
             *sanity_warnings,
         ],
+        window_stability=stability,
     )
     record = PrimitiveRecord(
         frame_id=frame_id,

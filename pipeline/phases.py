@@ -142,8 +142,8 @@ def seconds(start_ns: int, end_ns: int, t0_ns: int) -> str:
     return f"{(start_ns - t0_ns) * 1e-9:.2f}-{(end_ns - t0_ns) * 1e-9:.2f} s"
 
 
-def _span_ns(windows: Windows, start: int, stop: int, window_s: float) -> tuple[int, int]:
-    return int(windows.start_ns[start]), int(windows.start_ns[stop - 1]) + round(window_s * 1e9)
+def _span_ns(windows: Windows, start: int, stop: int, window_s: float) -> tuple[int, int]:  # noqa: ARG001
+    return int(windows.start_ns[start]), int(windows.end_ns[stop - 1])
 
 
 def _ambiguous(

@@ -185,5 +185,5 @@ def test_a_free_space_motion_and_a_shorter_lift_off_learn_the_motion():
 
 def test_free_space_strokes_of_equal_length_are_undecided():
     demo = recording([(0.0, 0.0, -0.02), (0.0, 0.0, 0.02)], [2.0, 2.0], "free.mcap", 1.0)
-    with pytest.raises(AmbiguousPhasesError, match="free.mcap: it holds motions in opposite"):
+    with pytest.raises(AmbiguousPhasesError, match=r"free\.mcap: it holds motions in opposite"):
         analyse([demo])
