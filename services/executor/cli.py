@@ -14,6 +14,15 @@ from typing import Annotated
 
 import typer
 
+from services.robotbus.cli_options import (
+    ZenohPassword,
+    ZenohPasswordFile,
+    ZenohTlsCert,
+    ZenohTlsKey,
+    ZenohTlsRootCa,
+    ZenohUser,
+)
+
 ROBOT_ENDPOINT = "tcp/127.0.0.1:7448"
 
 
@@ -99,6 +108,12 @@ def register(app: typer.Typer) -> None:
         as_json: Annotated[
             bool, typer.Option("--json", help="Print one JSON object per run.")
         ] = False,
+        zenoh_user: ZenohUser = None,
+        zenoh_password: ZenohPassword = None,
+        zenoh_password_file: ZenohPasswordFile = None,
+        zenoh_tls_root_ca: ZenohTlsRootCa = None,
+        zenoh_tls_cert: ZenohTlsCert = None,
+        zenoh_tls_key: ZenohTlsKey = None,
     ) -> None:
         """Pull a primitive version and run it on a robot (Zenoh) or on the cell (sim)."""
         from services.executor.command import ExecuteRequest, execute_command  # noqa: PLC0415
@@ -127,6 +142,14 @@ def register(app: typer.Typer) -> None:
                 stale_ms=stale_ms,
                 state_timeout_s=state_timeout_s,
                 as_json=as_json,
+                credentials={
+                    "user": zenoh_user,
+                    "password": zenoh_password,
+                    "password_file": zenoh_password_file,
+                    "tls_root_ca": zenoh_tls_root_ca,
+                    "tls_cert": zenoh_tls_cert,
+                    "tls_key": zenoh_tls_key,
+                },
             )
         )
         if status:

@@ -18,7 +18,7 @@ import json
 import math
 import signal
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import FrameType
 from typing import Any
@@ -36,6 +36,7 @@ from services.executor.reports import Delivery, post_reports
 from services.executor.run import RunResult, StopSignal, reports_of, run_sim, run_zenoh
 from services.executor.settings import ExecutorSettings, load_executor_settings
 from services.robotbus.keys import check_robot
+from services.robotbus.security import BusSecurity, load_security
 from services.robotbus.session import Mode, check_endpoints
 
 _FLAGS = {
@@ -74,6 +75,8 @@ class ExecuteRequest:
     stale_ms: float
     state_timeout_s: float
     as_json: bool
+    #: ``--zenoh-*`` flags (:func:`services.robotbus.security.load_security` keywords).
+    credentials: dict[str, Any] = field(default_factory=dict)
 
 
 def parse_point(text: str, option: str) -> FloatArray:
@@ -172,6 +175,7 @@ def _run(
     starts_m: FloatArray | None,
     stop: StopSignal,
     results: list[RunResult],
+    security: BusSecurity,
 ) -> None:
     if request.backend == "sim":
         assert request.scene is not None
@@ -190,7 +194,11 @@ def _run(
 
     mode: Mode = "client" if request.mode == "client" else "peer"
     with ZenohRobot.connect(
-        request.robot, connect=request.connect, listen=request.listen, mode=mode
+        request.robot,
+        connect=request.connect,
+        listen=request.listen,
+        mode=mode,
+        security=security,
     ) as robot:
         run_zenoh(
             pulled.record,
@@ -279,6 +287,7 @@ def execute_command(request: ExecuteRequest) -> int:
             api_timeout_s=request.api_timeout_s,
         )
         _check(request, settings)
+        security = load_security(**request.credentials)
         options = controller_options(request)
         points = [parse_point(text, "--start") for text in request.start]
         starts_m = np.array(points).reshape(-1, 3) if points else None
@@ -292,7 +301,15 @@ def execute_command(request: ExecuteRequest) -> int:
         previous = signal.signal(signal.SIGINT, on_sigint)
         failure: ServiceError | None = None
         try:
-            _run(request, pulled, options=options, starts_m=starts_m, stop=stop, results=results)
+            _run(
+                request,
+                pulled,
+                options=options,
+                starts_m=starts_m,
+                stop=stop,
+                results=results,
+                security=security,
+            )
         except ServiceError as exc:
             failure = exc
         finally:

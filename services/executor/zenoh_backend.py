@@ -35,6 +35,7 @@ from services.executor.control import FloatArray, ImpedanceController, StopReaso
 from services.executor.robot_state import RobotState, StateListener
 from services.robotbus.keys import COMMAND, publish_key, reset_key, status_key
 from services.robotbus.messages import CommandMode, ImpedanceCommand, serialize_command
+from services.robotbus.security import BusSecurity
 from services.robotbus.session import Mode, RmwPublisher, open_session
 
 #: HOLD is published this many times at a stop (a lost sample must not leave it following).
@@ -103,15 +104,19 @@ class ZenohRobot:
         listen: list[str] | None = None,
         mode: Mode = "peer",
         velocity_window_s: float = 0.08,
+        security: BusSecurity | None = None,
     ) -> ZenohRobot:
         """Open a session on explicit endpoints and attach to ``robot`` (closes it on close).
+
+        ``security``: the executor's credentials on a secured router.
 
         Raises
         ------
         ConfigError, InvalidParameterError
-            If Zenoh refuses the session, or an endpoint or the robot's name is malformed.
+            If Zenoh refuses the session (or the credentials), or an endpoint or the robot's
+            name is malformed.
         """
-        session = open_session(mode, listen or [], connect)
+        session = open_session(mode, listen or [], connect, security)
         where = ", ".join(connect + (listen or [])) or "(no endpoint)"
         try:
             return cls(

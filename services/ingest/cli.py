@@ -11,6 +11,15 @@ from typing import Annotated
 
 import typer
 
+from services.robotbus.cli_options import (
+    ZenohPassword,
+    ZenohPasswordFile,
+    ZenohTlsCert,
+    ZenohTlsKey,
+    ZenohTlsRootCa,
+    ZenohUser,
+)
+
 
 def _run_ingest(
     *,
@@ -22,6 +31,7 @@ def _run_ingest(
     database_url: str | None,
     mode: str | None,
     rotate_on_teach_stop: bool | None,
+    credentials: dict[str, object],
 ) -> int:
     from services.errors import ServiceError  # noqa: PLC0415 - keep `cprim --help` fast
     from services.ingest.service import Ingest  # noqa: PLC0415
@@ -42,6 +52,7 @@ def _run_ingest(
             database_url=database_url,
             mode=mode,
             rotate_on_teach_stop=rotate_on_teach_stop,
+            **{f"zenoh_{name}": value for name, value in credentials.items()},
         )
         ingest = Ingest(settings)
         ingest.start()
@@ -97,6 +108,12 @@ def register(app: typer.Typer) -> None:
                 help="Close the file after each teach 'stop' (each demonstration learnable).",
             ),
         ] = None,
+        zenoh_user: ZenohUser = None,
+        zenoh_password: ZenohPassword = None,
+        zenoh_password_file: ZenohPasswordFile = None,
+        zenoh_tls_root_ca: ZenohTlsRootCa = None,
+        zenoh_tls_cert: ZenohTlsCert = None,
+        zenoh_tls_key: ZenohTlsKey = None,
     ) -> None:
         """Record robots' force/torque, tool pose and teach events from Zenoh into MCAP."""
         code = _run_ingest(
@@ -108,6 +125,14 @@ def register(app: typer.Typer) -> None:
             database_url=database_url,
             mode=mode,
             rotate_on_teach_stop=rotate_on_teach_stop,
+            credentials={
+                "user": zenoh_user,
+                "password": zenoh_password,
+                "password_file": zenoh_password_file,
+                "tls_root_ca": zenoh_tls_root_ca,
+                "tls_cert": zenoh_tls_cert,
+                "tls_key": zenoh_tls_key,
+            },
         )
         if code:
             raise typer.Exit(code)

@@ -25,8 +25,8 @@ import zenoh
 
 from services.errors import ConfigError
 from services.ingest.settings import IngestSettings
+from services.robotbus.session import open_config, zenoh_message
 from services.robotbus.session import zenoh_config as bus_config
-from services.robotbus.session import zenoh_message
 
 #: ``(key, payload, attachment, receive_ns)`` -> whether it was taken.
 SampleSink = Callable[[str, bytes, bytes | None, int], object]
@@ -34,7 +34,7 @@ SampleSink = Callable[[str, bytes, bytes | None, int], object]
 
 def zenoh_config(settings: IngestSettings) -> zenoh.Config:
     """The session's configuration (DESIGN.md: JSON5 strings, explicit endpoints)."""
-    return bus_config(settings.mode, settings.listen, settings.connect)
+    return bus_config(settings.mode, settings.listen, settings.connect, settings.security)
 
 
 def open_session(settings: IngestSettings) -> zenoh.Session:
@@ -43,14 +43,11 @@ def open_session(settings: IngestSettings) -> zenoh.Session:
     Raises
     ------
     ConfigError
-        If Zenoh refuses the configuration (an endpoint in use or not resolvable).
+        If Zenoh refuses the configuration (an endpoint in use or not resolvable, the
+        credentials refused).
     """
-    zenoh.init_log_from_env_or("error")
-    try:
-        return zenoh.open(zenoh_config(settings))
-    except zenoh.ZError as exc:
-        endpoints = ", ".join(settings.listen + settings.connect) or "(none)"
-        raise ConfigError(f"zenoh session on {endpoints}: {zenoh_message(exc)}") from None
+    endpoints = settings.listen + settings.connect
+    return open_config(zenoh_config(settings), endpoints, settings.security)
 
 
 def sample_callback(

@@ -5,6 +5,9 @@ level or in an ``[ingest]`` table. Environment variables are the field names upp
 with the ``CPRIM_`` prefix (``CPRIM_FLUSH_INTERVAL_S=0.5``); lists and maps are JSON
 (``CPRIM_KEYS='["*/**/tcp_pose/**"]'``). :func:`load_settings` applies the precedence and
 turns every validation failure into one :class:`~services.errors.ConfigError` line.
+The ``zenoh_*`` fields are the session's credentials (``CPRIM_ZENOH_USER``,
+``CPRIM_ZENOH_PASSWORD`` or ``CPRIM_ZENOH_PASSWORD_FILE``, ``CPRIM_ZENOH_TLS_ROOT_CA``, ...:
+:mod:`services.robotbus.security`).
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import zenoh
-from pydantic import Field, ValidationError, field_validator
+from pydantic import Field, SecretStr, ValidationError, field_validator
 from pydantic_settings import (
     BaseSettings,
     InitSettingsSource,
@@ -27,6 +30,7 @@ from pydantic_settings import (
 
 from services.errors import ConfigError
 from services.ingest.keys import DEFAULT_KEYS, DEFAULT_TOPIC_TYPES
+from services.robotbus.security import BusSecurity, security_error
 
 _MIB = 1024 * 1024
 _ENDPOINT = re.compile(r"[a-z][a-z0-9-]*/\S+\Z")
@@ -89,6 +93,12 @@ class IngestSettings(BaseSettings):
         20000, ge=1, description="Rate per key above which a 'flood' is reported."
     )
     status_interval_s: float = Field(5.0, gt=0, description="Status log period (no TTY).")
+    zenoh_user: str | None = Field(None, description="Zenoh user (a secured router).")
+    zenoh_password: SecretStr | None = Field(None, description="Its password (never logged).")
+    zenoh_password_file: Path | None = Field(None, description="... or a file holding it.")
+    zenoh_tls_root_ca: Path | None = Field(None, description="CA of the router's certificate.")
+    zenoh_tls_cert: Path | None = Field(None, description="Own certificate (mutual TLS).")
+    zenoh_tls_key: Path | None = Field(None, description="Its private key (mutual TLS).")
 
     @field_validator("data_dir")
     @classmethod
@@ -126,6 +136,24 @@ class IngestSettings(BaseSettings):
                 raise ValueError(f"{topic!r}: {msgtype!r} is not a ROS 2 message type")
             merged[name] = msgtype
         return merged
+
+    @property
+    def security(self) -> BusSecurity:
+        """The credentials the session presents (:mod:`services.robotbus.security`).
+
+        Raises
+        ------
+        ConfigError
+            Naming the flag, if they are inconsistent or a file is missing.
+        """
+        values = {
+            name: getattr(self, f"zenoh_{name}")
+            for name in ("user", "password", "password_file", "tls_root_ca", "tls_cert", "tls_key")
+        }
+        try:
+            return BusSecurity(**values)
+        except ValidationError as exc:
+            raise security_error(exc) from None
 
     @property
     def catalog_url(self) -> str:
@@ -189,7 +217,7 @@ def load_settings(config_file: Path | None = None, **overrides: Any) -> IngestSe
     given = {name: value for name, value in overrides.items() if value is not None}
     token = _FILE_VALUES.set(file_values)
     try:
-        return IngestSettings(**given)
+        settings = IngestSettings(**given)
     except ValidationError as exc:
         error = exc.errors()[0]
         name = ".".join(str(part) for part in error["loc"]) or "settings"
@@ -197,3 +225,5 @@ def load_settings(config_file: Path | None = None, **overrides: Any) -> IngestSe
         raise ConfigError(f"ingest setting {name}: {message}") from None
     finally:
         _FILE_VALUES.reset(token)
+    _ = settings.security  # checked at the boundary: one line before anything starts
+    return settings

@@ -3,7 +3,8 @@
 A session is a peer listening on explicit endpoints (a peer without ``listen/endpoints``
 listens on every interface; an empty list listens nowhere) or a client of a router, with
 multicast scouting off, connecting to explicit endpoints (DESIGN.md "Zenoh": config values
-are JSON5 strings). Peers connected to a common peer do not route for each other: whoever
+are JSON5 strings), presenting the credentials of :mod:`services.robotbus.security` if
+any. Peers connected to a common peer do not route for each other: whoever
 must reach a robot connects to the robot's own endpoint (or everyone uses a router).
 """
 
@@ -19,6 +20,7 @@ import zenoh
 from services.errors import ConfigError, InvalidParameterError
 from services.ingest.attachment import GID_SIZE
 from services.ingest.attachment import encode as rmw_attachment
+from services.robotbus.security import BusSecurity
 
 Mode = Literal["peer", "client"]
 _ENDPOINT = re.compile(r"[a-z][a-z0-9-]*/\S+\Z")
@@ -46,34 +48,58 @@ def check_endpoints(endpoints: list[str], what: str) -> list[str]:
     return endpoints
 
 
-def zenoh_config(mode: Mode, listen: list[str], connect: list[str]) -> zenoh.Config:
-    """The configuration of a session on explicit endpoints, multicast scouting off."""
+def zenoh_config(
+    mode: Mode, listen: list[str], connect: list[str], security: BusSecurity | None = None
+) -> zenoh.Config:
+    """The configuration of a session on explicit endpoints, multicast scouting off.
+
+    ``security``: the credentials it presents (:mod:`services.robotbus.security`).
+    """
     config = zenoh.Config()
     config.insert_json5("mode", json.dumps(mode))
     if mode == "peer":
         config.insert_json5("listen/endpoints", json.dumps(listen))
     config.insert_json5("connect/endpoints", json.dumps(connect))
     config.insert_json5("scouting/multicast/enabled", "false")
+    if security is not None:
+        security.apply(config)
     return config
 
 
-def open_session(mode: Mode, listen: list[str], connect: list[str]) -> zenoh.Session:
+def open_config(
+    config: zenoh.Config, endpoints: list[str], security: BusSecurity | None
+) -> zenoh.Session:
+    """Open a session from ``config``; a refusal is one line naming the endpoints.
+
+    Raises
+    ------
+    ConfigError
+        If Zenoh refuses it; with credentials the line says which were presented (a router
+        that refuses them closes the connection, which Zenoh reports as unreachable).
+    """
+    zenoh.init_log_from_env_or("error")
+    try:
+        return zenoh.open(config)
+    except zenoh.ZError as exc:
+        where = ", ".join(endpoints) or "(none)"
+        presented = f" (presenting {security.describe()})" if security and security.enabled else ""
+        raise ConfigError(f"zenoh session on {where}: {zenoh_message(exc)}{presented}") from None
+
+
+def open_session(
+    mode: Mode, listen: list[str], connect: list[str], security: BusSecurity | None = None
+) -> zenoh.Session:
     """Open a session (see :func:`zenoh_config`).
 
     Raises
     ------
     ConfigError
         If Zenoh refuses it (an endpoint in use or not resolvable, a router not reachable
-        in client mode); the message names the endpoints.
+        in client mode, credentials refused); the message names the endpoints.
     """
     check_endpoints(listen, "listen")
     check_endpoints(connect, "connect")
-    zenoh.init_log_from_env_or("error")
-    try:
-        return zenoh.open(zenoh_config(mode, listen, connect))
-    except zenoh.ZError as exc:
-        endpoints = ", ".join(listen + connect) or "(none)"
-        raise ConfigError(f"zenoh session on {endpoints}: {zenoh_message(exc)}") from None
+    return open_config(zenoh_config(mode, listen, connect, security), listen + connect, security)
 
 
 class RmwPublisher:
@@ -121,6 +147,7 @@ __all__ = [
     "Mode",
     "RmwPublisher",
     "check_endpoints",
+    "open_config",
     "open_session",
     "zenoh_config",
     "zenoh_message",

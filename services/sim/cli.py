@@ -16,6 +16,15 @@ from typing import Annotated
 import typer
 from rich.console import Console
 
+from services.robotbus.cli_options import (
+    ZenohPassword,
+    ZenohPasswordFile,
+    ZenohTlsCert,
+    ZenohTlsKey,
+    ZenohTlsRootCa,
+    ZenohUser,
+)
+
 sim_app = typer.Typer(help="The simulated robot cell (MuJoCo).", no_args_is_help=True)
 
 SceneOption = Annotated[str, typer.Option("--scene", help="Scene name (see `cprim sim scenes`).")]
@@ -224,6 +233,12 @@ def robot(
     position_noise_m: Annotated[
         float | None, typer.Option("--position-noise-m", help="Position noise std, m (5e-5).")
     ] = None,
+    zenoh_user: ZenohUser = None,
+    zenoh_password: ZenohPassword = None,
+    zenoh_password_file: ZenohPasswordFile = None,
+    zenoh_tls_root_ca: ZenohTlsRootCa = None,
+    zenoh_tls_cert: ZenohTlsCert = None,
+    zenoh_tls_key: ZenohTlsKey = None,
 ) -> None:
     """Run the cell as a simulated robot on Zenoh until SIGINT or SIGTERM."""
     with _errors():
@@ -254,6 +269,14 @@ def robot(
                 "force_noise_n": force_noise_n,
                 "position_noise_m": position_noise_m,
                 "rate_hz": rate_hz,
+            },
+            credentials={
+                "user": zenoh_user,
+                "password": zenoh_password,
+                "password_file": zenoh_password_file,
+                "tls_root_ca": zenoh_tls_root_ca,
+                "tls_cert": zenoh_tls_cert,
+                "tls_key": zenoh_tls_key,
             },
         )
 

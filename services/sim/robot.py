@@ -47,6 +47,7 @@ import numpy as np
 from services.errors import InvalidParameterError, ServiceError, SimulationError
 from services.robotbus import keys
 from services.robotbus.messages import CommandMode, serialize_teach_event
+from services.robotbus.security import BusSecurity
 from services.robotbus.session import Mode
 from services.sim.cell import Cell
 from services.sim.params import CellParams, RobotParams, SensorParams, TeacherParams
@@ -85,6 +86,8 @@ class SimRobot:
         Robot, cell, sensor and teacher parameters (defaults if ``None``).
     mode, listen, connect
         The Zenoh session: peer or client, endpoints to listen on and to connect to.
+    security
+        The robot's credentials on a secured router (:mod:`services.robotbus.security`).
     on_taught
         Called on the loop's thread after each demonstration.
 
@@ -107,6 +110,7 @@ class SimRobot:
         mode: Mode = "peer",
         listen: list[str] | None = None,
         connect: list[str] | None = None,
+        security: BusSecurity | None = None,
         on_taught: Callable[[TaughtDemonstration], None] | None = None,
     ) -> None:
         self.robot = keys.check_robot(robot)
@@ -115,7 +119,7 @@ class SimRobot:
         self.sensor_params = sensor or SensorParams()
         if mode not in ("peer", "client"):
             raise InvalidParameterError(f"invalid mode {mode!r}: peer or client")
-        self.bus = RobotBus(self.robot, mode, list(listen or []), list(connect or []))
+        self.bus = RobotBus(self.robot, mode, list(listen or []), list(connect or []), security)
         if params.exit_after_teach and not params.teach:
             raise InvalidParameterError("--exit-after-teach needs --teach N (N >= 1)")
         self._scene = build_scene(scene, self.cell_params.tool_radius_m)

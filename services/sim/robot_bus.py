@@ -26,6 +26,7 @@ from collections.abc import Callable
 import zenoh
 
 from services.robotbus import keys
+from services.robotbus.security import BusSecurity
 from services.robotbus.session import Mode, RmwPublisher, check_endpoints, open_session
 from services.sim.robot_control import CommandInbox
 from services.sim.robot_services import RobotServices, ServedRobot
@@ -48,6 +49,8 @@ class RobotBus:
         The robot's name (its namespace), already checked.
     mode, listen, connect
         Peer or client; endpoints to listen on (peer mode) and to connect to.
+    security
+        The credentials the session presents (none: an open bus, e.g. loopback).
 
     Raises
     ------
@@ -55,8 +58,16 @@ class RobotBus:
         If an endpoint does not look like one (``tcp/127.0.0.1:7447``).
     """
 
-    def __init__(self, robot: str, mode: Mode, listen: list[str], connect: list[str]) -> None:
+    def __init__(
+        self,
+        robot: str,
+        mode: Mode,
+        listen: list[str],
+        connect: list[str],
+        security: BusSecurity | None = None,
+    ) -> None:
         self.robot = robot
+        self.security = security
         self.mode = mode
         self.listen = check_endpoints(list(listen), "listen")
         self.connect = check_endpoints(list(connect), "connect")
@@ -72,7 +83,7 @@ class RobotBus:
         ConfigError
             If Zenoh refuses the session (an endpoint in use or not resolvable).
         """
-        session = open_session(self.mode, self.listen, self.connect)
+        session = open_session(self.mode, self.listen, self.connect, self.security)
         self._session = session
         self._inbox = inbox
         try:

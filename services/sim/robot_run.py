@@ -16,6 +16,7 @@ import sys
 from types import FrameType
 from typing import Any, cast
 
+from services.robotbus.security import load_security
 from services.robotbus.session import Mode
 from services.sim.params import CellParams, RobotParams, SensorParams, make_params
 from services.sim.robot import SimRobot
@@ -46,13 +47,16 @@ def run_robot(
     robot_values: dict[str, Any],
     cell_values: dict[str, Any],
     sensor_values: dict[str, Any],
+    credentials: dict[str, Any] | None = None,
 ) -> None:
     """``cprim sim robot``: run the simulated robot until a signal (or the end of teaching).
 
     Raises
     ------
     ServiceError
-        On bad input: a robot name, endpoint, scene or parameter, an endpoint in use.
+        On bad input: a robot name, endpoint, scene or parameter, credentials (``credentials``:
+    the ``--zenoh-*`` flags, over ``CPRIM_ZENOH_*``), an endpoint in use, credentials
+    refused.
     """
     logging.basicConfig(
         level=logging.INFO, stream=sys.stderr, format="%(asctime)s %(levelname)s %(message)s"
@@ -60,6 +64,7 @@ def run_robot(
     params = make_params(RobotParams, robot_values, "robot parameter")
     cell = make_params(CellParams, cell_values, "cell parameter")
     sensor = make_params(SensorParams, sensor_values, "sensor parameter")
+    security = load_security(**(credentials or {}))
     bus_mode = cast("Mode", mode)  # checked by SimRobot
     sim = SimRobot(
         robot,
@@ -70,6 +75,7 @@ def run_robot(
         mode=bus_mode,
         listen=listen,
         connect=connect,
+        security=security,
         on_taught=lambda taught: _say(_taught_line(taught)),
     )
 
@@ -82,6 +88,8 @@ def run_robot(
         where = f"listening on {', '.join(listen) or 'nothing'}" if bus_mode == "peer" else ""
         if connect:
             where += f"{', ' if where else ''}connecting to {', '.join(connect)}"
+        if security.enabled:
+            where += f" ({security.describe()})"
         _say(f"cprim sim robot: {sim.robot} on scene {scene}, {where}")
         if params.teach:
             _say(
