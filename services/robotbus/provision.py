@@ -150,6 +150,8 @@ def provision(out: Path, router_hosts: Sequence[str], days: int, mtls: bool) -> 
     """
     if days < 1:
         raise ConfigError(f"provision: --days {days}: must be at least 1")
+    if shutil.which("openssl") is None:
+        raise ConfigError("provision: the openssl command is not installed (needed for TLS)")
     tls_dir = out / "tls"
     names = ["users.txt", *(f"{role}.password" for role in ROLES)]
     certs = ["ca", "router", *(ROLES if mtls else ())]

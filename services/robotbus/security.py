@@ -89,7 +89,7 @@ class BusSecurity(BaseModel):
     @model_validator(mode="after")
     def _consistent(self) -> BusSecurity:
         if self.password is not None and not self.password.get_secret_value():
-            raise ValueError("the password is empty")
+            raise ValueError("the password (--zenoh-password, --zenoh-password-file) is empty")
         if (self.user is None) != (self.password is None):
             raise ValueError(
                 "--zenoh-user needs a password (--zenoh-password, --zenoh-password-file) and a "
