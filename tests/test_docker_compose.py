@@ -14,7 +14,13 @@ import compose
 
 ROOT = Path(__file__).resolve().parents[1]
 COMPOSE = str(Path(compose.__file__).parent / "docker-compose")
-SECRETS = {"POSTGRES_PASSWORD": "pw", "CPRIM_ADMIN_TOKEN": "admin-token"}
+SECRETS = {
+    "POSTGRES_PASSWORD": "pw",
+    "CPRIM_ADMIN_TOKEN": "admin-token",
+    "CPRIM_FLEET_SECRETS": "/srv/fleet",
+}
+#: The Zenoh role of each client of the router (deploy/zenohd/router.json5's users).
+ROLES = {"ingest-a": "ingest", "ingest-b": "ingest", "robot-a1": "robot", "robot-b1": "robot"}
 
 
 def compose_config(env: dict[str, str], *flags: str) -> subprocess.CompletedProcess[str]:
@@ -68,8 +74,32 @@ def test_the_sim_profile_adds_robots_that_are_clients_of_the_router():
         command = services[name]["command"]
         assert command[:2] == ["sim", "robot"]
         assert f"--robot={robot}" in command
-        assert {"--mode=client", "--connect=tcp/zenohd:7447"} <= set(command)
+        assert {"--mode=client", "--connect=tls/zenohd:7447"} <= set(command)
         assert services[name]["depends_on"]["zenohd"]["condition"] == "service_healthy"
+
+
+def test_the_router_is_secured_and_every_client_has_its_roles_credentials():
+    config = json.loads(compose_config(SECRETS, "--profile", "sim").stdout)
+    router = config["services"]["zenohd"]
+    assert router["command"] == ["-c", "/etc/zenoh/router.json5"]
+    (mount,) = router["volumes"]
+    assert mount["source"] == str(ROOT / "deploy" / "zenohd" / "router.json5")
+    assert (mount["target"], mount["read_only"]) == ("/etc/zenoh/router.json5", True)
+    assert "--rest-http-port" not in router["command"]
+    router_secrets = {s["source"] for s in router["secrets"]}
+    assert router_secrets == {"zenoh_users", "zenoh_ca", "zenoh_router_cert", "zenoh_router_key"}
+    assert config["secrets"]["zenoh_users"]["file"] == "/srv/fleet/users.txt"
+    for name, role in ROLES.items():
+        service = config["services"][name]
+        environment = service["environment"]
+        assert environment["CPRIM_ZENOH_USER"] == role
+        assert environment["CPRIM_ZENOH_TLS_ROOT_CA"] == "/run/secrets/zenoh_ca"
+        password = f"zenoh_{role}_password"
+        assert environment["CPRIM_ZENOH_PASSWORD_FILE"] == f"/run/secrets/{password}"
+        assert {s["source"] for s in service["secrets"]} == {password, "zenoh_ca"}
+        assert config["secrets"][password]["file"] == f"/srv/fleet/{role}.password"
+        connect = [arg for arg in service["command"] if arg.startswith("--connect=")]
+        assert connect == ["--connect=tls/zenohd:7447"], name
 
 
 def test_a_missing_secret_is_refused():
