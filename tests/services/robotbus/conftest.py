@@ -125,6 +125,16 @@ def router(fleet_secrets) -> Iterator[Router]:
     running.session.close()
 
 
+@pytest.fixture
+def deployed_router(fleet_secrets) -> Iterator[Router]:
+    """The fleet's router as deployed: TLS only, server certificate, users, ACL."""
+    if shutil.which("openssl") is None:
+        pytest.skip("no openssl command to make the test certificates")
+    running = start_router(fleet_secrets, tls=True)
+    yield running
+    running.session.close()
+
+
 @pytest.fixture(params=[False, True], ids=["tls", "mtls"])
 def tls_router(request, fleet_secrets) -> Iterator[Router]:
     """The fleet's router as deployed (TLS only), and with mutual TLS required."""
