@@ -141,7 +141,7 @@ def test_only_robots_publish_the_state_the_ingest_records(router, fleet_secrets,
         mode="client",
         listen=[],
         connect=[router.endpoint],
-        keys=["*/*/ft_sensor/wrench/**", "*/*/tcp_pose/**"],
+        keys=["*/robot_$*/ft_sensor/wrench/**", "*/robot_$*/tcp_pose/**"],  # as compose
         zenoh_user=ingest_security.user,
         zenoh_password_file=fleet_secrets.folder / "ingest.password",
     )
