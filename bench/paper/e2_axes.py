@@ -39,6 +39,7 @@ from bench.paper import (
     surface_start,
 )
 from bench.paper.e2_figure import bic_figure
+from pipeline.errors import PipelineError
 from pipeline.learn import analyse
 from pipeline.synthetic.person import TeachingStyle
 from schemas import Demonstration
@@ -74,8 +75,8 @@ class SceneDecisions:
     n_demos: int
 
     def counts(self, size: int) -> np.ndarray:
-        """How many sets of ``size`` chose 0, 1 and 2 axes, shape (3,)."""
-        return np.bincount(self.axes[size].astype(int), minlength=3)
+        """How many sets of ``size`` chose 0, 1 and 2 axes or were refused, shape (4,)."""
+        return np.bincount(self.axes[size].astype(int), minlength=4)
 
     def correct(self, size: int) -> float:
         return float(np.mean(self.axes[size] == self.truth))
@@ -109,6 +110,11 @@ def demonstrations(
     for i in range(count):
         start = _start(scene_name, cell, i, rng)
         teacher, sensor = demonstration_params(style, rng)
+        if scene_name in {"free", "wall"}:
+            # No goal ends these: a stroke of STROKE_M at the drawn speed, not the scene's
+            # 3 s (3 cm at a person's slowest 1 cm/s, no longer than the lift-off after it).
+            duration_s = max(cell.scene.duration_s, STROKE_M / teacher.speed_m_s)
+            teacher = teacher.model_copy(update={"max_duration_s": duration_s})
         run = demonstrate(
             cell, start, rng, teacher=teacher, sensor=sensor, source=f"{scene_name}-{i}"
         )
@@ -148,6 +154,21 @@ def draw_sets(
     return sets
 
 
+#: Length of a free-space or wall stroke, metres (the scenes have no goal to end it).
+STROKE_M = 0.1
+#: The decision recorded for a set the learner refused (a one-line PipelineError).
+REFUSED = 3
+
+
+def _learn(demos: list[Demonstration]) -> tuple[int, FloatArray]:
+    """The axes chosen and the BIC of each model; ``REFUSED`` and NaN if the learner refuses."""
+    try:
+        model = analyse(demos).compliance
+    except PipelineError:
+        return REFUSED, np.full(3, np.nan)
+    return model.n_axes, np.asarray(model.bic, dtype=np.float64)
+
+
 def decide(
     scene: tuple[str, int, str],
     style: TeachingStyle,
@@ -164,17 +185,15 @@ def decide(
         sets[size] = draw_sets(name, size, len(demos), settings.e2_sets, rng)
         chosen, values = [], []
         for members in sets[size]:
-            model = analyse([demos[i] for i in members]).compliance
-            chosen.append(model.n_axes)
-            values.append(model.bic)
+            n_axes, model_bic = _learn([demos[i] for i in members])
+            chosen.append(n_axes)
+            values.append(model_bic)
             advance()
         axes[size] = np.array(chosen, dtype=np.float64)
         bic[size] = np.array(values, dtype=np.float64).reshape(-1, 3)
-    full = analyse(demos).compliance
+    full_axes, full_bic = _learn(demos)
     advance()
-    return SceneDecisions(
-        name, truth, starts, sets, axes, bic, full.n_axes, np.asarray(full.bic), len(demos)
-    )
+    return SceneDecisions(name, truth, starts, sets, axes, bic, full_axes, full_bic, len(demos))
 
 
 def work_units(settings: Settings) -> int:
@@ -201,7 +220,7 @@ def _tables(decisions: list[SceneDecisions], style: TeachingStyle) -> list[Table
         [
             d.scene,
             str(d.truth),
-            *(" / ".join(f"{v:.1f}" for v in np.median(d.bic[size], axis=0)) for size in SIZES),
+            *(" / ".join(f"{v:.1f}" for v in np.nanmedian(d.bic[size], axis=0)) for size in SIZES),
             str(d.full_axes),
             " / ".join(f"{v:.1f}" for v in d.full_bic),
         ]
@@ -218,6 +237,7 @@ def _tables(decisions: list[SceneDecisions], style: TeachingStyle) -> list[Table
                 "chose 0",
                 "chose 1",
                 "chose 2",
+                "refused",
                 "correct",
                 f">= {GOAL_CORRECT:.0%}?",
             ],
