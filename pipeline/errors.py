@@ -46,6 +46,19 @@ class CorruptLogError(LogReadError):
     """A file is not a readable log (bad magic, bad record, undecodable message)."""
 
 
+class LogTooLargeError(LogReadError):
+    """A log decompresses to more than a configured limit (a chunk, or the whole file).
+
+    ``limit`` names the limit (``max_chunk_bytes``, ``max_total_bytes``) and ``limit_bytes``
+    is its value, so that a service can name its own setting.
+    """
+
+    def __init__(self, message: str, *, limit: str, limit_bytes: int) -> None:
+        super().__init__(message)
+        self.limit = limit
+        self.limit_bytes = limit_bytes
+
+
 class CsvFormatError(LogReadError):
     """A CSV file lacks columns or holds a value that is not a number."""
 

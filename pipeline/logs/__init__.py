@@ -18,6 +18,7 @@ from pipeline.logs._common import LoadedDemonstration
 from pipeline.logs.csv_io import read_demonstration_csv, write_demonstration_csv
 from pipeline.logs.invariants import read_demonstration_invariants
 from pipeline.logs.mcap_reader import read_demonstration_mcap
+from pipeline.logs.mcap_stream import DecodeLimits
 from pipeline.logs.mcap_writer import write_demonstration_mcap
 from pipeline.logs.recording import read_recording
 from pipeline.logs.rosbag2 import read_demonstration_rosbag2
@@ -35,6 +36,7 @@ def read_demonstration(
     wrench_topic: str | None = None,
     pose_topic: str | None = None,
     tool: ToolModel | None = None,
+    limits: DecodeLimits | None = None,
 ) -> LoadedDemonstration:
     """Read the one demonstration held in ``path`` (``.mcap``, ``.csv``, ``.dat``, a bag).
 
@@ -50,6 +52,9 @@ def read_demonstration(
     tool
         ``.dat``, MCAP and rosbag2: compensate the raw streams with this tool model (for
         ``.dat`` it replaces the configuration's tool).
+    limits
+        ``.mcap``: how much the file may decompress to (:class:`DecodeLimits`; default 64 MiB
+        a chunk, 1 GiB a file).
 
     Returns
     -------
@@ -77,7 +82,9 @@ def read_demonstration(
     if suffix == ".dat":
         return read_demonstration_invariants(source, tool=tool)
     if suffix == ".mcap":
-        loaded = read_demonstration_mcap(source, wrench_topic=wrench_topic, pose_topic=pose_topic)
+        loaded = read_demonstration_mcap(
+            source, wrench_topic=wrench_topic, pose_topic=pose_topic, limits=limits
+        )
     elif suffix == ".csv":
         loaded = read_demonstration_csv(source)
     else:
@@ -94,6 +101,7 @@ def read_demonstration(
 
 __all__ = [
     "SUFFIXES",
+    "DecodeLimits",
     "LoadedDemonstration",
     "Recording",
     "read_demonstration",

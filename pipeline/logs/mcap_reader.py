@@ -1,6 +1,7 @@
 """Read one demonstration from a ROS 2 MCAP file (WrenchStamped + PoseStamped, CDR).
 
-The file is read front to back with ``mcap.reader.NonSeekingReader`` (CRCs checked), so a
+The file is read front to back with :func:`pipeline.logs.mcap_stream.iter_records` (CRCs
+checked, decompression bounded by :class:`~pipeline.logs.mcap_stream.DecodeLimits`), so a
 file cut short by a crash still gives every message of its complete chunks; the open chunk
 is lost. Every failure leaves as a :class:`~pipeline.errors.LogReadError` subclass naming
 the file; library exceptions are kept as ``__cause__``.
@@ -14,11 +15,12 @@ from pathlib import Path
 from typing import Any
 
 from mcap.exceptions import EndOfFile, RecordLengthLimitExceeded
-from mcap.reader import NonSeekingReader
+from mcap.records import Channel, Message, Schema
 
 from pipeline.errors import CorruptLogError, LogReadError, MissingChannelError
 from pipeline.logs import ros2
 from pipeline.logs._common import LoadedDemonstration, build_demonstration
+from pipeline.logs.mcap_stream import DecodeLimits, iter_records
 
 _MAGIC = b"\x89MCAP0\r\n"
 #: What the stream reader raises when the data stops in the middle of a record: a short
@@ -48,10 +50,11 @@ class _Channel:
         return self.msgtype == msgtype and self.message_encoding == ros2.MESSAGE_ENCODING
 
 
-def _scan(path: Path) -> tuple[dict[int, _Channel], bool]:
+def _scan(path: Path, limits: DecodeLimits | None) -> tuple[dict[int, _Channel], bool]:
     """Collect the messages of every wrench and pose channel; say whether the file was cut."""
     wanted = (ros2.WRENCH_STAMPED, ros2.POSE_STAMPED)
     channels: dict[int, _Channel] = {}
+    schemas: dict[int, str] = {}
     try:
         size = path.stat().st_size
         with path.open("rb") as stream:
@@ -62,17 +65,18 @@ def _scan(path: Path) -> tuple[dict[int, _Channel], bool]:
             stream.seek(max(0, size - len(_MAGIC)))
             ends_with_magic = size >= 2 * len(_MAGIC) and stream.read() == _MAGIC
             stream.seek(0)
-            reader = NonSeekingReader(stream, validate_crcs=True, record_size_limit=size)
             try:
-                for schema, channel, message in reader.iter_messages(log_time_order=False):
-                    seen = channels.get(channel.id)
-                    if seen is None:
-                        name = schema.name if schema is not None else ""
-                        seen = _Channel(channel.topic, name, channel.message_encoding)
-                        channels[channel.id] = seen
-                    if seen.msgtype in wanted:
-                        seen.log_time_ns.append(message.log_time)
-                        seen.payloads.append(message.data)
+                for record in iter_records(stream, size, str(path), limits):
+                    if isinstance(record, Schema):
+                        schemas[record.id] = record.name
+                    elif isinstance(record, Channel) and record.id not in channels:
+                        name = schemas.get(record.schema_id, "")
+                        channels[record.id] = _Channel(record.topic, name, record.message_encoding)
+                    elif isinstance(record, Message):
+                        seen = channels.get(record.channel_id)
+                        if seen is not None and seen.msgtype in wanted:
+                            seen.log_time_ns.append(record.log_time)
+                            seen.payloads.append(record.data)
             except _OUT_OF_DATA as exc:
                 if ends_with_magic:
                     raise CorruptLogError(
@@ -163,7 +167,11 @@ def _frame_id(
 
 
 def read_demonstration_mcap(
-    path: str | Path, *, wrench_topic: str | None = None, pose_topic: str | None = None
+    path: str | Path,
+    *,
+    wrench_topic: str | None = None,
+    pose_topic: str | None = None,
+    limits: DecodeLimits | None = None,
 ) -> LoadedDemonstration:
     """Read the demonstration held in one ROS 2 MCAP file.
 
@@ -174,6 +182,9 @@ def read_demonstration_mcap(
     wrench_topic, pose_topic
         Topic of the ``WrenchStamped`` / ``PoseStamped`` channel; needed only when the file
         has several channels of that type.
+    limits
+        How much the file may decompress to (default
+        :class:`~pipeline.logs.mcap_stream.DecodeLimits`: 64 MiB a chunk, 1 GiB a file).
 
     Returns
     -------
@@ -186,6 +197,8 @@ def read_demonstration_mcap(
     ------
     LogReadError
         If the file cannot be opened.
+    LogTooLargeError
+        If a chunk or the file decompresses to more than ``limits`` allow.
     MissingChannelError
         If a channel is missing, ambiguous, or a given topic is absent or of the wrong type.
     CorruptLogError
@@ -195,7 +208,7 @@ def read_demonstration_mcap(
         increasing); the message names the file, topic, field and sample.
     """
     source = Path(path)
-    channels, truncated = _scan(source)
+    channels, truncated = _scan(source, limits)
     try:
         wrench = _select(source, channels, ros2.WRENCH_STAMPED, wrench_topic, "--wrench-topic")
         pose = _select(source, channels, ros2.POSE_STAMPED, pose_topic, "--pose-topic")

@@ -15,6 +15,7 @@ from pipeline.errors import LogReadError
 from pipeline.logs.csv_io import read_demonstration_csv
 from pipeline.logs.invariants import read_demonstration_invariants
 from pipeline.logs.mcap_reader import read_demonstration_mcap
+from pipeline.logs.mcap_stream import DecodeLimits
 from pipeline.logs.rosbag2 import read_recording_rosbag2
 from pipeline.logs.teach_events import Recording, read_teach_events_mcap
 from schemas.tool import ToolModel
@@ -31,6 +32,7 @@ def read_recording(
     pose_topic: str | None = None,
     events_topic: str | None = None,
     configuration: str | None = None,
+    limits: DecodeLimits | None = None,
 ) -> Recording:
     """Read the whole of one log, with its teach events, for cutting into demonstrations.
 
@@ -46,6 +48,9 @@ def read_recording(
         MCAP and rosbag2: the topic to use where there are several of a type.
     configuration
         ``.dat`` only: a key of ``pipeline.logs.invariants.INVARIANTS_TOOLS``.
+    limits
+        ``.mcap`` only: how much the file may decompress to
+        (:class:`~pipeline.logs.mcap_stream.DecodeLimits`).
 
     Returns
     -------
@@ -77,8 +82,10 @@ def read_recording(
         loaded = read_demonstration_invariants(source, tool=tool, configuration=configuration)
         return Recording(demonstration=loaded.demonstration, warnings=loaded.warnings)
     if suffix == ".mcap":
-        loaded = read_demonstration_mcap(source, wrench_topic=wrench_topic, pose_topic=pose_topic)
-        events = read_teach_events_mcap(source, events_topic)
+        loaded = read_demonstration_mcap(
+            source, wrench_topic=wrench_topic, pose_topic=pose_topic, limits=limits
+        )
+        events = read_teach_events_mcap(source, events_topic, limits)
     elif suffix == ".csv":
         loaded = read_demonstration_csv(source)
         events = ()

@@ -15,10 +15,11 @@ from pathlib import Path
 from typing import Any
 
 from mcap.exceptions import EndOfFile, RecordLengthLimitExceeded
-from mcap.reader import NonSeekingReader
+from mcap.records import Channel, Message, Schema
 
 from pipeline.errors import CorruptLogError, LogReadError, MissingChannelError
 from pipeline.logs import ros2
+from pipeline.logs.mcap_stream import DecodeLimits, iter_records
 from schemas.demonstration import Demonstration
 from schemas.segmentation import TeachEvent, TeachEventKind
 
@@ -111,7 +112,9 @@ def pick_events_topic(where: str, topics: Sequence[str], topic: str | None) -> s
     return topics[0] if topics else None
 
 
-def read_teach_events_mcap(path: str | Path, topic: str | None = None) -> tuple[TeachEvent, ...]:
+def read_teach_events_mcap(
+    path: str | Path, topic: str | None = None, limits: DecodeLimits | None = None
+) -> tuple[TeachEvent, ...]:
     """The teach events of a ROS 2 MCAP file (none if it has no TeachEvent channel).
 
     Parameters
@@ -120,28 +123,38 @@ def read_teach_events_mcap(path: str | Path, topic: str | None = None) -> tuple[
         The ``.mcap`` file.
     topic
         The channel, if the file has several of the type.
+    limits
+        How much the file may decompress to (:mod:`pipeline.logs.mcap_stream`).
 
     Raises
     ------
     LogReadError
-        If the file cannot be read.
+        If the file cannot be read; ``LogTooLargeError`` past ``limits``.
     MissingChannelError, CorruptLogError
         If the channel choice is ambiguous or missing, or a message does not decode.
     """
     source = Path(path)
     found: dict[str, tuple[list[bytes], list[int]]] = {}
+    event_schemas: set[int] = set()
+    event_topics: dict[int, str] = {}
     try:
         size = source.stat().st_size
         with source.open("rb") as stream:
-            reader = NonSeekingReader(stream, validate_crcs=True, record_size_limit=size)
             try:
-                for schema, channel, message in reader.iter_messages(log_time_order=False):
-                    if schema is not None and schema.name == ros2.TEACH_EVENT:
-                        payloads, times = found.setdefault(channel.topic, ([], []))
-                        payloads.append(message.data)
-                        times.append(message.log_time)
+                for record in iter_records(stream, size, str(source), limits):
+                    if isinstance(record, Schema) and record.name == ros2.TEACH_EVENT:
+                        event_schemas.add(record.id)
+                    elif isinstance(record, Channel) and record.schema_id in event_schemas:
+                        event_topics[record.id] = record.topic
+                    elif isinstance(record, Message) and record.channel_id in event_topics:
+                        topic = event_topics[record.channel_id]
+                        payloads, times = found.setdefault(topic, ([], []))
+                        payloads.append(record.data)
+                        times.append(record.log_time)
             except _OUT_OF_DATA:
                 pass  # cut short: keep the events of the complete chunks
+    except LogReadError:
+        raise
     except OSError as exc:
         raise LogReadError(f"{source}: cannot read ({exc.strerror or exc})") from exc
     except Exception as exc:
