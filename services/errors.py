@@ -122,6 +122,21 @@ class LeaseLostError(RegistryError):
     """A worker's claim on a job expired and another worker took the job over."""
 
 
+class LearningLimitError(ServiceError):
+    """Learning hit a resource limit (memory) or its process died; ``code`` says which.
+
+    Deterministic for a given job and limit: the job fails once, it is not retried.
+    """
+
+    def __init__(self, message: str, code: str) -> None:
+        super().__init__(message)
+        self.code = code
+
+
+class StorageFullError(ServiceError):
+    """The disk (or the database's disk) is full: nothing was stored (HTTP 507)."""
+
+
 class UploadError(ServiceError):
     """An uploaded log is not acceptable (not MCAP, not a demonstration, too large)."""
 
@@ -151,6 +166,7 @@ __all__ = [
     "InvalidParameterError",
     "InvalidRecordError",
     "InvalidStartError",
+    "LearningLimitError",
     "LeaseLostError",
     "LogNotFoundError",
     "NotFoundError",
@@ -160,6 +176,7 @@ __all__ = [
     "ServiceError",
     "SimulationError",
     "StartOffSurfaceError",
+    "StorageFullError",
     "UnknownSceneError",
     "UploadError",
     "UploadTooLargeError",

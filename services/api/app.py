@@ -6,9 +6,10 @@ it begins the bootstrap (migrations, admin token, embedded worker; see
 its job and the pools close.
 
 Unauthenticated endpoints: ``/healthz`` (the process answers), ``/readyz`` (the database
-answers and is migrated: 200, else 503 with ``Retry-After``), ``/metrics`` (Prometheus
-text), ``/openapi.json`` and ``/docs``. Everything else takes a bearer token
-(:mod:`services.api.auth`).
+answers, is migrated and no start-up step failed: 200 with each step's state, else 503 with
+``Retry-After`` naming the step), ``/metrics`` (Prometheus text), ``/openapi.json`` and
+``/docs``. Everything else takes a bearer token (:mod:`services.api.auth`), checked before
+any body is read (:mod:`services.api.guard`).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from starlette.concurrency import run_in_threadpool
 from services.api import routes_admin, routes_logs, routes_primitives, routes_runs
 from services.api.auth import add_security_scheme
 from services.api.errors import error_response, install_error_handlers
+from services.api.guard import BodyGuard
 from services.api.metrics import CONTENT_TYPE, MetricsMiddleware
 from services.api.settings import ApiSettings
 from services.api.state import AppState, app_state
@@ -66,13 +68,17 @@ def _add_health_routes(app: FastAPI) -> None:
         state = app_state(request)
         reachable = await run_in_threadpool(state.database.ping)
         state.metrics.database_up.set(1.0 if reachable else 0.0)
-        if reachable and state.ready.is_set():
-            return JSONResponse({"status": "ready", "database": state.database.dialect})
-        reason = "the database is not migrated yet" if reachable else "the database is down"
+        steps = dict(state.steps)
+        failed = any(status.startswith("failed") for status in steps.values())
+        if reachable and state.ready.is_set() and not failed:
+            body = {"status": "ready", "database": state.database.dialect, "steps": steps}
+            return JSONResponse(body)
+        reason = state.not_ready_reason() if reachable else "the database is down"
         return error_response(
             503,
             "not_ready",
             reason,
+            field=next((n for n, v in steps.items() if v.startswith("failed")), None),
             headers={"Retry-After": str(state.settings.retry_after_s)},
         )
 
@@ -110,6 +116,14 @@ def create_app(settings: ApiSettings) -> FastAPI:
     for module in (routes_primitives, routes_admin, routes_runs, routes_logs):
         app.include_router(module.router)
     _add_health_routes(app)
+    app.add_middleware(
+        BodyGuard,
+        authenticator=state.authenticator,
+        public_paths=(*PUBLIC_PATHS, "/openapi.json", "/docs"),
+        max_body_bytes=settings.max_body_bytes,
+        max_upload_bytes=settings.max_upload_bytes,
+        retry_after_s=settings.retry_after_s,
+    )
     app.add_middleware(MetricsMiddleware, metrics=state.metrics)
 
     def openapi() -> dict[str, Any]:

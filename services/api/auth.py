@@ -81,7 +81,8 @@ class Authenticator:
             self._cache.clear()
 
 
-def _token(header: str | None) -> str:
+def bearer_token(header: str | None) -> str:
+    """The token of an ``Authorization: Bearer`` header; a 401 :class:`ApiError` if none."""
     if not header:
         raise ApiError(
             401,
@@ -108,7 +109,7 @@ async def authorize(request: Request, scope: str) -> Principal:
     database is asked in the thread pool.
     """
     authenticator: Authenticator = request.app.state.cprim.authenticator
-    token = _token(request.headers.get("authorization"))
+    token = bearer_token(request.headers.get("authorization"))
     principal = authenticator.cached(token_hash(token))
     if principal is None:
         principal = await run_in_threadpool(authenticator.verify, token)
@@ -144,4 +145,11 @@ def add_security_scheme(schema: dict[str, Any], public_paths: tuple[str, ...]) -
             operation["security"] = [{SECURITY_SCHEME: []}]
 
 
-__all__ = ["Authenticator", "Principal", "add_security_scheme", "authorize", "require"]
+__all__ = [
+    "Authenticator",
+    "Principal",
+    "add_security_scheme",
+    "authorize",
+    "bearer_token",
+    "require",
+]

@@ -4,7 +4,9 @@
 
 - ``cprim_http_requests_total{method, route, status}`` and
   ``cprim_http_request_duration_seconds{method, route}`` (route templates, e.g.
-  ``/primitives/{ref}``, never raw paths, so the label set stays bounded);
+  ``/primitives/{ref}``, never raw paths: a path no route matches is ``unmatched``, a
+  method outside :data:`METHODS` is ``other``, so the label set stays bounded whatever
+  clients send);
 - ``cprim_jobs_finished_total{state}`` and ``cprim_job_duration_seconds`` from the embedded
   worker;
 - ``cprim_version_cache_entries``, ``cprim_version_cache_hits_total`` and ``..._misses_total``;
@@ -30,6 +32,8 @@ from services.api.etag import BodyCache
 CONTENT_TYPE = "text/plain; version=0.0.4; charset=utf-8"
 _LATENCY_BUCKETS_S = (0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 10)
 _JOB_BUCKETS_S = (0.1, 0.25, 0.5, 1, 2, 5, 10, 30, 60, 120, 300)
+#: HTTP methods counted by name; any other is counted as ``other``.
+METHODS = frozenset({"GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS"})
 
 Scope = dict[str, Any]
 Receive = Callable[[], Any]
@@ -140,9 +144,13 @@ class MetricsMiddleware:
         finally:
             route = scope.get("route")
             template = getattr(route, "path", None) or "unmatched"
+            method = str(scope.get("method", ""))
             self._observe(
-                scope.get("method", ""), template, status, time.perf_counter() - started_s
+                method if method in METHODS else "other",
+                template,
+                status,
+                time.perf_counter() - started_s,
             )
 
 
-__all__ = ["CONTENT_TYPE", "Metrics", "MetricsMiddleware"]
+__all__ = ["CONTENT_TYPE", "METHODS", "Metrics", "MetricsMiddleware"]

@@ -1,9 +1,11 @@
 """``/primitives``: submit learning, list primitives, pull versions (by number or alias).
 
 ``POST /primitives`` checks everything it can before queuing (the name, every log and
-segment exists, logs are finished) and answers 202 with the job; with ``?wait=SECONDS`` it
-waits for the job and answers 201 with the version if learning finishes in time (422 with
-the reason if it fails, 202 with the job if it is still running).
+segment exists, logs are finished, a span overlaps its log's range) and answers 202 with
+the job; with ``?wait=SECONDS`` it waits for the job and answers 201 with the version if
+learning finishes in time (422 with the reason if it fails, 202 with the job if it is still
+running). The wait is asynchronous: a waiting request holds no thread of the pool, only
+its short look at the job every poll.
 
 ``GET /primitives/{name}`` is the primitive with its versions' metadata;
 ``GET /primitives/{name}@{alias}`` (``latest`` always exists once there is a version) and
@@ -12,6 +14,7 @@ the reason if it fails, 202 with the job if it is still running).
 
 from __future__ import annotations
 
+import asyncio
 import re
 import time
 from typing import Annotated, Any
@@ -43,7 +46,8 @@ from services.api.views import (
     version_url,
 )
 from services.errors import ConflictError, LogNotFoundError, NotFoundError
-from services.registry.jobs import get_job, submit_job
+from services.registry.catalog import LogRecord
+from services.registry.jobs import JobInfo, get_job, submit_job
 from services.registry.segments import get_segment
 from services.registry.versions import figure_png, get_primitive, list_primitives
 from services.registry.versions import version_key as find_version
@@ -52,8 +56,9 @@ router = APIRouter(tags=["primitives"])
 _NAME = re.compile(NAME_PATTERN)
 _READ = Depends(require("primitives:read"))
 _WRITE = Depends(require("primitives:write"))
-#: Poll interval of ``?wait=``, seconds.
+#: Poll interval of ``?wait=``: the first, and the longest (it doubles up to it), seconds.
 _WAIT_POLL_S = 0.05
+_WAIT_POLL_MAX_S = 0.5
 #: Log states a job may learn from.
 _LEARNABLE = ("closed", "recovered")
 _ERRORS: dict[int | str, dict[str, Any]] = {
@@ -86,6 +91,8 @@ def _resolve_demonstrations(state: AppState, body: PrimitiveRequest) -> list[dic
                 f"log {log_id!r} is {log.status}: only closed or recovered logs can be learned",
                 field=f"{where}.log_id",
             )
+        if item.segment_id is None:
+            _check_span(log, start_ns, end_ns, where)
         resolved.append(
             {
                 "log_id": log_id,
@@ -95,6 +102,36 @@ def _resolve_demonstrations(state: AppState, body: PrimitiveRequest) -> list[dic
             }
         )
     return resolved
+
+
+def _check_span(log: LogRecord, start_ns: int | None, end_ns: int | None, where: str) -> None:
+    """A span must overlap the log's range (its first and last message times, ns)."""
+    if log.start_ns is None or log.end_ns is None:
+        return
+    inside = f"log {log.id!r} holds [{log.start_ns}, {log.end_ns}] ns"
+    if start_ns is not None and start_ns > log.end_ns:
+        raise ApiError(
+            422,
+            "span_out_of_range",
+            f"{where}.start_ns: {start_ns} is after the end of the log ({inside})",
+            f"{where}.start_ns",
+        )
+    if end_ns is not None and end_ns < log.start_ns:
+        raise ApiError(
+            422,
+            "span_out_of_range",
+            f"{where}.end_ns: {end_ns} is before the start of the log ({inside})",
+            f"{where}.end_ns",
+        )
+
+
+def _submit(state: AppState, body: PrimitiveRequest) -> JobInfo:
+    job_request = {
+        "demonstrations": _resolve_demonstrations(state, body),
+        "params": (body.params.model_dump(mode="json") if body.params else {}),
+        "tool": body.tool.model_dump(mode="json") if body.tool else None,
+    }
+    return submit_job(state.database, body.name, job_request)
 
 
 @router.post(
@@ -108,7 +145,7 @@ def _resolve_demonstrations(state: AppState, body: PrimitiveRequest) -> list[dic
     },
     summary="Learn a new version of a primitive from demonstrations",
 )
-def create_primitive(
+async def create_primitive(
     request: Request,
     body: PrimitiveRequest,
     wait: Annotated[
@@ -118,20 +155,19 @@ def create_primitive(
     _principal: Principal = _WRITE,
 ) -> Response:
     state = app_state(request)
-    job_request = {
-        "demonstrations": _resolve_demonstrations(state, body),
-        "params": (body.params.model_dump(mode="json") if body.params else {}),
-        "tool": body.tool.model_dump(mode="json") if body.tool else None,
-    }
-    job = submit_job(state.database, body.name, job_request)
+    job = await run_in_threadpool(_submit, state, body)
     state.wake_worker()
     deadline_s = time.monotonic() + min(wait or 0.0, state.settings.max_wait_s)
+    poll_s = _WAIT_POLL_S
     while job.state in ("queued", "running") and time.monotonic() < deadline_s:
-        time.sleep(_WAIT_POLL_S)
-        job = get_job(state.database, job.id)
+        await asyncio.sleep(min(poll_s, max(deadline_s - time.monotonic(), 0.0)))
+        poll_s = min(2.0 * poll_s, _WAIT_POLL_MAX_S)
+        job = await on_database(state, get_job, state.database, job.id)
     if job.state == "done" and job.version is not None:
-        key = find_version(state.database, job.name, job.version)
-        return version_response(request, state, key, cache_control=IMMUTABLE, status=201)
+        key = await run_in_threadpool(find_version, state.database, job.name, job.version)
+        return await run_in_threadpool(
+            version_response, request, state, key, cache_control=IMMUTABLE, status=201
+        )
     if job.state == "failed":
         raise ApiError(
             422,

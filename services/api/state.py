@@ -1,10 +1,15 @@
 """What the running API holds: settings, database, catalog, caches, metrics, the worker thread.
 
 Start-up (:meth:`AppState.start`) never fails on a database that is down: a background
-thread migrates the database to head (``alembic upgrade head``), stores ``CPRIM_ADMIN_TOKEN``
-as an admin token and starts the embedded worker, retrying every second until the database
-answers. Until then ``/readyz`` says 503 and every request that needs the database gets 503
-with ``Retry-After``; ``/healthz`` (the process is alive) is 200 throughout.
+thread runs the start-up steps, ``migrate`` (``alembic upgrade head``), ``admin_token``
+(``CPRIM_ADMIN_TOKEN``, :func:`~services.registry.tokens.bootstrap_token`) and ``worker``
+(the embedded worker), retrying every second while the database is unreachable. Each step's
+state is in :attr:`AppState.steps` (``pending``, ``ok``, ``failed: <reason>``); ``/readyz``
+answers 200 once ``migrate`` is ``ok``, else 503 naming the step that failed (or the one it
+waits for), and lists every step. A step that fails for another reason than an unreachable
+database is logged in one line (no token, no hash) and not retried: the thread never dies
+silently. A revoked ``CPRIM_ADMIN_TOKEN`` stays revoked: the step says ``revoked`` and the
+server runs without it. ``/healthz`` (the process is alive) is 200 throughout.
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ from services.registry.connect import resolve_url
 from services.registry.database import Database
 from services.registry.hot import HotLookups
 from services.registry.migrate import upgrade
-from services.registry.tokens import ensure_token
+from services.registry.tokens import bootstrap_token
 from services.worker.run import Worker, WorkerOptions
 
 logger = logging.getLogger("cprim.api")
@@ -50,6 +55,7 @@ class AppState:
     hot: HotLookups
     worker: Worker | None = None
     ready: threading.Event = field(default_factory=threading.Event)
+    steps: dict[str, str] = field(default_factory=dict)
     _stop: threading.Event = field(default_factory=threading.Event)
     _threads: list[threading.Thread] = field(default_factory=list)
 
@@ -69,9 +75,18 @@ class AppState:
             metrics=Metrics(cache),
             hot=HotLookups(database),
         )
+        unset = "not configured (CPRIM_ADMIN_TOKEN unset)"
+        state.steps.update(
+            migrate="pending", admin_token="pending" if settings.admin_token else unset
+        )
         if settings.worker:
+            state.steps["worker"] = "pending"
             options = WorkerOptions(
-                lease_s=settings.lease_s, poll_s=settings.poll_s, figures=settings.figures
+                lease_s=settings.lease_s,
+                poll_s=settings.poll_s,
+                figures=settings.figures,
+                decode=settings.decode_limits(),
+                memory_bytes=settings.learn_memory_bytes,
             )
             state.worker = Worker(
                 database, state.catalog, options, on_finished=state.metrics.job_finished
@@ -84,38 +99,72 @@ class AppState:
         self._threads.append(thread)
         thread.start()
 
-    def _bootstrap(self) -> None:
+    def _step(self, name: str, action: Callable[[], str]) -> bool:
+        """Run start-up step ``name`` until it is done; ``False`` if it failed or stopped."""
         while not self._stop.is_set():
             try:
-                upgrade(self.database)
-                self._admin_token()
-                break
+                self.steps[name] = action()
+                return True
             except DatabaseUnavailableError as exc:
-                logger.warning("api: %s; retrying in %.0f s", exc, _RETRY_S)
+                self.steps[name] = f"waiting: {exc}"
+                logger.warning("api: start-up step %s: %s; retrying in %.0f s", name, exc, _RETRY_S)
                 self._stop.wait(_RETRY_S)
-            except ConfigError as exc:
-                logger.error("api: %s", exc)
-                break
-        else:
+            except Exception as exc:  # noqa: BLE001 - reported by name, never a dead thread
+                reason = " ".join(str(exc).split())[:200] or type(exc).__name__
+                if not isinstance(exc, ConfigError):
+                    reason = f"{type(exc).__name__}: {reason}"
+                self.steps[name] = f"failed: {reason}"
+                logger.error("api: start-up step %s failed: %s", name, reason)
+                return False
+        return False
+
+    def _bootstrap(self) -> None:
+        if not self._step("migrate", self._migrate):
             return
         self.ready.set()
         logger.info("api: database ready (%s)", self.database.dialect)
+        if self.settings.admin_token is not None:
+            self._step("admin_token", self._admin_token)
         if self.worker is not None:
             thread = threading.Thread(
                 target=self.worker.run, args=(self._stop,), name="cprim-worker", daemon=True
             )
             self._threads.append(thread)
             thread.start()
+            self.steps["worker"] = f"ok (worker {self.worker.id})"
             logger.info("api: embedded worker %s started", self.worker.id)
 
-    def _admin_token(self) -> None:
+    def _migrate(self) -> str:
+        upgrade(self.database)
+        return "ok"
+
+    def _admin_token(self) -> str:
         secret = self.settings.admin_token
-        if secret is None:
-            return
-        info = ensure_token(
-            self.database, secret.get_secret_value(), ["admin"], "CPRIM_ADMIN_TOKEN"
-        )
-        logger.info("api: admin token from CPRIM_ADMIN_TOKEN is token %s", info.id)
+        assert secret is not None
+        done = bootstrap_token(self.database, secret.get_secret_value())
+        if done.outcome == "revoked":
+            logger.warning(
+                "api: CPRIM_ADMIN_TOKEN is token %s, which is revoked: it stays revoked; "
+                "set a new value to make a new admin token",
+                done.token.id,
+            )
+            return f"revoked (token {done.token.id}): not re-enabled; set a new value"
+        if done.replaced:
+            logger.info(
+                "api: CPRIM_ADMIN_TOKEN changed: token %s replaces %s (revoked)",
+                done.token.id,
+                ", ".join(done.replaced),
+            )
+        logger.info("api: admin token from CPRIM_ADMIN_TOKEN is token %s", done.token.id)
+        return f"ok ({done.outcome}: token {done.token.id})"
+
+    def not_ready_reason(self) -> str:
+        """Why the API is not ready: the failed start-up step, or the one it waits for."""
+        for name, status in self.steps.items():
+            if status.startswith("failed"):
+                return f"start-up step {name!r} {status}"
+        status = self.steps.get("migrate", "pending")
+        return f"start-up step 'migrate' is {status}"
 
     def wake_worker(self) -> None:
         """Tell the embedded worker (if any) that a job was queued."""

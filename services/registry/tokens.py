@@ -23,6 +23,7 @@ from datetime import datetime
 from typing import Any, cast
 
 from sqlalchemy import Table, select, update
+from sqlalchemy.exc import IntegrityError
 
 from services.errors import ConfigError, NotFoundError
 from services.registry.database import Database, aware
@@ -44,6 +45,11 @@ IMPLIED: dict[str, frozenset[str]] = {
 TOKEN_PREFIX = "cprim_"  # noqa: S105 - a prefix, not a secret
 #: Shortest token accepted from an operator (``CPRIM_ADMIN_TOKEN``), characters.
 MIN_TOKEN_LENGTH = 16
+#: Fewest different characters in an operator's token (refuses ``aaaa...``, ``1234...``).
+MIN_TOKEN_DISTINCT = 8
+#: The label of the token made from ``CPRIM_ADMIN_TOKEN`` (reserved: ``POST /tokens``
+#: cannot use it), so that a new value can replace the old one.
+BOOTSTRAP_LABEL = "CPRIM_ADMIN_TOKEN"
 
 
 @dataclass(frozen=True)
@@ -116,21 +122,82 @@ def create_token(
     return token, _insert(database, token, chosen, label)
 
 
-def ensure_token(database: Database, token: str, scopes: Iterable[str], label: str) -> TokenInfo:
-    """Store an operator-chosen token (e.g. ``CPRIM_ADMIN_TOKEN``) unless it is stored already.
+def token_weakness(token: str) -> str | None:
+    """Why an operator-chosen token is too weak (without showing it), or ``None``."""
+    if not token.strip():
+        return "is empty: unset it, or give a random value of at least 16 characters"
+    if len(token) < MIN_TOKEN_LENGTH:
+        return f"is {len(token)} characters long: give at least {MIN_TOKEN_LENGTH}"
+    if len(set(token)) < MIN_TOKEN_DISTINCT:
+        return (
+            f"has only {len(set(token))} different characters: give a random value "
+            f"(at least {MIN_TOKEN_DISTINCT} different)"
+        )
+    if any(character.isspace() for character in token):
+        return "holds white space: give it without"
+    return None
+
+
+@dataclass(frozen=True)
+class Bootstrap:
+    """What :func:`bootstrap_token` did: ``created``, ``kept``, or ``revoked`` (refused).
+
+    ``replaced`` are the ids of earlier bootstrap tokens it revoked (a new value).
+    """
+
+    outcome: str
+    token: TokenInfo
+    replaced: tuple[str, ...] = ()
+
+
+def bootstrap_token(database: Database, token: str) -> Bootstrap:
+    """Make ``token`` (``CPRIM_ADMIN_TOKEN``) the one bootstrap admin token, idempotently.
+
+    - stored and live: kept as it is;
+    - stored and revoked: stays revoked (outcome ``revoked``; the server says so);
+    - new: stored as an ``admin`` token labelled :data:`BOOTSTRAP_LABEL`, and every other
+      live bootstrap token (an earlier value) is revoked in the same transaction.
 
     Raises
     ------
     ConfigError
-        If the token is shorter than ``MIN_TOKEN_LENGTH`` or a scope is unknown.
+        If the token is weak (:func:`token_weakness`).
     """
-    if len(token) < MIN_TOKEN_LENGTH:
-        raise ConfigError(f"the admin token must be at least {MIN_TOKEN_LENGTH} characters long")
-    chosen = check_scopes(scopes)
-    existing = lookup_token(database, token)
-    if existing is not None:
-        return existing
-    return _insert(database, token, chosen, label)
+    weakness = token_weakness(token)
+    if weakness is not None:
+        raise ConfigError(f"CPRIM_ADMIN_TOKEN {weakness}")
+    try:
+        return _bootstrap(database, token_hash(token))
+    except IntegrityError:  # another server stored the same value a moment ago
+        return _bootstrap(database, token_hash(token))
+
+
+def _bootstrap(database: Database, digest: str) -> Bootstrap:
+    with database.write() as connection:
+        row = connection.execute(select(_T).where(_T.c.token_sha256 == digest)).first()
+        if row is not None:
+            return Bootstrap("revoked" if row.revoked_at is not None else "kept", _info(row))
+        now = utc_now()
+        earlier = connection.execute(
+            select(_T.c.id).where(_T.c.label == BOOTSTRAP_LABEL, _T.c.revoked_at.is_(None))
+        ).all()
+        replaced = tuple(str(r.id) for r in earlier)
+        if replaced:
+            connection.execute(update(_T).where(_T.c.id.in_(replaced)).values(revoked_at=now))
+        info = TokenInfo(
+            id=uuid.uuid4().hex[:12], scopes=("admin",), label=BOOTSTRAP_LABEL, created_at=now
+        )
+        connection.execute(
+            _T.insert().values(
+                id=info.id,
+                token_sha256=digest,
+                scopes=["admin"],
+                label=BOOTSTRAP_LABEL,
+                created_at=now,
+                revoked_at=None,
+            )
+        )
+    return Bootstrap("created", info, replaced)
 
 
 def lookup_token(database: Database, token: str) -> TokenInfo | None:
@@ -165,15 +232,18 @@ def revoke_token(database: Database, token_id: str) -> TokenInfo:
 
 
 __all__ = [
+    "BOOTSTRAP_LABEL",
     "IMPLIED",
     "SCOPES",
+    "Bootstrap",
     "TokenInfo",
+    "bootstrap_token",
     "check_scopes",
     "create_token",
-    "ensure_token",
     "granted",
     "list_tokens",
     "lookup_token",
     "revoke_token",
     "token_hash",
+    "token_weakness",
 ]

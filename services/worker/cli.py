@@ -1,7 +1,9 @@
 """``cprim worker``: run learning jobs from the registry until stopped (heavy imports inside).
 
 Settings: flags over ``CPRIM_*`` variables (``CPRIM_DATA_DIR``, ``CPRIM_DATABASE_URL``,
-``CPRIM_LEASE_S``, ``CPRIM_POLL_S``). Start as many as there are cores to spare; on
+``CPRIM_LEASE_S``, ``CPRIM_POLL_S``, ``CPRIM_MAX_CHUNK_BYTES``,
+``CPRIM_MAX_DECOMPRESSED_BYTES``, ``CPRIM_LEARN_MEMORY_BYTES``: each job learns in a child
+process with that address-space limit). Start as many as there are cores to spare; on
 PostgreSQL they may run on several hosts (the logs' files must be readable at the paths the
 catalog names).
 """
@@ -19,8 +21,10 @@ import typer
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from services.limits import DecodeSettings
 
-class WorkerSettings(BaseSettings):
+
+class WorkerSettings(DecodeSettings, BaseSettings):
     """What ``cprim worker`` can be told (flags override ``CPRIM_*`` variables)."""
 
     model_config = SettingsConfigDict(env_prefix="CPRIM_", extra="ignore", frozen=True)
@@ -31,6 +35,9 @@ class WorkerSettings(BaseSettings):
     poll_s: float = Field(0.5, gt=0.0, le=60.0, description="Idle poll interval, seconds.")
     max_attempts: int = Field(3, ge=1, le=100, description="Claims before a job fails.")
     figures: bool = Field(True, description="Draw each version's learning figures.")
+    learn_memory_bytes: int = Field(
+        4096 * 1024 * 1024, ge=256 * 1024 * 1024, description="Learning child's address space."
+    )
 
 
 def _run_worker(overrides: dict[str, Any], once: bool) -> int:
@@ -68,6 +75,8 @@ def _run_worker(overrides: dict[str, Any], once: bool) -> int:
         poll_s=settings.poll_s,
         max_attempts=settings.max_attempts,
         figures=settings.figures,
+        decode=settings.decode_limits(),
+        memory_bytes=settings.learn_memory_bytes,
     )
     worker = Worker(registry.database, registry.catalog, options)
     logging.getLogger("cprim.worker").info("worker %s: started", worker.id)
@@ -78,6 +87,7 @@ def _run_worker(overrides: dict[str, Any], once: bool) -> int:
         else:
             worker.run(stop)
     finally:
+        worker.close()
         registry.close()
     return 0
 

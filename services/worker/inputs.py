@@ -15,11 +15,12 @@ takes its files, and :func:`compensate` returns the demonstration unchanged.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from pipeline.compensation import compensate_demonstration
-from pipeline.logs import read_demonstration
+from pipeline.logs import DecodeLimits, read_demonstration
 from pipeline.segmentation import cut_span
 from schemas import Demonstration
 from schemas.tool import ToolModel
@@ -69,15 +70,37 @@ def _describe(item: dict[str, Any]) -> str:
     return where
 
 
-def load_inputs(catalog: Catalog, request: dict[str, Any]) -> JobInputs:
-    """Read, cut and compensate the demonstrations of a job ``request``.
+def log_paths(catalog: Catalog, request: dict[str, Any]) -> dict[str, str]:
+    """The file of every log a job ``request`` names (log id -> path).
 
     Raises
     ------
     services.errors.LogNotFoundError
         If a log is no longer in the catalog.
+    """
+    ids = {str(item["log_id"]) for item in request.get("demonstrations", [])}
+    return {log_id: catalog.get(log_id).path for log_id in sorted(ids)}
+
+
+def load_inputs(
+    paths: Mapping[str, str], request: dict[str, Any], limits: DecodeLimits | None = None
+) -> JobInputs:
+    """Read, cut and compensate the demonstrations of a job ``request``.
+
+    Parameters
+    ----------
+    paths
+        The file of each log (:func:`log_paths`).
+    request
+        The job's request.
+    limits
+        How much an MCAP log may decompress to.
+
+    Raises
+    ------
     pipeline.errors.PipelineError
-        If a log cannot be read, or a span or the compensation fails.
+        If a log cannot be read (``LogTooLargeError`` past ``limits``), or a span or the
+        compensation fails.
     """
     tool_fields = request.get("tool")
     tool = ToolModel.model_validate(tool_fields) if tool_fields else None
@@ -88,8 +111,7 @@ def load_inputs(catalog: Catalog, request: dict[str, Any]) -> JobInputs:
     for item in request.get("demonstrations", []):
         log_id = str(item["log_id"])
         if log_id not in logs:
-            path = catalog.get(log_id).path
-            loaded = read_demonstration(path)
+            loaded = read_demonstration(paths[log_id], limits=limits)
             warnings.extend(f"log {log_id}: {message}" for message in loaded.warnings)
             logs[log_id] = loaded.demonstration
         name = _describe(item)
@@ -108,4 +130,4 @@ def load_inputs(catalog: Catalog, request: dict[str, Any]) -> JobInputs:
     return JobInputs(demonstrations, warnings, sources)
 
 
-__all__ = ["JobInputs", "compensate", "cut", "load_inputs"]
+__all__ = ["JobInputs", "compensate", "cut", "load_inputs", "log_paths"]

@@ -5,11 +5,15 @@ several, on PostgreSQL on several hosts) or as a thread of ``cprim serve``. For 
 
 1. claim it under a lease (:mod:`services.worker.claim`); a heartbeat thread renews the
    lease every third of it while the job runs;
-2. read the demonstrations (:mod:`services.worker.inputs`: cut, compensated);
-3. ``pipeline.analyse`` them with the job's parameters; draw the figures;
+2. read the demonstrations (:mod:`services.worker.inputs`: cut, compensated; MCAP decoding
+   bounded by ``WorkerOptions.decode``);
+3. ``pipeline.analyse`` them with the job's parameters; draw the figures. Steps 2-3 run in
+   a child process with an address-space limit (:mod:`services.worker.isolate`) unless
+   ``WorkerOptions.memory_bytes`` is ``None``;
 4. write the version and mark the job done in one transaction
    (:func:`services.registry.jobs.complete_job`), or mark it failed with the
-   ``PipelineError`` message.
+   ``PipelineError`` message, or the limit it hit (``memory_limit``,
+   ``learning_process_died``: failed once, never retried).
 
 A worker killed mid-job leaves the job ``running`` with a lease that runs out; the next claim
 takes it over, and the completion's claim check plus ``versions.job_id`` being unique make
@@ -30,11 +34,13 @@ import uuid
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from schemas import LearningParams, LearningWarning, PrimitiveRecord
 from services.errors import (
     CatalogError,
     DatabaseUnavailableError,
+    LearningLimitError,
     LeaseLostError,
     LogNotFoundError,
 )
@@ -42,6 +48,10 @@ from services.registry.catalog import Catalog
 from services.registry.database import Database
 from services.registry.jobs import Claim, NewVersion, VersionRef, complete_job, fail_job
 from services.worker.claim import DEFAULT_MAX_ATTEMPTS, abandon_exhausted, claim_job, renew_lease
+from services.worker.isolate import Learner
+
+if TYPE_CHECKING:
+    from pipeline.logs import DecodeLimits
 
 logger = logging.getLogger("cprim.worker")
 #: Called when a job ends: (state ``done`` / ``failed``, seconds from claim to end).
@@ -62,12 +72,19 @@ class WorkerOptions:
         A job whose workers died this many times fails for good.
     figures
         Draw the learning figures (the PNG of each version).
+    decode
+        How much an MCAP log may decompress to (default: the pipeline's).
+    memory_bytes
+        Learn in a child process with this address-space limit, bytes; ``None``: learn in
+        this process.
     """
 
     lease_s: float = 30.0
     poll_s: float = 0.5
     max_attempts: int = DEFAULT_MAX_ATTEMPTS
     figures: bool = True
+    decode: DecodeLimits | None = None
+    memory_bytes: int | None = 4096 * 1024 * 1024
 
 
 def worker_id() -> str:
@@ -97,19 +114,35 @@ def _figure_png(result: object) -> bytes | None:
         return path.read_bytes()
 
 
-def learn_version(catalog: Catalog, claim: Claim, figures: bool = True) -> NewVersion:
-    """Everything a job writes, computed from its request (no database writes).
+def learn_version(
+    paths: dict[str, str],
+    request: dict[str, Any],
+    figures: bool = True,
+    decode: DecodeLimits | None = None,
+) -> NewVersion:
+    """Everything a job writes, computed from its request (no database access).
+
+    Parameters
+    ----------
+    paths
+        The file of each log the request names (:func:`services.worker.inputs.log_paths`).
+    request
+        The job's request.
+    figures
+        Draw the learning figures.
+    decode
+        How much an MCAP log may decompress to.
 
     Raises
     ------
-    PipelineError, LogNotFoundError
+    PipelineError
         If the job cannot succeed as asked.
     """
     from pipeline import analyse  # noqa: PLC0415 - the learning stack loads once, on demand
     from services.worker.inputs import load_inputs  # noqa: PLC0415
 
-    inputs = load_inputs(catalog, claim.request)
-    params = LearningParams.model_validate(claim.request.get("params") or {})
+    inputs = load_inputs(paths, request, decode)
+    params = LearningParams.model_validate(request.get("params") or {})
     result = analyse(inputs.demonstrations, params)
     record: PrimitiveRecord = result.record
     if inputs.warnings and record.evidence is not None:
@@ -188,6 +221,8 @@ class Worker:
         self._on_finished = on_finished
         self._wake = threading.Event()
         self._next_sweep_s = 0.0
+        memory_bytes = self.options.memory_bytes
+        self._learner = Learner(memory_bytes) if memory_bytes is not None else None
 
     def wake(self) -> None:
         """Look for work now rather than after the poll interval (a job was just queued)."""
@@ -223,10 +258,14 @@ class Worker:
 
         try:
             try:
-                version = learn_version(self.catalog, claim, self.options.figures)
+                version = self._learn(claim)
             except (PipelineError, LogNotFoundError) as exc:
                 fail_job(self.database, claim, _error_code(exc), _one_line(exc))
                 logger.info("worker: job %s failed: %s", claim.job_id, _one_line(exc))
+                return "failed"
+            except LearningLimitError as exc:
+                fail_job(self.database, claim, exc.code, _one_line(exc))
+                logger.warning("worker: job %s failed: %s", claim.job_id, _one_line(exc))
                 return "failed"
             except (CatalogError, DatabaseUnavailableError):
                 raise
@@ -241,8 +280,32 @@ class Worker:
         logger.info("worker: job %s -> %s version %d", claim.job_id, ref.name, ref.number)
         return ref
 
+    def _learn(self, claim: Claim) -> NewVersion:
+        from services.worker.inputs import log_paths  # noqa: PLC0415
+
+        paths = log_paths(self.catalog, claim.request)
+        decode = self.options.decode
+        if self._learner is None:
+            return learn_version(paths, claim.request, self.options.figures, decode)
+        from pipeline.logs import DecodeLimits  # noqa: PLC0415
+
+        return self._learner.learn(
+            paths, claim.request, self.options.figures, decode or DecodeLimits()
+        )
+
+    def close(self) -> None:
+        """Stop the learning child process, if any."""
+        if self._learner is not None:
+            self._learner.close()
+
     def run(self, stop: threading.Event) -> None:
         """Run jobs until ``stop`` is set; database outages are logged and waited out."""
+        try:
+            self._run_until(stop)
+        finally:
+            self.close()
+
+    def _run_until(self, stop: threading.Event) -> None:
         while not stop.is_set():
             try:
                 outcome = self.run_once()

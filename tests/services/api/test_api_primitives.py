@@ -155,9 +155,20 @@ def test_segments_and_spans(client, logs):
     assert 500_000_000 <= used["start_ns"] < used["end_ns"] <= 4_500_000_000
 
 
-def test_learning_failure_is_recorded(client, logs):
+def test_a_span_outside_its_log_is_refused_at_submission(client, logs):
     name = unique("late")
-    span = {"log_id": logs["funnel-0"], "start_ns": 900_000_000_000, "end_ns": 900_500_000_000}
+    log = client.get(f"/logs/{logs['funnel-0']}").json()
+    span = {"log_id": log["id"], "start_ns": log["end_ns"] + 1, "end_ns": log["end_ns"] + 10**9}
+    answer = learn(client, name, [span])
+    error = assert_error(answer, 422, "span_out_of_range", "demonstrations[0].start_ns")
+    assert f"holds [{log['start_ns']}, {log['end_ns']}] ns" in error["message"]
+    assert client.get("/jobs", params={"name": name}).json()["jobs"] == []
+
+
+def test_learning_failure_is_recorded(client, logs):
+    name = unique("short")
+    log = client.get(f"/logs/{logs['funnel-0']}").json()
+    span = {"log_id": log["id"], "start_ns": log["start_ns"] + 1, "end_ns": log["start_ns"] + 2}
     answer = learn(client, name, [span])
     error = assert_error(answer, 422, "invalid_demonstration")
     assert "holds 0 pose" in error["message"]

@@ -1,0 +1,49 @@
+"""The decode limits of MCAP files in the services, from ``CPRIM_*`` variables.
+
+``CPRIM_MAX_CHUNK_BYTES`` (default 64 MiB) and ``CPRIM_MAX_DECOMPRESSED_BYTES`` (default
+1 GiB) bound what one MCAP chunk and one file may decompress to (sized in
+:mod:`pipeline.logs.mcap_stream`). ``cprim serve`` (uploads, segments), ``cprim worker``
+and the embedded worker, ``cprim import`` and ``cprim learn`` read them the same way.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+if TYPE_CHECKING:
+    from pipeline.logs.mcap_stream import DecodeLimits
+
+_MIB = 1024 * 1024
+
+
+class DecodeSettings(BaseSettings):
+    """How much an MCAP file may decompress to (flags and ``CPRIM_*`` variables)."""
+
+    model_config = SettingsConfigDict(env_prefix="CPRIM_", extra="ignore", frozen=True)
+
+    max_chunk_bytes: int = Field(
+        64 * _MIB, ge=1024, description="Largest decompressed MCAP chunk, bytes."
+    )
+    max_decompressed_bytes: int = Field(
+        1024 * _MIB, ge=1024, description="Largest decompressed MCAP file, bytes."
+    )
+
+    def decode_limits(self) -> DecodeLimits:
+        """The pipeline's :class:`~pipeline.logs.mcap_stream.DecodeLimits` of these settings."""
+        from pipeline.logs.mcap_stream import DecodeLimits  # noqa: PLC0415 - numpy on demand
+
+        return DecodeLimits(
+            max_chunk_bytes=self.max_chunk_bytes, max_total_bytes=self.max_decompressed_bytes
+        )
+
+
+#: The environment variable of each pipeline limit name (for messages).
+LIMIT_VARIABLES = {
+    "max_chunk_bytes": "CPRIM_MAX_CHUNK_BYTES",
+    "max_total_bytes": "CPRIM_MAX_DECOMPRESSED_BYTES",
+}
+
+__all__ = ["LIMIT_VARIABLES", "DecodeSettings"]
