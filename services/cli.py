@@ -83,15 +83,23 @@ def learn(
     ] = None,
     pose_topic: Annotated[str | None, typer.Option(help="MCAP topic of the PoseStamped.")] = None,
 ) -> None:
-    """Learn a primitive from demonstrations and print it."""
+    """Learn a primitive from demonstrations and print it.
+
+    MCAP decoding is bounded by ``CPRIM_MAX_CHUNK_BYTES`` and ``CPRIM_MAX_DECOMPRESSED_BYTES``
+    (:mod:`services.limits`).
+    """
     from pipeline import analyse
     from pipeline.logs import read_demonstration
+    from services.limits import decode_limits_from_env
 
     console = Console(stderr=as_json)
     with _one_line_errors():
         params = learning_params(param or [])
+        limits = decode_limits_from_env()
         loaded = [
-            read_demonstration(path, wrench_topic=wrench_topic, pose_topic=pose_topic)
+            read_demonstration(
+                path, wrench_topic=wrench_topic, pose_topic=pose_topic, limits=limits
+            )
             for path in files
         ]
         result = analyse([item.demonstration for item in loaded], params)

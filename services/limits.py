@@ -10,8 +10,10 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from pydantic import Field
+from pydantic import Field, ValidationError
 from pydantic_settings import BaseSettings, SettingsConfigDict
+
+from services.errors import ConfigError
 
 if TYPE_CHECKING:
     from pipeline.logs.mcap_stream import DecodeLimits
@@ -40,10 +42,26 @@ class DecodeSettings(BaseSettings):
         )
 
 
+def decode_limits_from_env() -> DecodeLimits:
+    """The decode limits of the ``CPRIM_*`` variables (``cprim import``, ``cprim learn``).
+
+    Raises
+    ------
+    ConfigError
+        Naming the invalid variable.
+    """
+    try:
+        return DecodeSettings().decode_limits()
+    except ValidationError as exc:
+        error = exc.errors()[0]
+        name = "CPRIM_" + ".".join(str(part) for part in error["loc"]).upper()
+        raise ConfigError(f"{name}: {error['msg']}") from None
+
+
 #: The environment variable of each pipeline limit name (for messages).
 LIMIT_VARIABLES = {
     "max_chunk_bytes": "CPRIM_MAX_CHUNK_BYTES",
     "max_total_bytes": "CPRIM_MAX_DECOMPRESSED_BYTES",
 }
 
-__all__ = ["LIMIT_VARIABLES", "DecodeSettings"]
+__all__ = ["LIMIT_VARIABLES", "DecodeSettings", "decode_limits_from_env"]

@@ -2,13 +2,16 @@
 
 :func:`install_error_handlers` maps each failure to its status: request validation -> 422
 naming the field; an unknown log, segment, primitive, version or alias -> 404 naming it; a
-conflicting request -> 409; a body that is not an MCAP log -> 400; too large -> 413; the
+conflicting request -> 409; a body that is not an MCAP log -> 400; too large (the body, or
+what an MCAP file decompresses to) -> 413 naming the limit; a full disk (the data
+directory's, or the database's) -> 507 ``insufficient_storage``, whatever filled; the
 database unreachable -> 503 with ``Retry-After``; anything else -> 500, still JSON, logged
 without the request's headers (so never with a token).
 """
 
 from __future__ import annotations
 
+import errno
 import logging
 import math
 from collections.abc import Sequence
@@ -27,10 +30,11 @@ from services.errors import (
     DatabaseUnavailableError,
     LogNotFoundError,
     NotFoundError,
+    StorageFullError,
     UploadError,
     UploadTooLargeError,
 )
-from services.registry.database import Database
+from services.registry.database import Database, is_disk_full
 
 logger = logging.getLogger("cprim.api")
 
@@ -128,7 +132,14 @@ def install_error_handlers(app: FastAPI, database: Database, retry_after_s: int)
     """Register the handlers of the module docstring on ``app``."""
     retry = {"Retry-After": str(retry_after_s)}
 
-    def unavailable(_request: Request, exc: Exception) -> JSONResponse:
+    def full(_request: Request, exc: Exception) -> JSONResponse:
+        logger.error("api: disk full: %s", " ".join(str(exc).split())[:300])
+        message = "the server's storage is full: nothing was stored; try again later"
+        return error_response(507, "insufficient_storage", message, headers=retry)
+
+    def unavailable(request: Request, exc: Exception) -> JSONResponse:
+        if is_disk_full(exc):
+            return full(request, exc)
         logger.warning("api: %s", " ".join(str(exc).split())[:300])
         message = "the database is unavailable; try again later"
         return error_response(503, "database_unavailable", message, headers=retry)
@@ -157,6 +168,14 @@ def install_error_handlers(app: FastAPI, database: Database, retry_after_s: int)
     def data(_request: Request, _exc: Exception) -> JSONResponse:
         return error_response(422, "invalid_value", "a value in the request cannot be stored")
 
+    def os_error(request: Request, exc: Exception) -> JSONResponse:
+        assert isinstance(exc, OSError)
+        if is_disk_full(exc):
+            return full(request, exc)
+        if exc.errno == errno.ENAMETOOLONG:
+            return error_response(422, "name_too_long", "a name in the request is too long")
+        return internal(request, exc)
+
     def internal(request: Request, exc: Exception) -> JSONResponse:
         logger.error(
             "api: %s %s: unexpected %s: %s",
@@ -179,6 +198,8 @@ def install_error_handlers(app: FastAPI, database: Database, retry_after_s: int)
     app.add_exception_handler(UploadError, upload)
     app.add_exception_handler(ConfigError, config)
     app.add_exception_handler(DataError, data)
+    app.add_exception_handler(StorageFullError, full)
+    app.add_exception_handler(OSError, os_error)
     app.add_exception_handler(Exception, internal)
 
 

@@ -10,16 +10,26 @@ from __future__ import annotations
 
 import re
 import shutil
+from pathlib import Path as Path_
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, Path, Query, Request, Response
 from starlette.concurrency import run_in_threadpool
 
 from schemas.api import ID_PATTERN, ErrorBody, LogList, LogView, SegmentList
+from schemas.robot import MAX_ROBOT_NAME_LENGTH, ROBOT_NAME_PATTERN
 from services.api.auth import Principal, require
 from services.api.errors import ApiError
 from services.api.state import app_state
-from services.api.upload import RAW_TYPES, read_events, receive, store, summarise
+from services.api.upload import (
+    RAW_TYPES,
+    decoded_too_large,
+    read_events,
+    receive,
+    store,
+    summarise,
+    upload_robot,
+)
 from services.api.views import json_response, log_view, segment_view
 from services.errors import LogNotFoundError, NotFoundError
 from services.registry.catalog import LogRecord
@@ -33,7 +43,6 @@ _ERRORS: dict[int | str, dict[str, Any]] = {
     code: {"model": ErrorBody} for code in (401, 403, 404, 422, 503)
 }
 _ID = re.compile(ID_PATTERN)
-_ROBOT_PATTERN = r"^[A-Za-z0-9._/-]{1,255}$"
 LogIdParam = Annotated[str, Path(max_length=64, description="The log's id.")]
 _UPLOAD_BODY = {
     "requestBody": {
@@ -64,7 +73,9 @@ def _log(request: Request, log_id: str) -> LogRecord:
 @router.get("/logs", response_model=LogList, responses=_ERRORS, summary="Catalogued logs")
 def list_logs(
     request: Request,
-    robot: Annotated[str | None, Query(pattern=_ROBOT_PATTERN)] = None,
+    robot: Annotated[
+        str | None, Query(pattern=ROBOT_NAME_PATTERN, max_length=MAX_ROBOT_NAME_LENGTH)
+    ] = None,
     status: Annotated[str | None, Query(pattern="^(" + "|".join(LOG_STATUSES) + ")$")] = None,
     limit: Annotated[int, Query(ge=1, le=10_000)] = 1000,
     _principal: Principal = _READ,
@@ -86,11 +97,14 @@ def get_log(request: Request, log_id: LogIdParam, _principal: Principal = _READ)
     summary="The demonstrations found in a log",
 )
 def get_segments(request: Request, log_id: LogIdParam, _principal: Principal = _READ) -> Response:
-    from pipeline.errors import PipelineError  # noqa: PLC0415 - numpy/scipy on first use
+    from pipeline.errors import LogTooLargeError, PipelineError  # noqa: PLC0415
 
     log = _log(request, log_id)
+    state = app_state(request)
     try:
-        segments = ensure_segments(app_state(request).database, log.id, log.path)
+        segments = ensure_segments(state.database, log.id, log.path, state.decode_limits)
+    except LogTooLargeError as exc:
+        raise decoded_too_large(exc, f"log {log.id}", Path_(log.path)) from None
     except PipelineError as exc:
         message = " ".join(str(exc).replace(log.path, f"log {log.id}").split())
         raise ApiError(
@@ -111,23 +125,30 @@ def get_segments(request: Request, log_id: LogIdParam, _principal: Principal = _
 async def upload_log(
     request: Request,
     robot: Annotated[
-        str | None, Query(pattern=_ROBOT_PATTERN, description="Default: the file's metadata.")
+        str | None,
+        Query(
+            pattern=ROBOT_NAME_PATTERN,
+            max_length=MAX_ROBOT_NAME_LENGTH,
+            description="Default: the file's metadata (schemas.robot: ROS name tokens).",
+        ),
     ] = None,
     _principal: Principal = _WRITE,
 ) -> Response:
     state = app_state(request)
     incoming = state.settings.data_dir / "uploads" / ".incoming"
     path, sha256, name = await receive(request, incoming, state.settings.max_upload_bytes)
+    limits = state.decode_limits
     try:
-        summary = await run_in_threadpool(summarise, path, name)
-        events = await run_in_threadpool(read_events, path, name)
+        summary = await run_in_threadpool(summarise, path, name, limits)
+        owner = upload_robot(robot, summary)
+        events = await run_in_threadpool(read_events, path, name, limits)
         record = await run_in_threadpool(
             store,
             state.catalog,
             state.settings.data_dir / "uploads",
             path,
             sha256=sha256,
-            robot=robot or summary.robot or "upload",
+            robot=owner,
             summary=summary,
             events=events,
         )

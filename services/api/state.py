@@ -23,6 +23,7 @@ from typing import Any, TypeVar
 from fastapi import Request
 from starlette.concurrency import run_in_threadpool
 
+from pipeline.logs.mcap_stream import DecodeLimits
 from services.api.auth import Authenticator
 from services.api.etag import BodyCache
 from services.api.metrics import Metrics
@@ -53,6 +54,7 @@ class AppState:
     cache: BodyCache
     metrics: Metrics
     hot: HotLookups
+    decode_limits: DecodeLimits
     worker: Worker | None = None
     ready: threading.Event = field(default_factory=threading.Event)
     steps: dict[str, str] = field(default_factory=dict)
@@ -74,6 +76,7 @@ class AppState:
             cache=cache,
             metrics=Metrics(cache),
             hot=HotLookups(database),
+            decode_limits=settings.decode_limits(),
         )
         unset = "not configured (CPRIM_ADMIN_TOKEN unset)"
         state.steps.update(
@@ -85,7 +88,7 @@ class AppState:
                 lease_s=settings.lease_s,
                 poll_s=settings.poll_s,
                 figures=settings.figures,
-                decode=settings.decode_limits(),
+                decode=state.decode_limits,
                 memory_bytes=settings.learn_memory_bytes,
             )
             state.worker = Worker(

@@ -6,19 +6,24 @@ counted and hashed: a ``Content-Length`` over the limit is refused before readin
 body that grows past it is cut off, both with 413. Then:
 
 1. it must start with the MCAP magic bytes (else 400 "not an MCAP file");
-2. its records are read front to back (``mcap.stream_reader``; a file cut short by a crash
-   gives its complete records) for the topics, counts, span and the ``cprim`` metadata
-   record that names the robot;
+2. its records are read front to back, one at a time, with bounded decompression
+   (:func:`pipeline.logs.mcap_stream.iter_records`: a chunk declaring more than
+   ``CPRIM_MAX_CHUNK_BYTES``, or a file more than ``CPRIM_MAX_DECOMPRESSED_BYTES``, is
+   refused with 413 naming the limit before it is decompressed; a file cut short by a
+   crash gives its complete records) for the topics, counts, span and the ``cprim``
+   metadata record that names the robot;
 3. ``pipeline.logs.read_recording`` must make a demonstration of it (wrench and pose
-   channels), and reads its teach events (else 400 with the reader's reason);
-4. it is moved to ``<data_dir>/uploads/<robot>/<id>.mcap`` and registered in the catalog
-   (status ``closed``, with its teach events).
+   channels), and reads its teach events (else 400 with the reader's reason), under the
+   same limits;
+4. the robot (``?robot=``, else the file's metadata, else ``upload``) must be a robot name
+   (:mod:`schemas.robot`); the file is moved to ``<data_dir>/uploads/<robot dir>/<id>.mcap``
+   and registered in the catalog (status ``closed``, with its teach events). A full disk
+   is 507 and leaves nothing behind.
 """
 
 from __future__ import annotations
 
 import hashlib
-import re
 import shutil
 import struct
 import uuid
@@ -30,19 +35,22 @@ from pathlib import Path
 from fastapi import Request
 from mcap.exceptions import McapError
 from mcap.records import Channel, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
 from starlette.datastructures import UploadFile
 from starlette.formparsers import MultiPartException, MultiPartParser
 
-from services.errors import UploadError, UploadTooLargeError
+from pipeline.errors import LogReadError, LogTooLargeError
+from pipeline.logs.mcap_stream import DecodeLimits, iter_records
+from schemas.robot import robot_dirname, robot_name_problem
+from services.errors import StorageFullError, UploadError, UploadTooLargeError
+from services.limits import LIMIT_VARIABLES
 from services.registry.catalog import Catalog, LogRecord, TeachEvent
+from services.registry.database import is_disk_full
 
 #: The first bytes of every MCAP file.
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 #: Media types accepted as a raw MCAP body.
 RAW_TYPES = ("application/octet-stream", "application/x-mcap", "application/mcap")
 _COPY_CHUNK = 1024 * 1024
-_ROBOT_UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
 
 @dataclass(frozen=True)
@@ -57,7 +65,22 @@ class McapSummary:
 
 
 def _too_large(limit: int) -> UploadTooLargeError:
-    return UploadTooLargeError(f"the upload is larger than the limit of {limit} bytes")
+    return UploadTooLargeError(
+        f"the upload is larger than the limit of {limit} bytes (CPRIM_MAX_UPLOAD_BYTES)"
+    )
+
+
+def decoded_too_large(exc: LogTooLargeError, name: str, path: Path) -> UploadTooLargeError:
+    """The 413 of an upload that decompresses past a limit, naming the setting."""
+    message = " ".join(str(exc).replace(str(path), name).split())
+    variable = LIMIT_VARIABLES.get(exc.limit, exc.limit)
+    return UploadTooLargeError(f"{message}; the server's limit is {variable}")
+
+
+def _storage_full(exc: OSError) -> StorageFullError | OSError:
+    if is_disk_full(exc):
+        return StorageFullError(f"the data directory's disk is full ({exc.strerror})")
+    return exc
 
 
 async def _limited(request: Request, limit: int) -> AsyncGenerator[bytes, None]:
@@ -88,10 +111,13 @@ async def receive(request: Request, incoming: Path, limit: int) -> tuple[Path, s
         raise _too_large(limit)
     media_type = request.headers.get("content-type", "").split(";")[0].strip().lower()
     folder = incoming / uuid.uuid4().hex
-    folder.mkdir(parents=True)
     path = folder / "upload.mcap"
     try:
+        folder.mkdir(parents=True)
         digest, name = await _write(request, media_type, path, limit)
+    except OSError as exc:
+        shutil.rmtree(folder, ignore_errors=True)
+        raise _storage_full(exc) from None
     except BaseException:
         shutil.rmtree(folder, ignore_errors=True)
         raise
@@ -132,13 +158,14 @@ async def _write(request: Request, media_type: str, path: Path, limit: int) -> t
     return digest.hexdigest(), name
 
 
-def summarise(path: Path, name: str) -> McapSummary:
-    """Topics, counts, span and robot of an MCAP file, read front to back.
+def summarise(path: Path, name: str, limits: DecodeLimits) -> McapSummary:
+    """Topics, counts, span and robot of an MCAP file, read front to back, record by record.
 
     Raises
     ------
     UploadError
-        If it is not MCAP, or not one complete record can be read.
+        If it is not MCAP, or not one complete record can be read;
+        ``UploadTooLargeError`` if it decompresses past ``limits``.
     """
     with path.open("rb") as stream:
         if stream.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
@@ -147,13 +174,14 @@ def summarise(path: Path, name: str) -> McapSummary:
                 code="not_mcap",
             )
         stream.seek(0)
+        size = path.stat().st_size
         schemas: dict[int, str] = {}
         channels: dict[int, tuple[str, int]] = {}
         counts: Counter[str] = Counter()
         start = end = None
         robot = None
         try:
-            for record in StreamReader(stream, skip_magic=False).records:
+            for record in iter_records(stream, size, name, limits):
                 if isinstance(record, Schema):
                     schemas[record.id] = record.name
                 elif isinstance(record, Channel):
@@ -164,7 +192,9 @@ def summarise(path: Path, name: str) -> McapSummary:
                     end = record.log_time if end is None else max(end, record.log_time)
                 elif isinstance(record, Metadata) and record.name == "cprim":
                     robot = record.metadata.get("robot") or robot
-        except (McapError, struct.error, EOFError, ValueError) as exc:
+        except LogTooLargeError as exc:
+            raise decoded_too_large(exc, name, path) from None
+        except (McapError, struct.error, EOFError, ValueError, LogReadError) as exc:
             if not channels:
                 raise UploadError(
                     f"{name}: not a readable MCAP file ({exc})", code="not_mcap"
@@ -173,28 +203,48 @@ def summarise(path: Path, name: str) -> McapSummary:
     return McapSummary(topics, dict(counts), start, end, robot)
 
 
-def read_events(path: Path, name: str) -> list[TeachEvent]:
+def read_events(path: Path, name: str, limits: DecodeLimits) -> list[TeachEvent]:
     """The teach events of a log that must make a demonstration.
 
     Raises
     ------
     UploadError
-        With the reader's reason if it does not (no wrench or pose channel, bad data).
+        With the reader's reason if it does not (no wrench or pose channel, bad data);
+        ``UploadTooLargeError`` if it decompresses past ``limits``.
     """
     from pipeline.errors import PipelineError  # noqa: PLC0415 - the numeric stack on demand
     from pipeline.logs import read_recording  # noqa: PLC0415
 
     try:
-        recording = read_recording(path)
+        recording = read_recording(path, limits=limits)
+    except LogTooLargeError as exc:
+        raise decoded_too_large(exc, name, path) from None
     except PipelineError as exc:
         message = " ".join(str(exc).replace(str(path), name).split())
         raise UploadError(f"not a demonstration log: {message}") from None
     return [TeachEvent(e.t_ns, str(e.event), e.label) for e in recording.events]
 
 
-def robot_folder(robot: str) -> str:
-    """A file-system-safe folder name for a robot (``/`` -> ``__``, as the ingest does)."""
-    return _ROBOT_UNSAFE.sub("_", robot.replace("/", "__")).strip("._") or "robot"
+def upload_robot(query: str | None, summary: McapSummary) -> str:
+    """The robot of an upload: ``?robot=`` (checked by the route), else the file's metadata.
+
+    Raises
+    ------
+    UploadError
+        If the file's ``cprim`` metadata names an invalid robot (:mod:`schemas.robot`).
+    """
+    if query:
+        return query
+    if summary.robot is None:
+        return "upload"
+    problem = robot_name_problem(summary.robot)
+    if problem is not None:
+        raise UploadError(
+            f"the file's cprim metadata names an {problem.removeprefix('invalid ')}; "
+            "name the robot with ?robot=",
+            code="invalid_robot",
+        )
+    return summary.robot
 
 
 def store(
@@ -209,9 +259,13 @@ def store(
 ) -> LogRecord:
     """Move a checked upload into place and register it; return its catalog record."""
     log_id = str(uuid.uuid4())
-    target = uploads / robot_folder(robot) / f"{log_id}.mcap"
-    target.parent.mkdir(parents=True, exist_ok=True)
-    shutil.move(path, target)
+    target = uploads / robot_dirname(robot) / f"{log_id}.mcap"
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.move(path, target)
+    except OSError as exc:
+        target.unlink(missing_ok=True)
+        raise _storage_full(exc) from None
     try:
         catalog.register(
             robot=robot,
@@ -236,9 +290,10 @@ def store(
 __all__ = [
     "MCAP_MAGIC",
     "McapSummary",
+    "decoded_too_large",
     "read_events",
     "receive",
-    "robot_folder",
     "store",
     "summarise",
+    "upload_robot",
 ]

@@ -120,15 +120,19 @@ def register(app: typer.Typer) -> None:
         tool: Annotated[
             Path | None, typer.Option(help="Tool file (JSON or TOML) for compensation.")
         ] = None,
-        robot: Annotated[str, typer.Option(help="Robot the logs belong to.")] = "imported",
+        robot: Annotated[
+            str, typer.Option(help="Robot the logs belong to (a ROS namespace: robot_7).")
+        ] = "imported",
     ) -> None:
         """Import logs recorded elsewhere; print the new log ids."""
         from pipeline.errors import PipelineError  # noqa: PLC0415
         from services.errors import ServiceError  # noqa: PLC0415
         from services.ingest.importer import import_logs  # noqa: PLC0415
+        from services.limits import decode_limits_from_env  # noqa: PLC0415
 
         try:
-            imported = import_logs(path, data_dir, robot=robot, tool_file=tool)
+            limits = decode_limits_from_env()
+            imported = import_logs(path, data_dir, robot=robot, tool_file=tool, limits=limits)
         except (PipelineError, ServiceError) as exc:
             print(f"cprim: error: {' '.join(str(exc).split())}", file=sys.stderr)
             raise typer.Exit(2) from None

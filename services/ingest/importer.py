@@ -2,12 +2,14 @@
 
 Inputs are what :func:`pipeline.logs.read_recording` reads: ROS 2 MCAP files, rosbag2
 folders, CSV files and the hand-held ``.dat`` recordings (invariants_mat). Each is read
-whole (compensated with ``--tool`` when given; ``.dat`` files with their own tool), written
+whole (compensated with ``--tool`` when given; ``.dat`` files with their own tool; MCAP
+decoding bounded by ``CPRIM_MAX_CHUNK_BYTES`` / ``CPRIM_MAX_DECOMPRESSED_BYTES``), written
 as a project MCAP file (ROS 2 profile, ``/<robot>/ft_sensor/wrench`` and
-``/<robot>/tcp_pose``) under ``<data_dir>/imports/<robot>/<id>.mcap``, and registered as
-``closed`` with its teach events. The file is written under a temporary name and moved into
-place only once complete, and registered only after that, so a bad input leaves neither a
-file nor a catalog row behind.
+``/<robot>/tcp_pose``) under ``<data_dir>/imports/<robot dir>/<id>.mcap``, and registered as
+``closed`` with its teach events. ``--robot`` must be a robot name (:mod:`schemas.robot`),
+so the file is always inside the data directory and the topics are ROS names. The file is
+written under a temporary name and moved into place only once complete, and registered
+only after that, so a bad input leaves neither a file nor a catalog row behind.
 """
 
 from __future__ import annotations
@@ -17,9 +19,11 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-from pipeline.logs import write_demonstration_mcap
+from pipeline.logs import DecodeLimits, write_demonstration_mcap
 from pipeline.logs.recording import read_recording
 from pipeline.tool_file import load_tool
+from schemas.robot import robot_dirname, robot_name_problem
+from services.errors import ConfigError
 from services.registry.catalog import Catalog, TeachEvent
 
 
@@ -50,24 +54,34 @@ def _sha256(path: Path) -> str:
 
 
 def import_logs(
-    path: Path, data_dir: Path, *, robot: str, tool_file: Path | None = None
+    path: Path,
+    data_dir: Path,
+    *,
+    robot: str,
+    tool_file: Path | None = None,
+    limits: DecodeLimits | None = None,
 ) -> list[ImportedLog]:
     """Import ``path`` (a file, a bag, or a folder of files) into ``data_dir``.
 
     Raises
     ------
+    services.errors.ConfigError
+        ``robot`` is not a robot name (:mod:`schemas.robot`).
     pipeline.errors.PipelineError
         The first input that cannot be read, with file and reason; nothing of it is kept.
     services.errors.CatalogError
         The catalog cannot be written.
     """
+    problem = robot_name_problem(robot)
+    if problem is not None:
+        raise ConfigError(f"--robot: {problem}")
     tool = load_tool(tool_file) if tool_file is not None else None
     data_dir.mkdir(parents=True, exist_ok=True)
-    target_dir = data_dir / "imports" / robot
+    target_dir = data_dir / "imports" / robot_dirname(robot)
     imported: list[ImportedLog] = []
     with Catalog.for_data_dir(data_dir) as catalog:
         for source in _inputs(path):
-            recording = read_recording(source, tool)
+            recording = read_recording(source, tool, limits=limits)
             demo = recording.demonstration
             log_id = str(uuid.uuid4())
             target_dir.mkdir(parents=True, exist_ok=True)

@@ -23,6 +23,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Literal
 
+from schemas.robot import robot_name_problem
 from services.errors import BadKeyError
 
 Layout = Literal["rmw_zenoh", "bridge"]
@@ -200,4 +201,8 @@ class KeyParser:
             raise BadKeyError("bad_namespace", f"no robot namespace in {key!r}")
         if not all(_NAME_TOKEN.match(chunk) for chunk in namespace):
             raise BadKeyError("bad_namespace", f"namespace is not a ROS name in {key!r}")
-        return "/".join(namespace), "/".join(topic)
+        robot = "/".join(namespace)
+        problem = robot_name_problem(robot)
+        if problem is not None:  # the one rule of schemas.robot (its length, here)
+            raise BadKeyError("bad_namespace", f"{problem} in {key[:100]!r}")
+        return robot, "/".join(topic)

@@ -29,8 +29,8 @@ from sqlalchemy.engine import Engine
 from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session, sessionmaker
 
-from services.errors import CatalogError, ConfigError, LogNotFoundError
-from services.registry.database import make_engine
+from services.errors import CatalogError, ConfigError, LogNotFoundError, StorageFullError
+from services.registry.database import describe, is_disk_full, make_engine
 from services.registry.models import LOG_STATUSES, TEACH_EVENTS, Base, LogRow, TeachEventRow
 
 _UPDATABLE = frozenset(
@@ -151,6 +151,8 @@ class Catalog:
         except SQLAlchemyError as exc:
             session.rollback()
             orig = getattr(exc, "orig", None) or exc
+            if is_disk_full(exc):
+                raise StorageFullError(f"catalog: the disk is full ({describe(exc)})") from None
             raise CatalogError(f"catalog: {' '.join(str(orig).split())}") from None
         finally:
             session.close()

@@ -16,6 +16,7 @@ Every "cannot reach the database" failure is a :class:`~services.errors.Database
 
 from __future__ import annotations
 
+import errno
 from collections.abc import Iterator
 from contextlib import contextmanager
 from datetime import UTC, datetime
@@ -28,7 +29,7 @@ from sqlalchemy.exc import DBAPIError, InterfaceError, OperationalError
 from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 from sqlalchemy.pool import StaticPool
 
-from services.errors import ConfigError, DatabaseUnavailableError
+from services.errors import ConfigError, DatabaseUnavailableError, StorageFullError
 
 #: File name of the embedded database under the data directory (shared with the catalog).
 DATABASE_FILE = "catalog.sqlite"
@@ -188,9 +189,24 @@ class Database:
         try:
             yield
         except UNAVAILABLE as exc:
+            if is_disk_full(exc):
+                raise StorageFullError(f"the database's disk is full: {describe(exc)}") from None
             if isinstance(exc, DBAPIError) and not _is_unavailable(exc):
                 raise
             raise DatabaseUnavailableError(f"database unavailable: {describe(exc)}") from None
+
+
+#: What SQLite, PostgreSQL and the OS say when a disk is full.
+_DISK_FULL = ("database or disk is full", "no space left on device", "disk quota exceeded")
+
+
+def is_disk_full(exc: BaseException) -> bool:
+    """Whether ``exc`` (a database or OS error) says the disk is full."""
+    if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT):
+        return True
+    if getattr(getattr(exc, "orig", None), "sqlstate", None) == "53100":  # PostgreSQL disk_full
+        return True
+    return any(text in describe(exc).lower() for text in _DISK_FULL)
 
 
 def is_unavailable(exc: BaseException) -> bool:
@@ -214,6 +230,7 @@ __all__ = [
     "aware",
     "default_url",
     "describe",
+    "is_disk_full",
     "is_unavailable",
     "make_engine",
     "normalise_url",

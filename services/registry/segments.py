@@ -14,7 +14,7 @@ import uuid
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 from sqlalchemy import Table, select
 from sqlalchemy.exc import IntegrityError
@@ -23,6 +23,9 @@ from services.errors import NotFoundError
 from services.registry.database import Database
 from services.registry.models import utc_now
 from services.registry.primitives import SegmentRow
+
+if TYPE_CHECKING:
+    from pipeline.logs import DecodeLimits
 
 _S = cast("Table", SegmentRow.__table__)
 
@@ -59,18 +62,23 @@ def stored_segments(database: Database, log_id: str) -> list[SegmentInfo]:
         return [_info(row) for row in connection.execute(query)]
 
 
-def compute_segments(path: str | Path) -> list[tuple[int, int, str, str]]:
+def compute_segments(
+    path: str | Path, limits: DecodeLimits | None = None
+) -> list[tuple[int, int, str, str]]:
     """Cut the log at ``path`` into ``(start_ns, end_ns, label, reason)`` spans.
+
+    ``limits`` bound what an MCAP log may decompress to (default: the pipeline's).
 
     Raises
     ------
     pipeline.errors.PipelineError
-        If the log cannot be read or its events cannot be interpreted.
+        If the log cannot be read (``LogTooLargeError`` past ``limits``) or its events
+        cannot be interpreted.
     """
     from pipeline.logs import read_recording  # noqa: PLC0415 - numpy/scipy only when needed
     from pipeline.segmentation import segment  # noqa: PLC0415
 
-    recording = read_recording(path)
+    recording = read_recording(path, limits=limits)
     return [
         (s.start_ns, s.end_ns, s.label, str(s.reason))
         for s in segment(recording.demonstration, recording.events)
@@ -105,12 +113,14 @@ def store_segments(
     return stored_segments(database, log_id)
 
 
-def ensure_segments(database: Database, log_id: str, path: str | Path) -> list[SegmentInfo]:
+def ensure_segments(
+    database: Database, log_id: str, path: str | Path, limits: DecodeLimits | None = None
+) -> list[SegmentInfo]:
     """The segments of ``log_id``, computed from ``path`` and stored on the first call."""
     stored = stored_segments(database, log_id)
     if stored:
         return stored
-    return store_segments(database, log_id, compute_segments(path))
+    return store_segments(database, log_id, compute_segments(path, limits))
 
 
 def get_segment(database: Database, segment_id: str) -> SegmentInfo:

@@ -17,9 +17,12 @@ The child stays up between jobs, so the learning stack is imported once.
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
 import os
 import resource
+import signal
+import sys
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import TYPE_CHECKING, Any
@@ -30,6 +33,7 @@ if TYPE_CHECKING:
     from pipeline.logs import DecodeLimits
     from services.registry.jobs import NewVersion
 
+_PR_SET_PDEATHSIG = 1
 #: Threads of the numeric libraries in the child (each reserves address space).
 _THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
@@ -38,6 +42,8 @@ def _start_child(memory_bytes: int) -> None:
     for variable in _THREAD_VARIABLES:
         os.environ.setdefault(variable, "1")
     resource.setrlimit(resource.RLIMIT_AS, (memory_bytes, memory_bytes))
+    if sys.platform == "linux":  # die with the parent (a worker killed with SIGKILL)
+        ctypes.CDLL(None).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
 
 
 def _learn_in_child(
