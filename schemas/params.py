@@ -33,6 +33,15 @@ class LearningParams(BaseModel):
     Kinematic and tracker position noise is about 0.05-0.1 mm, so a 1 mm displacement still
     has a direction error of at most ~6 degrees, well inside alpha = 20 degrees, while a
     teacher moving at 2-5 cm/s covers 4-10 mm in a 0.2 s window.
+
+    **Bounds on the work.** The vote grid covers the polygons' extent in angular
+    coordinates, at most 180 x 180 degrees, so ``grid_deg`` >= 0.1 bounds it at
+    1800 x 1800 = 3.24 million cells, the largest grid a job may build (the paper's 1 degree:
+    at most 32,400). Counting, the consensus mask and its vector median (an FFT convolution
+    over the consensus box with a kernel of twice its size) take about 160 bytes per cell
+    (measured: two funnel sides at 0.1 degrees, 0.70 million cells, 113 MB more at peak),
+    so at most about 0.55 GB; at 0.02 degrees it was 2.9 GB, at 0.01 over 8 GB. The polygons
+    hold at most ``4 * edge_samples`` (256) or ``ring_points`` (256) vertices per window.
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
@@ -40,7 +49,12 @@ class LearningParams(BaseModel):
     alpha_deg: float = Field(20.0, gt=0.0, lt=60.0, description="maximum human error angle alpha")
     sigma_rad2: float = Field(0.03, gt=0.0, le=1.0, description="variance of the human error")
     window_s: float = Field(0.2, gt=0.0, le=10.0, description="window length, seconds")
-    grid_deg: float = Field(1.0, gt=0.0, le=10.0, description="vote grid cell size, degrees")
+    grid_deg: float = Field(
+        1.0,
+        ge=0.1,
+        le=10.0,
+        description="vote grid cell size, degrees (>= 0.1: at most 3.24M cells)",
+    )
     contact_force_n: float = Field(2.0, ge=0.0, le=1000.0, description="free-space threshold")
     min_displacement_m: float = Field(0.001, ge=0.0, le=1.0, description="per window")
     polygon: PolygonMode = PolygonMode.ARCS

@@ -107,6 +107,7 @@ def test_params_defaults_are_the_papers():
         {"alpha_deg": 0},
         {"sigma_rad2": -1},
         {"grid_deg": 100},
+        {"grid_deg": 0.02},  # 81 million cells: 2.9 GB (the largest grid is at 0.1)
         {"x": 1},
     ],
 )
