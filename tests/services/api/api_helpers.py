@@ -1,6 +1,7 @@
 """Helpers of the API tests (imported by name: the conftest puts this folder on sys.path)."""
 
 import uuid
+from pathlib import Path
 
 import httpx
 
@@ -50,3 +51,18 @@ def assert_error(
     if field is not None:
         assert error.get("field") == field, error
     return error
+
+
+def peak_rss_bytes(pid: int) -> int:
+    """The kernel's high-water mark of a process's resident memory (``VmHWM``), bytes."""
+    with Path(f"/proc/{pid}/status").open(encoding="ascii") as status:
+        for line in status:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) * 1024
+    raise RuntimeError(f"no VmHWM for process {pid}")
+
+
+def reset_peak_rss(pid: int) -> None:
+    """Start a new high-water mark at the current RSS (Linux >= 4.0: ``clear_refs`` 5)."""
+    with Path(f"/proc/{pid}/clear_refs").open("w", encoding="ascii") as refs:
+        refs.write("5")
