@@ -161,11 +161,15 @@ def _mount_tmpfs(folder: Path, size: str) -> bool:
 
 def _fill(path: Path) -> Path:
     """Write zeros to ``path`` until its disk is full."""
-    with path.open("wb", buffering=0) as out, pytest.raises(OSError) as caught:
-        while True:
-            out.write(b"\0" * 65536)
+    with path.open("wb", buffering=0) as out, pytest.raises(OSError, match="space") as caught:
+        _write_forever(out)
     assert caught.value.errno == errno.ENOSPC
     return path
+
+
+def _write_forever(out) -> None:
+    while True:
+        out.write(b"\0" * 65536)
 
 
 def test_a_full_disk_is_507_whatever_fills(tmp_path, good_log):
