@@ -23,9 +23,10 @@ from schemas.api import (
     TokenView,
 )
 from services.api.auth import Principal, require
+from services.api.errors import ApiError
 from services.api.state import app_state
 from services.api.views import json_response, token_view
-from services.registry.tokens import create_token, list_tokens, revoke_token
+from services.registry.tokens import BOOTSTRAP_LABEL, create_token, list_tokens, revoke_token
 from services.registry.versions import delete_alias, set_alias
 
 router = APIRouter(tags=["admin"])
@@ -76,6 +77,13 @@ def remove_alias(
     summary="Make a token (the answer is the only time it is shown)",
 )
 def post_token(request: Request, body: TokenRequest, _principal: Principal = _ADMIN) -> Response:
+    if body.label == BOOTSTRAP_LABEL:
+        raise ApiError(
+            422,
+            "invalid_request",
+            f"label: {BOOTSTRAP_LABEL!r} is reserved for the token made from CPRIM_ADMIN_TOKEN",
+            "label",
+        )
     token, info = create_token(app_state(request).database, body.scopes, body.label)
     view = token_view(info, token).model_dump_json().encode()
     return Response(
