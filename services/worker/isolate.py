@@ -47,10 +47,14 @@ def _start_child(memory_bytes: int) -> None:
 
 
 def _learn_in_child(
-    paths: dict[str, str], request: dict[str, Any], figures: bool, decode: DecodeLimits
+    paths: dict[str, str], request: dict[str, Any], figures: bool, decode_bytes: tuple[int, int]
 ) -> NewVersion:
-    from services.worker.run import learn_version  # noqa: PLC0415 - imported in the child
+    # Arguments are plain values: unpickling them imports nothing, so that a MemoryError of
+    # the (capped) imports below is raised here, and comes back to the parent as such.
+    from pipeline.logs import DecodeLimits  # noqa: PLC0415 - imported in the child
+    from services.worker.run import learn_version  # noqa: PLC0415
 
+    decode = DecodeLimits(max_chunk_bytes=decode_bytes[0], max_total_bytes=decode_bytes[1])
     return learn_version(paths, request, figures, decode)
 
 
@@ -93,7 +97,8 @@ class Learner:
         LearningLimitError
             The child ran out of its memory, or died.
         """
-        future = self._executor().submit(_learn_in_child, paths, request, figures, decode)
+        decode_bytes = (decode.max_chunk_bytes, decode.max_total_bytes)
+        future = self._executor().submit(_learn_in_child, paths, request, figures, decode_bytes)
         try:
             return future.result()
         except MemoryError:

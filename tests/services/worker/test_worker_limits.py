@@ -1,0 +1,73 @@
+"""A runaway learning job cannot take the API down: it fails once, on its limit (live server).
+
+The embedded worker learns in a child process whose address space is capped with
+``CPRIM_LEARN_MEMORY_BYTES``. Capped at the smallest allowed value (256 MiB), the child
+cannot even load the numeric stack (about 420 MB of address space): its ``MemoryError``
+fails the job once, with ``memory_limit``, while the API process keeps its memory and keeps
+answering. Parameters whose work has no bound are refused at submission.
+"""
+
+import sys
+from pathlib import Path
+
+import httpx
+import pytest
+
+from pipeline.logs import write_demonstration_mcap
+from pipeline.synthetic.sets import funnel_set
+from services.api.launch import ServerProcess
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "api"))
+
+from api_helpers import assert_error, peak_rss_bytes, reset_peak_rss
+
+TOKEN = "limits-test-admin-token-0123456789"  # noqa: S105 - a test server's
+HEADERS = {"Authorization": f"Bearer {TOKEN}"}
+CAP_BYTES = 256 * 1024 * 1024
+
+
+@pytest.fixture(scope="module")
+def capped(tmp_path_factory):
+    data_dir = tmp_path_factory.mktemp("capped")
+    env = {"CPRIM_ADMIN_TOKEN": TOKEN, "CPRIM_LEARN_MEMORY_BYTES": str(CAP_BYTES)}
+    server = ServerProcess(data_dir, env=env).start()
+    log = write_demonstration_mcap(data_dir / "funnel.mcap", funnel_set([0.0])[0])
+    with httpx.Client(base_url=server.url, headers=HEADERS, timeout=180) as client:
+        answer = client.post("/logs", files={"file": (log.name, log.read_bytes())})
+        assert answer.status_code == 201, answer.text
+        yield server, client, answer.json()["id"]
+    server.stop()
+
+
+def test_a_job_over_the_memory_cap_fails_once_and_the_api_lives(capped):
+    server, client, log_id = capped
+    reset_peak_rss(server.pid)
+    before = peak_rss_bytes(server.pid)
+    body = {"name": "runaway", "demonstrations": [{"log_id": log_id}]}
+    answer = client.post("/primitives", params={"wait": 150}, json=body)
+    error = assert_error(answer, 422, "memory_limit")
+    assert f"the limit of {CAP_BYTES} bytes (CPRIM_LEARN_MEMORY_BYTES)" in error["message"]
+    job = client.get(answer.headers["location"]).json()
+    assert (job["state"], job["attempts"]) == ("failed", 1)  # not retried: the limit is the limit
+    assert job["error"]["code"] == "memory_limit"
+    assert peak_rss_bytes(server.pid) - before < CAP_BYTES  # the learning was elsewhere
+    assert client.get("/healthz").status_code == 200
+    assert client.get("/logs").status_code == 200
+    again = client.post("/primitives", params={"wait": 150}, json=body)
+    assert_error(again, 422, "memory_limit")  # a fresh child, the same honest answer
+
+
+@pytest.mark.parametrize(
+    ("params", "field"),
+    [
+        ({"grid_deg": 0.02}, "params.grid_deg"),
+        ({"grid_deg": 0.01}, "params.grid_deg"),
+        ({"edge_samples": 10_000}, "params.edge_samples"),
+    ],
+)
+def test_unbounded_parameters_are_refused_at_submission(capped, params, field):
+    _server, client, log_id = capped
+    body = {"name": "fine", "demonstrations": [{"log_id": log_id}], "params": params}
+    error = assert_error(client.post("/primitives", json=body), 422, "invalid_request", field)
+    assert error["message"].startswith(f"{field}: ")
+    assert client.get("/jobs", params={"name": "fine"}).json()["jobs"] == []
