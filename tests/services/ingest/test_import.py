@@ -1,5 +1,6 @@
 """``cprim import`` as a user runs it: real files in, MCAP files and catalog rows out."""
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -55,3 +56,53 @@ def test_a_corrupt_file_leaves_nothing_behind(tmp_path):
     with Catalog.for_data_dir(tmp_path / "data") as catalog:
         assert catalog.list() == []
     assert not list((tmp_path / "data").rglob("*.mcap*"))
+
+
+@pytest.mark.parametrize(
+    ("robot", "reason"),
+    [
+        ("../../escape", "invalid robot name '../../escape'"),
+        ("", "invalid robot name ''"),
+        ("robot 7", "invalid robot name 'robot 7'"),
+        ("r" * 240, "is 240 characters long; at most 64"),
+    ],
+)
+def test_a_bad_robot_name_is_one_line_and_writes_nothing(tmp_path, robot, reason):
+    source = write_demonstration_csv(tmp_path / "demo.csv", funnel_set([0])[0])
+    data_dir = tmp_path / "deep" / "data"
+    result = cprim("import", source, "--data-dir", data_dir, "--robot", robot)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("cprim: error: --robot: ")
+    assert reason in lines[0]
+    assert not list(tmp_path.rglob("*.mcap*"))  # nothing inside the data directory or out
+
+
+def test_a_nested_namespace_is_one_folder_and_ros_topics(tmp_path):
+    source = write_demonstration_csv(tmp_path / "demo.csv", funnel_set([0])[0])
+    result = cprim("import", source, "--data-dir", tmp_path / "data", "--robot", "fleet/robot_7")
+    assert result.returncode == 0, result.stderr
+    (log_id,) = result.stdout.split()
+    with Catalog.for_data_dir(tmp_path / "data") as catalog:
+        record = catalog.get(log_id)
+    assert Path(record.path).parent == tmp_path / "data" / "imports" / "fleet__robot_7"
+    assert set(record.topics) == {"/fleet/robot_7/ft_sensor/wrench", "/fleet/robot_7/tcp_pose"}
+
+
+def test_a_bomb_is_refused_by_the_configured_limit(tmp_path):
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "pipeline" / "logs"))
+    from mcap_bombs import write_bomb  # noqa: PLC0415 - the tests' bomb maker
+
+    bomb = write_bomb(tmp_path / "bomb.mcap", actual_bytes=16 << 20)
+    result = subprocess.run(
+        [CPRIM, "import", str(bomb), "--data-dir", str(tmp_path / "data")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+        env={**os.environ, "CPRIM_MAX_CHUNK_BYTES": str(4 << 20)},
+    )
+    assert result.returncode == 2
+    assert result.stderr.count("\n") == 1
+    assert f"limit of {4 << 20} bytes per chunk (max_chunk_bytes)" in result.stderr
