@@ -12,6 +12,7 @@ from typing import Annotated, Any
 from pydantic import AliasChoices, BaseModel, ConfigDict, Field, model_validator
 
 from schemas.params import LearningParams
+from schemas.robot import MAX_ROBOT_NAME_LENGTH, ROBOT_NAME_PATTERN, RobotName
 from schemas.tool import ToolModel
 
 #: A primitive's (or an alias's) name.
@@ -184,7 +185,12 @@ class ExecutionReport(BaseModel):
     peak_force_n: FiniteFloat = Field(ge=0.0, le=1e6)
     duration_s: FiniteFloat = Field(ge=0.0, le=1e6)
     stop_reason: str = Field("", max_length=64, pattern=TEXT_PATTERN)
-    robot: str = Field("", max_length=255, pattern=TEXT_PATTERN)
+    robot: str = Field(
+        "",
+        max_length=MAX_ROBOT_NAME_LENGTH,
+        pattern=f"^$|{ROBOT_NAME_PATTERN}",
+        description="The robot that ran it (schemas.robot); a robot-bound token's own.",
+    )
 
 
 class ExecutionView(ExecutionReport):
@@ -251,6 +257,9 @@ class TokenRequest(BaseModel):
 
     scopes: list[str] = Field(min_length=1, max_length=5)
     label: str = Field("", max_length=255, pattern=TEXT_PATTERN)
+    robot: RobotName | None = Field(
+        None, description="Bind the token to this robot: it reports executions for it only."
+    )
 
 
 class TokenView(BaseModel):
@@ -261,6 +270,7 @@ class TokenView(BaseModel):
     label: str
     created_at: datetime
     revoked_at: datetime | None = None
+    robot: str | None = None
     token: str | None = None
 
 

@@ -40,6 +40,7 @@ class Principal:
     token_id: str
     scopes: tuple[str, ...]
     granted: frozenset[str]
+    robot: str | None = None
 
 
 class Authenticator:
@@ -67,7 +68,7 @@ class Authenticator:
         info = lookup_token(self._database, token)
         if info is None:
             raise ApiError(401, "unauthorized", "unknown or revoked token", headers=_CHALLENGE)
-        principal = Principal(info.id, info.scopes, granted(info.scopes))
+        principal = Principal(info.id, info.scopes, granted(info.scopes), info.robot)
         if self._cache_s > 0:
             with self._lock:
                 if len(self._cache) >= _MAX_CACHED:

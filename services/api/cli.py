@@ -83,17 +83,24 @@ def token_create(
         ),
     ],
     label: Annotated[str, typer.Option(help="Who or what the token is for.")] = "",
+    robot: Annotated[
+        str | None, typer.Option(help="Bind it to this robot (reports for it only).")
+    ] = None,
     data_dir: DataDirOption = None,
     database_url: DatabaseUrlOption = None,
 ) -> None:
     """Make a token and print it (it is shown this once; only its hash is stored)."""
+    from schemas.robot import robot_name_problem  # noqa: PLC0415
     from services.errors import ServiceError  # noqa: PLC0415
     from services.registry.tokens import create_token  # noqa: PLC0415
 
+    problem = robot_name_problem(robot) if robot is not None else None
+    if problem is not None:
+        raise _fail(f"--robot: {problem}")
     try:
         registry = _registry(data_dir, database_url)
         try:
-            token, info = create_token(registry.database, scope, label)
+            token, info = create_token(registry.database, scope, label, robot)
         finally:
             registry.close()
     except ServiceError as exc:

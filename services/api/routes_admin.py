@@ -84,7 +84,7 @@ def post_token(request: Request, body: TokenRequest, _principal: Principal = _AD
             f"label: {BOOTSTRAP_LABEL!r} is reserved for the token made from CPRIM_ADMIN_TOKEN",
             "label",
         )
-    token, info = create_token(app_state(request).database, body.scopes, body.label)
+    token, info = create_token(app_state(request).database, body.scopes, body.label, body.robot)
     view = token_view(info, token).model_dump_json().encode()
     return Response(
         view,

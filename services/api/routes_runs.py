@@ -3,7 +3,11 @@
 ``GET /jobs/{id}`` is a job's state (``queued``, ``running``, ``done`` with its version,
 ``failed`` with the pipeline's reason). ``POST /primitives/{name}/versions/{n}/executions``
 is what a robot reports after running a version (success, final pose, peak force,
-duration); robots hold ``primitives:read``, and that scope is what reporting takes.
+duration); robots hold ``primitives:read``, and that scope is what reporting takes. A token
+bound to a robot (``POST /tokens`` with ``robot``) reports for that robot only: the
+report's ``robot`` is filled in with it, and another robot's name is 403. Unbound tokens
+still report for any robot name (deprecated: each such answer carries ``Deprecation:
+true``; give each robot a bound token).
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from schemas.api import (
     JobView,
 )
 from services.api.auth import Principal, require
+from services.api.errors import ApiError
 from services.api.state import app_state
 from services.api.views import job_view, json_response
 from services.registry.jobs import get_job, list_jobs
@@ -84,12 +89,25 @@ def get_jobs(
 )
 def post_execution(
     request: Request,
+    response: Response,
     name: NameParam,
     number: NumberParam,
     body: ExecutionReport,
-    _principal: Principal = _READ,
+    *,
+    principal: Principal = _READ,
 ) -> ExecutionView:
     report = body.model_dump(mode="json")
+    if principal.robot is None:
+        response.headers["Deprecation"] = "true"  # unbound tokens: see the module docstring
+    elif body.robot in ("", principal.robot):
+        report["robot"] = principal.robot
+    else:
+        raise ApiError(
+            403,
+            "forbidden",
+            f"robot: this token reports for robot {principal.robot!r} only, not {body.robot!r}",
+            "robot",
+        )
     stored = record_execution(app_state(request).database, name, number, report)
     return ExecutionView.model_validate(stored)
 

@@ -181,6 +181,7 @@ def token_view(info: TokenInfo, token: str | None = None) -> TokenView:
         label=info.label,
         created_at=info.created_at,
         revoked_at=info.revoked_at,
+        robot=info.robot,
         token=token,
     )
 

@@ -158,6 +158,7 @@ class TokenRow(Base):
     label: Mapped[str] = mapped_column(String(255), default="")
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utc_now)
     revoked_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+    robot: Mapped[str | None] = mapped_column(String(64), nullable=True)
 
 
 __all__ = [

@@ -61,6 +61,7 @@ class TokenInfo:
     label: str
     created_at: datetime
     revoked_at: datetime | None = None
+    robot: str | None = None
 
 
 def token_hash(token: str) -> str:
@@ -94,11 +95,16 @@ def _info(row: Any) -> TokenInfo:
         label=row.label,
         created_at=aware(row.created_at) or utc_now(),
         revoked_at=aware(row.revoked_at),
+        robot=row.robot,
     )
 
 
-def _insert(database: Database, token: str, scopes: tuple[str, ...], label: str) -> TokenInfo:
-    info = TokenInfo(id=uuid.uuid4().hex[:12], scopes=scopes, label=label, created_at=utc_now())
+def _insert(
+    database: Database, token: str, scopes: tuple[str, ...], label: str, robot: str | None
+) -> TokenInfo:
+    info = TokenInfo(
+        id=uuid.uuid4().hex[:12], scopes=scopes, label=label, created_at=utc_now(), robot=robot
+    )
     with database.write() as connection:
         connection.execute(
             _T.insert().values(
@@ -108,18 +114,23 @@ def _insert(database: Database, token: str, scopes: tuple[str, ...], label: str)
                 label=label,
                 created_at=info.created_at,
                 revoked_at=None,
+                robot=robot,
             )
         )
     return info
 
 
 def create_token(
-    database: Database, scopes: Iterable[str], label: str = ""
+    database: Database, scopes: Iterable[str], label: str = "", robot: str | None = None
 ) -> tuple[str, TokenInfo]:
-    """Make a new token; return it (the only time it is seen) and its stored record."""
+    """Make a new token; return it (the only time it is seen) and its stored record.
+
+    ``robot`` binds the token to one robot (a name of :mod:`schemas.robot`): its execution
+    reports are that robot's only.
+    """
     chosen = check_scopes(scopes)
     token = TOKEN_PREFIX + secrets.token_urlsafe(32)
-    return token, _insert(database, token, chosen, label)
+    return token, _insert(database, token, chosen, label, robot)
 
 
 def token_weakness(token: str) -> str | None:
