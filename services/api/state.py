@@ -31,7 +31,7 @@ from services.api.settings import ApiSettings
 from services.errors import ConfigError, DatabaseUnavailableError
 from services.registry.catalog import Catalog
 from services.registry.connect import resolve_url
-from services.registry.database import Database
+from services.registry.database import Database, describe
 from services.registry.hot import HotLookups
 from services.registry.migrate import upgrade
 from services.registry.tokens import bootstrap_token
@@ -113,7 +113,8 @@ class AppState:
                 logger.warning("api: start-up step %s: %s; retrying in %.0f s", name, exc, _RETRY_S)
                 self._stop.wait(_RETRY_S)
             except Exception as exc:  # noqa: BLE001 - reported by name, never a dead thread
-                reason = " ".join(str(exc).split())[:200] or type(exc).__name__
+                # The driver's message only: never SQL parameters (a token's hash).
+                reason = describe(exc)[:200]
                 if not isinstance(exc, ConfigError):
                     reason = f"{type(exc).__name__}: {reason}"
                 self.steps[name] = f"failed: {reason}"
