@@ -73,3 +73,14 @@ def test_a_real_log_reads_the_same_under_tight_limits(tmp_path: Path) -> None:
 def test_limits_must_be_positive() -> None:
     with pytest.raises(ValueError, match="positive"):
         DecodeLimits(max_chunk_bytes=0)
+
+
+@pytest.mark.parametrize("compression", ["lz4", "none"])
+def test_every_chunk_compression_reads_the_same(tmp_path: Path, compression: str) -> None:
+    demo = funnel_set([0.0])[0]
+    zstd = read_demonstration(write_demonstration_mcap(tmp_path / "z.mcap", demo)).demonstration
+    other = write_demonstration_mcap(
+        tmp_path / f"{compression}.mcap", demo, chunk_size=4096, compression=compression
+    )
+    read = read_demonstration(other, limits=DecodeLimits(max_chunk_bytes=64 * 1024))
+    assert read.demonstration.force_n.tolist() == zstd.force_n.tolist()
