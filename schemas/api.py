@@ -12,7 +12,7 @@ from typing import Annotated, Any
 from pydantic import AliasChoices, BaseModel, ConfigDict, Field, model_validator
 
 from schemas.params import LearningParams
-from schemas.robot import MAX_ROBOT_NAME_LENGTH, ROBOT_NAME_PATTERN, RobotName
+from schemas.robot import RobotName
 from schemas.tool import ToolModel
 
 #: A primitive's (or an alias's) name.
@@ -187,9 +187,9 @@ class ExecutionReport(BaseModel):
     stop_reason: str = Field("", max_length=64, pattern=TEXT_PATTERN)
     robot: str = Field(
         "",
-        max_length=MAX_ROBOT_NAME_LENGTH,
-        pattern=f"^$|{ROBOT_NAME_PATTERN}",
-        description="The robot that ran it (schemas.robot); a robot-bound token's own.",
+        max_length=255,
+        pattern=TEXT_PATTERN,
+        description="Where it ran (a robot, or the sim's 'cell/<scene>'); a bound token's robot.",
     )
 
 

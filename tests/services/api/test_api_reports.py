@@ -51,9 +51,9 @@ def test_a_robot_bound_token_reports_for_its_robot_only(client, server, logs):
     assert sorted(robots) == ["fleet/robot_b1", "fleet/robot_b1", "robot_a1"]
 
 
-def test_bad_robot_names_in_reports_and_tokens_are_422(client):
+def test_bad_robot_names_in_tokens_and_long_ones_in_reports_are_422(client):
     assert_error(
-        client.post("/primitives/x/versions/1/executions", json={**REPORT, "robot": "r" * 65}),
+        client.post("/primitives/x/versions/1/executions", json={**REPORT, "robot": "r" * 256}),
         422,
         "invalid_request",
         "robot",
