@@ -167,9 +167,14 @@ def learn(
         ),
     ] = None,
 ) -> None:
-    """Learn a primitive from demonstrations and print it."""
+    """Learn a primitive from demonstrations and print it.
+
+    MCAP decoding is bounded by ``CPRIM_MAX_CHUNK_BYTES`` and ``CPRIM_MAX_DECOMPRESSED_BYTES``
+    (:mod:`services.limits`).
+    """
     from pipeline import analyse
     from pipeline.logs import read_demonstration
+    from services.limits import decode_limits_from_env
 
     console = Console(stderr=as_json)
     with _one_line_errors():
@@ -181,8 +186,11 @@ def learn(
         if span is not None:
             parse_span(span, "--span")
         files_spans = [split_file_span(argument) for argument in files]
+        limits = decode_limits_from_env()
         loaded = [
-            read_demonstration(path, wrench_topic=wrench_topic, pose_topic=pose_topic)
+            read_demonstration(
+                path, wrench_topic=wrench_topic, pose_topic=pose_topic, limits=limits
+            )
             for path, _ in files_spans
         ]
         demonstrations = []
