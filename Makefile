@@ -1,19 +1,38 @@
-# The README's two commands. Both create .venv in the repo root and install into it.
+# The README's two commands. Both create .venv in the repo root and install into it, from
+# uv.lock: every package at the version and hash the lock names (`make lock` refreshes it).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_DIR ?= demo-out
+# uv installs from the lock and checks it; the same version as in the Dockerfile.
+UV_VERSION := 0.13.15
+UV := $(BIN)/uv
+export UV_PROJECT_ENVIRONMENT := $(VENV)
 
-.PHONY: test demo lint bench clean
+.PHONY: test demo lint lock lock-check bench clean
 
-$(STAMP): pyproject.toml
+$(UV):
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet 'uv==$(UV_VERSION)'
+
+$(STAMP): pyproject.toml uv.lock | $(UV)
+	@$(UV) sync --locked --extra dev --quiet || { \
+	  echo "make: could not install from uv.lock (out of date with pyproject.toml? run 'make lock')" >&2; \
+	  exit 1; }
 	touch $(STAMP)
 
-lint: $(STAMP)
+# Re-resolve every dependency to the newest release that pyproject.toml allows, into uv.lock.
+lock: | $(UV)
+	$(UV) lock --upgrade
+
+# uv.lock is current: it satisfies pyproject.toml. Needs no registry.
+lock-check: | $(UV)
+	@$(UV) lock --check --offline --quiet || { \
+	  echo "make: uv.lock does not match pyproject.toml; run 'make lock' and commit uv.lock" >&2; \
+	  exit 1; }
+
+lint: $(STAMP) lock-check
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
