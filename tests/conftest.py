@@ -1,9 +1,16 @@
-"""Test-wide settings: hypothesis runs derandomised and keeps nothing in the tree."""
+"""Test-wide settings: hypothesis runs derandomised and keeps nothing in the tree.
 
+The shared helpers (``tests/helpers.py``) are importable as ``helpers`` from every test.
+"""
+
+import sys
 import tempfile
+from pathlib import Path
 
 from hypothesis import settings
 from hypothesis.configuration import set_hypothesis_home_dir
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # helpers
 
 set_hypothesis_home_dir(tempfile.mkdtemp(prefix="cprim-hypothesis-"))
 settings.register_profile("cprim", database=None, derandomize=True, deadline=None)

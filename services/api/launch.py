@@ -10,11 +10,15 @@ The server listens on a free loopback port; :meth:`ServerProcess.start` returns 
 
 from __future__ import annotations
 
+import fcntl
+import functools
 import os
+import secrets
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from types import TracebackType
@@ -26,10 +30,70 @@ CPRIM = [sys.executable, "-c", "from services.cli import main; main()"]
 
 
 def free_port() -> int:
-    """A TCP port on 127.0.0.1 that was free a moment ago."""
+    """A TCP port on 127.0.0.1 that no other caller of this function gets while we live.
+
+    Binding port 0 and closing the socket is racy: the kernel hands the same port to the next
+    ``bind(0)`` or outgoing connection, in this process or another (``pytest -n 2``, or
+    another checkout's tests), before our child binds it. So the port comes from below the
+    kernel's ephemeral range, which neither ``bind(0)`` nor a client connection ever takes,
+    and is reserved with a lock file in the temporary directory, held (an ``flock``) until
+    this process exits. A port that is locked or that cannot be bound is skipped.
+
+    Returns
+    -------
+    int
+        The port, free when returned and reserved for this process.
+
+    Raises
+    ------
+    RuntimeError
+        When every port of the range is taken.
+    """
+    first, last = _reservable_ports()
+    held = _held_ports()
+    lock_dir = Path(tempfile.gettempdir()) / "cprim-ports"
+    lock_dir.mkdir(exist_ok=True)
+    count = last - first + 1
+    offset = secrets.randbelow(count)
+    for step in range(count):
+        port = first + (offset + step) % count
+        if port in held:
+            continue
+        fd = os.open(lock_dir / str(port), os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            continue
+        if _bindable(port):
+            held[port] = fd
+            return port
+        os.close(fd)
+    raise RuntimeError(f"no free TCP port in {first}-{last} on 127.0.0.1")
+
+
+def _reservable_ports() -> tuple[int, int]:
+    """The ports from 20000 up to just below the kernel's ephemeral range (Linux's file)."""
+    ranges = Path("/proc/sys/net/ipv4/ip_local_port_range")
+    ephemeral_first = int(ranges.read_text().split()[0]) if ranges.exists() else 32768
+    if ephemeral_first <= 21000:
+        raise RuntimeError(f"the ephemeral port range starts at {ephemeral_first}, below 21000")
+    return 20000, ephemeral_first - 1
+
+
+@functools.cache
+def _held_ports() -> dict[int, int]:
+    """Port -> file descriptor of its lock, for every port this process reserved."""
+    return {}
+
+
+def _bindable(port: int) -> bool:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
-        probe.bind(("127.0.0.1", 0))
-        return int(probe.getsockname()[1])
+        try:
+            probe.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+    return True
 
 
 class ChildProcess:

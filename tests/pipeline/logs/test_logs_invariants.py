@@ -1,8 +1,9 @@
 """The invariants_mat ``.dat`` reader: the real recordings, repeated rows, and bad files.
 
 The real files are read from ``../shared/data/invariants_mat`` next to the repository; the
-tests that need them are skipped when that folder is absent. Expected frames are rebuilt
-here from the numbers of the data README with scipy, not taken from the reader's table.
+tests that need them are skipped when that folder is absent (and fail under ``CI=true``).
+Expected frames are rebuilt here from the numbers of the data README with scipy, not taken
+from the reader's table.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import shared_data, shared_data_path
 from scipy.spatial.transform import Rotation, Slerp
 
 from pipeline.errors import DatFormatError, ToolConfigError
@@ -26,11 +28,16 @@ from pipeline.logs.invariants import (
 )
 from schemas import Demonstration
 
-DATA = Path(__file__).resolve().parents[3].parent / "shared" / "data" / "invariants_mat"
-needs_data = pytest.mark.skipif(
-    not DATA.is_dir(), reason=f"real recordings not found at {DATA} (../shared/data)"
-)
+DATA = shared_data_path("invariants_mat")
 G = 9.81
+
+
+@pytest.fixture
+def invariants_data() -> Path:
+    return shared_data("invariants_mat")
+
+
+needs_data = pytest.mark.usefixtures("invariants_data")
 
 
 def rot(axes: str, degrees: list[float]) -> Rotation:

@@ -4,14 +4,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
+from helpers import shared_data
 
 from pipeline.logs import read_demonstration, write_demonstration_csv
 from pipeline.synthetic.sets import funnel_set
 from services.registry.catalog import Catalog
 
 CPRIM = str(Path(sys.executable).parent / "cprim")
-REAL = Path(__file__).resolve().parents[4] / "shared" / "data" / "invariants_mat" / "contour"
 
 
 def cprim(*args):
@@ -33,9 +32,9 @@ def test_import_csv_gives_a_catalogued_mcap(tmp_path):
     assert len(demo.pose_t_ns) == record.message_counts["/r1/tcp_pose"]
 
 
-@pytest.mark.skipif(not REAL.exists(), reason=f"real recordings not found at {REAL}")
 def test_import_the_real_contour_recordings(tmp_path):
-    result = cprim("import", REAL, "--data-dir", tmp_path / "data")
+    real = shared_data("invariants_mat", "contour")
+    result = cprim("import", real, "--data-dir", tmp_path / "data")
     assert result.returncode == 0, result.stderr
     ids = result.stdout.split()
     assert len(ids) == 12
