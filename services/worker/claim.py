@@ -13,6 +13,9 @@ now + lease`` and ``attempts + 1`` in one statement:
   ``BEGIN IMMEDIATE``: SQLite has one writer at a time, so the select and the update see
   the same state. Times are this host's clock (SQLite is single-host by nature).
 
+Every function takes an optional ``clock`` (a callable returning an aware UTC ``datetime``)
+that replaces both: tests drive leases with it instead of waiting for real time to pass.
+
 The worker renews its lease every third of the lease while it learns; a completion
 (:func:`services.registry.jobs.complete_job`) only succeeds if the claim is still the
 current one.
@@ -20,7 +23,8 @@ current one.
 
 from __future__ import annotations
 
-from datetime import timedelta
+from collections.abc import Callable
+from datetime import datetime, timedelta
 from typing import Any, cast
 
 from sqlalchemy import Table, and_, func, or_, select, update
@@ -35,7 +39,13 @@ _JOBS = cast("Table", JobRow.__table__)
 DEFAULT_MAX_ATTEMPTS = 3
 
 
-def _now(database: Database) -> Any:
+#: Returns the current time, an aware UTC ``datetime``.
+Clock = Callable[[], datetime]
+
+
+def _now(database: Database, clock: Clock | None) -> Any:
+    if clock is not None:
+        return clock()
     return utc_now() if database.is_sqlite else func.now()
 
 
@@ -49,15 +59,19 @@ def claim_job(
     worker_id: str,
     lease_s: float,
     max_attempts: int = DEFAULT_MAX_ATTEMPTS,
+    *,
+    clock: Clock | None = None,
 ) -> Claim | None:
     """Claim the oldest claimable job for ``worker_id``; ``None`` if there is none.
+
+    ``clock``, if given, is the time leases are measured by (default: the database's).
 
     Raises
     ------
     DatabaseUnavailableError
         If the database cannot be reached.
     """
-    now = _now(database)
+    now = _now(database, clock)
     claimable = _claimable(now, max_attempts)
     with database.read() as connection:  # idle workers look without taking the writer lock
         if connection.execute(select(_JOBS.c.id).where(claimable).limit(1)).first() is None:
@@ -90,9 +104,11 @@ def claim_job(
     )
 
 
-def renew_lease(database: Database, claim: Claim, lease_s: float) -> bool:
+def renew_lease(
+    database: Database, claim: Claim, lease_s: float, *, clock: Clock | None = None
+) -> bool:
     """Extend the claim's lease to ``now + lease_s``; ``False`` if the claim was lost."""
-    now = _now(database)
+    now = _now(database, clock)
     statement = (
         update(_JOBS)
         .where(
@@ -107,9 +123,11 @@ def renew_lease(database: Database, claim: Claim, lease_s: float) -> bool:
         return connection.execute(statement).rowcount == 1
 
 
-def abandon_exhausted(database: Database, max_attempts: int = DEFAULT_MAX_ATTEMPTS) -> int:
+def abandon_exhausted(
+    database: Database, max_attempts: int = DEFAULT_MAX_ATTEMPTS, *, clock: Clock | None = None
+) -> int:
     """Fail the jobs whose lease expired after ``max_attempts`` claims; return how many."""
-    now = _now(database)
+    now = _now(database, clock)
     statement = (
         update(_JOBS)
         .where(
@@ -132,4 +150,4 @@ def abandon_exhausted(database: Database, max_attempts: int = DEFAULT_MAX_ATTEMP
         return int(connection.execute(statement).rowcount)
 
 
-__all__ = ["DEFAULT_MAX_ATTEMPTS", "abandon_exhausted", "claim_job", "renew_lease"]
+__all__ = ["DEFAULT_MAX_ATTEMPTS", "Clock", "abandon_exhausted", "claim_job", "renew_lease"]

@@ -1,7 +1,7 @@
 """Jobs, leases and versions on a real SQLite file and a real PostgreSQL database."""
 
 import threading
-import time
+from datetime import timedelta
 
 import pytest
 from sqlalchemy import insert, select
@@ -9,6 +9,7 @@ from sqlalchemy.exc import IntegrityError
 
 from services.errors import ConflictError, LeaseLostError, NotFoundError
 from services.registry.jobs import NewVersion, complete_job, fail_job, get_job, submit_job
+from services.registry.models import utc_now
 from services.registry.primitives import VersionRow
 from services.registry.versions import get_primitive, resolve, set_alias, version_key
 from services.worker.claim import abandon_exhausted, claim_job, renew_lease
@@ -44,15 +45,30 @@ def test_claim_complete_numbers_versions(database):
     assert info.aliases == {"latest": 2}
 
 
+class SteppedClock:
+    """A clock that moves only when told: leases expire without waiting for real time."""
+
+    def __init__(self):
+        self.now = utc_now()
+
+    def __call__(self):
+        return self.now
+
+    def advance(self, seconds: float) -> None:
+        self.now += timedelta(seconds=seconds)
+
+
 def test_expired_lease_is_claimed_again_and_the_stale_claim_writes_nothing(database):
+    clock = SteppedClock()
     job = submit_job(database, "groove", {})
-    stale = claim_job(database, "dead-worker", lease_s=0.05)
-    assert claim_job(database, "w2", lease_s=30) is None  # lease still valid
-    time.sleep(0.1)
-    fresh = claim_job(database, "w2", lease_s=30)
+    stale = claim_job(database, "dead-worker", lease_s=30, clock=clock)
+    clock.advance(29.9)
+    assert claim_job(database, "w2", lease_s=30, clock=clock) is None  # lease still valid
+    clock.advance(0.2)
+    fresh = claim_job(database, "w2", lease_s=30, clock=clock)
     assert fresh.job_id == job.id
     assert fresh.attempt == 2
-    assert not renew_lease(database, stale, 30)
+    assert not renew_lease(database, stale, 30, clock=clock)
     with pytest.raises(LeaseLostError):
         complete_job(database, stale, new_version("stale"))
     with pytest.raises(LeaseLostError):
@@ -85,11 +101,14 @@ def test_failures_and_abandoned_jobs(database):
     job = get_job(database, failing.id)
     assert (job.state, job.error_code) == ("failed", "empty_intersection")
     crashing = submit_job(database, "crashy", {})
+    clock = SteppedClock()
     for attempt in (1, 2):
-        assert claim_job(database, f"w{attempt}", lease_s=0.01, max_attempts=2).attempt == attempt
-        time.sleep(0.03)
-    assert claim_job(database, "w3", lease_s=30, max_attempts=2) is None
-    assert abandon_exhausted(database, max_attempts=2) == 1
+        claim = claim_job(database, f"w{attempt}", lease_s=30, max_attempts=2, clock=clock)
+        assert claim.attempt == attempt
+        assert abandon_exhausted(database, max_attempts=2, clock=clock) == 0  # lease valid
+        clock.advance(31)
+    assert claim_job(database, "w3", lease_s=30, max_attempts=2, clock=clock) is None
+    assert abandon_exhausted(database, max_attempts=2, clock=clock) == 1
     job = get_job(database, crashing.id)
     assert (job.state, job.error_code) == ("failed", "abandoned")
 
