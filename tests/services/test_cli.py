@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import assert_one_line_error
 from mcap.writer import Writer
 
 from pipeline.logs import write_demonstration_csv, write_demonstration_mcap
@@ -20,16 +21,6 @@ def cprim(*args):
     return subprocess.run(
         [CPRIM, *map(str, args)], capture_output=True, text=True, timeout=120, check=False
     )
-
-
-def assert_one_line_error(result, *needles):
-    assert result.returncode == 2, result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    assert lines[0].startswith("cprim: error: ")
-    assert "Traceback" not in result.stderr
-    for needle in needles:
-        assert needle in lines[0]
 
 
 @pytest.fixture(scope="module")

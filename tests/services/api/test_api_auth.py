@@ -1,10 +1,10 @@
 """Bearer tokens and scopes, `cprim token create`, and no token in any log line."""
 
 import subprocess
-import sys
 
 import httpx
 from api_helpers import ADMIN_TOKEN, assert_error, unique, upload
+from helpers import assert_one_line_error
 
 from services.api.launch import CPRIM
 
@@ -124,9 +124,15 @@ def test_token_create_command(sqlite_server, tmp_path):
         timeout=60,
         check=False,
     )
-    assert bad.returncode == 2
-    assert bad.stderr.startswith("cprim: error: unknown scope 'everything'")
-    assert sys.executable  # the same interpreter ran both
+    assert_one_line_error(bad, "unknown scope 'everything'", "scopes are primitives:read")
+    listed = subprocess.run(
+        [*CPRIM, "token", "list", "--data-dir", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert (listed.returncode, listed.stdout) == (0, "")  # the refused token was not made
 
 
 def test_no_token_is_ever_logged(sqlite_server):

@@ -3,7 +3,6 @@
 import contextlib
 import json
 import os
-import socket
 import subprocess
 import threading
 import time
@@ -11,9 +10,10 @@ from dataclasses import dataclass, field
 
 import httpx
 import numpy as np
+from helpers import wait_until
 
 from pipeline.logs.ros2 import serialize_pose_stamped, serialize_wrench_stamped
-from services.api.launch import CPRIM, ServerProcess
+from services.api.launch import CPRIM, ServerProcess, free_port
 from services.robotbus.keys import COMMAND, POSE, WRENCH, publish_key, status_key, subscribe_key
 from services.robotbus.messages import CommandMode, deserialize_command
 from services.robotbus.session import RmwPublisher, open_session
@@ -23,9 +23,7 @@ ROBOT = "sim_robot"
 
 
 def free_endpoint() -> str:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return f"tcp/127.0.0.1:{sock.getsockname()[1]}"
+    return f"tcp/127.0.0.1:{free_port()}"
 
 
 def dead_url() -> str:
@@ -207,15 +205,6 @@ def error_line(result: subprocess.CompletedProcess) -> str:
     errors = [line for line in lines if line.startswith("cprim: error: ")]
     assert len(errors) == 1, result.stderr
     return errors[0]
-
-
-def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition"):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if predicate():
-            return
-        time.sleep(0.01)
-    raise AssertionError(f"{what} not reached within {timeout_s} s")
 
 
 __all__ = [

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -13,17 +12,14 @@ from pathlib import Path
 
 import pytest
 import zenoh
+from helpers import wait_until
 from mcap.reader import make_reader
+
+from services.api.launch import free_port
 
 HERE = Path(__file__).resolve().parent
 CPRIM = str(Path(sys.executable).parent / "cprim")
 PYMCAP = str(Path(sys.executable).parent / "pymcap-cli")
-
-
-def free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
 
 
 @pytest.fixture
@@ -103,6 +99,7 @@ class Tools:
     """The helpers above, handed to tests as one fixture (test modules cannot import conftest)."""
 
     free_port = staticmethod(free_port)
+    wait_until = staticmethod(wait_until)
     published = staticmethod(published)
     read_mcap = staticmethod(read_mcap)
     doctor = staticmethod(doctor)
@@ -159,14 +156,3 @@ def local_publisher(endpoint):
     publisher = LocalPublisher(endpoint)
     yield publisher
     publisher.close()
-
-
-def wait_until(predicate, timeout_s: float = 20.0) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError("timed out")
-        time.sleep(0.02)
-
-
-Tools.wait_until = staticmethod(wait_until)

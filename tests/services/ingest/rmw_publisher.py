@@ -11,7 +11,8 @@ per robot; 0 = until ``duration_s``), ``rate_hz`` (per stream), ``out`` (a JSON-
 of every message published: key, topic, seq, ts, payload hex), ``bridge_robot`` (a robot
 that publishes its wrench on the bridge layout, without attachment), ``teach`` (publish a
 start and a stop event around the messages), ``wait_subscribers`` (subscribers to wait
-for before publishing).
+for before publishing), ``stop_file`` (publish until this file exists, checked every ten
+messages per stream, then stop as at ``count``).
 """
 
 from __future__ import annotations
@@ -136,6 +137,7 @@ def main() -> None:
                 time.sleep(0.01)
     count, rate = spec.get("count", 100), spec.get("rate_hz", 1000)
     end = time.monotonic() + spec.get("duration_s", 1e9)
+    stop_file = Path(spec["stop_file"]) if "stop_file" in spec else None
     with Path(spec["out"]).open("w") as out:
         if spec.get("teach", True):
             for robot in robots:
@@ -148,6 +150,8 @@ def main() -> None:
             n += 1
             if n % 10 == 0:
                 out.flush()
+                if stop_file is not None and stop_file.exists():
+                    break
                 lag = start + n / rate - time.monotonic()
                 if lag > 0:
                     time.sleep(lag)

@@ -152,7 +152,7 @@ def test_a_flooding_robot_costs_the_others_nothing(tools, tmp_path, endpoint, lo
         flooder.start()
         for seq in range(1, 40):
             local_publisher.put(calm_key, wrench(seq), attachment(seq, time.time_ns()))
-            time.sleep(0.005)
+            time.sleep(0.005)  # pacing: spread the calm robot over the flood (waits on nothing)
         flooder.join()
         tools.wait_until(lambda: ingest.stats().total == 6001 + 40)
         stats = ingest.stats()
@@ -193,6 +193,10 @@ class FillingDisk:
         self._file.close()
 
 
+def full_disk_problems(ingest: Ingest) -> int:
+    return ingest.stats().problems.get("disk_full", 0)
+
+
 def test_a_full_disk_loses_nothing_once_space_returns(tools, tmp_path, endpoint, local_publisher):
     data_dir = tmp_path / "data"
     settings = load_settings(data_dir=data_dir, listen=[endpoint], flush_interval_s=0.2)
@@ -204,10 +208,9 @@ def test_a_full_disk_loses_nothing_once_space_returns(tools, tmp_path, endpoint,
             local_publisher.put(WRENCH, payload, attachment(seq, time.time_ns()))
             sent.append(payload)
         tools.wait_until(lambda: ingest.stats().total == 3000)
-        time.sleep(0.5)  # flush passes retry against the full disk
         (disk,) = FillingDisk.instances
-        assert disk.refused >= 2
-        assert ingest.stats().problems["disk_full"] >= 2
+        # Flush passes retry against the full disk: wait until two were refused.
+        tools.wait_until(lambda: disk.refused >= 2 and full_disk_problems(ingest) >= 2)
         disk.free()
     (path,) = data_dir.glob("robot_1/*.mcap")
     assert tools.doctor(path).returncode == 0

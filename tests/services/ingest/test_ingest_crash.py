@@ -6,8 +6,10 @@ interval before the kill is in the recovered file, byte for byte.
 
 from __future__ import annotations
 
+import json
 import signal
 import time
+from pathlib import Path
 
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
@@ -18,6 +20,15 @@ from services.registry import Catalog
 FLUSH_INTERVAL_S = 1.0
 
 
+def stamps_so_far(path: Path) -> list[int]:
+    """The stamps of the wrench and pose lines the publisher has written out so far."""
+    if not path.exists():
+        return []
+    *complete, _partial = path.read_text().split("\n")
+    items = [json.loads(line) for line in complete]
+    return [item["ts"] for item in items if item["topic"] != "/robot_1/teach/events"]
+
+
 def test_kill_9_then_restart_recovers_within_the_flush_bound(tools, tmp_path, endpoint):
     data_dir = tmp_path / "data"
     args = ("--data-dir", str(data_dir), "--listen", endpoint)
@@ -25,22 +36,31 @@ def test_kill_9_then_restart_recovers_within_the_flush_bound(tools, tmp_path, en
     ingest = tools.ingest(*args, env=env)
     ingest.wait_ready()
     out = tmp_path / "published.jsonl"
+    stop_file = tmp_path / "stop-publishing"
     publisher = tools.publish(
         {
             "connect": endpoint,
             "robots": ["robot_1"],
             "count": 0,
-            "duration_s": 3.3,
             "rate_hz": 400,
             "out": str(out),
+            "stop_file": str(stop_file),
         },
         wait=False,
     )
-    time.sleep(2.5)
+    # Kill mid-recording, once the publisher has sent well over 500 messages more than a
+    # flush interval (and a margin) ago: those must all survive the kill.
+    margin_ns = int(1.5 * FLUSH_INTERVAL_S * 1e9)
+    tools.wait_until(
+        lambda: sum(ts < time.time_ns() - margin_ns for ts in stamps_so_far(out)) >= 600,
+        timeout_s=60,
+    )
     kill_ns = time.time_ns()
     ingest.process.send_signal(signal.SIGKILL)
     ingest.process.wait(timeout=10)
+    stop_file.touch()
     publisher.communicate(timeout=60)
+    assert publisher.returncode == 0
 
     (path,) = data_dir.glob("robot_1/*.mcap")
     crashed_bytes = path.stat().st_size

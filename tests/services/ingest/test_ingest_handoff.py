@@ -6,6 +6,7 @@ import io
 import threading
 import time
 
+from helpers import wait_until
 from rich.console import Console
 
 from services.ingest.session import Handoff, writer_loop
@@ -72,6 +73,9 @@ def test_status_line_and_log_reporter(caplog):
     console = Console(file=io.StringIO(), force_terminal=False)
     reporter = StatusReporter(lambda: after, interval_s=0.05, console=console)
     reporter.start()
-    time.sleep(0.3)
+    wait_until(lambda: any("robot_1" in record.getMessage() for record in caplog.records))
     reporter.stop()
-    assert any("robot_1" in record.getMessage() for record in caplog.records)
+    (line, *_) = [r.getMessage() for r in caplog.records if "robot_1" in r.getMessage()]
+    assert "robot_1" in line
+    assert "robot_2" in line
+    assert line.endswith("| rejected 3 | dropped 0 | files 2")

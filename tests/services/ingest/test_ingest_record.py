@@ -144,7 +144,8 @@ def test_connect_mode_records_from_a_listening_peer_and_stops_on_sigint(tools, t
     config.insert_json5("scouting/multicast/enabled", "false")
     session = zenoh.open(config)
     data_dir = tmp_path / "data"
-    ingest = tools.ingest("--data-dir", str(data_dir), "--connect", endpoint)
+    status_every = {"CPRIM_STATUS_INTERVAL_S": "0.05"}  # its counters, in its log
+    ingest = tools.ingest("--data-dir", str(data_dir), "--connect", endpoint, env=status_every)
     ingest.wait_ready()
     assert "listen -" in ingest.text()
     key = "7/robot_5/tcp_pose/geometry_msgs::msg::dds_::PoseStamped_/TypeHashNotSupported"
@@ -168,7 +169,8 @@ def test_connect_mode_records_from_a_listening_peer_and_stops_on_sigint(tools, t
         attachment = z_serialize((Int64(seq), Int64(stamp), [UInt8(0)] * 16)).to_bytes()
         publisher.put(data, attachment=attachment)
         sent.append((seq, stamp, data))
-    time.sleep(0.5)
+    received = re.compile(r"robot_5 \d+ msg/s \(50\)")  # the status line: 50 in
+    tools.wait_until(lambda: received.search(ingest.text()), timeout_s=30)
     assert ingest.stop(signal.SIGINT) == 0, ingest.text()
     session.close()
     (path,) = data_dir.glob("robot_5/*.mcap")

@@ -15,7 +15,7 @@ from services.errors import ConfigError
 from services.ingest.keys import DEFAULT_KEYS
 from services.ingest.service import Ingest
 from services.ingest.session import zenoh_config
-from services.ingest.settings import IngestSettings, load_settings
+from services.ingest.settings import load_settings
 
 CPRIM = str(Path(sys.executable).parent / "cprim")
 
@@ -63,8 +63,10 @@ def test_flags_over_environment_over_file(tmp_path, monkeypatch):
 def test_json_file_with_an_ingest_table(tmp_path):
     config = tmp_path / "cprim.json"
     config.write_text(json.dumps({"ingest": {"data_dir": str(tmp_path), "compression": "lz4"}}))
-    assert load_settings(config).compression == "lz4"
-    assert isinstance(load_settings(config), IngestSettings)
+    settings = load_settings(config)
+    assert settings.compression == "lz4"
+    assert settings.data_dir == tmp_path  # read from the table, not the default
+    assert settings.flush_interval_s == 1.0  # what the file does not name keeps its default
 
 
 @pytest.mark.parametrize(

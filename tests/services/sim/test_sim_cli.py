@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import assert_one_line_error
 from mcap.reader import make_reader
 
 from pipeline import learn
@@ -22,16 +23,6 @@ def cprim(*args):
     return subprocess.run(
         [CPRIM, *map(str, args)], capture_output=True, text=True, timeout=120, check=False, env=env
     )
-
-
-def assert_one_line_error(result, *needles):
-    assert result.returncode == 2, (result.stdout, result.stderr)
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    assert lines[0].startswith("cprim: error: ")
-    assert "Traceback" not in result.stderr
-    for needle in needles:
-        assert needle in lines[0]
 
 
 @pytest.fixture(scope="module")

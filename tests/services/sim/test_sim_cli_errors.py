@@ -7,6 +7,7 @@ a process start per case); ``test_sim_cli.py`` checks the same in real processes
 import json
 
 import pytest
+from helpers import assert_one_line_error
 from typer.testing import CliRunner
 
 from schemas import PrimitiveRecord
@@ -25,14 +26,9 @@ def record_file(tmp_path):
     return path
 
 
-def assert_one_line_error(args, *needles):
-    result = CliRunner().invoke(app, [str(arg) for arg in args])
-    assert result.exit_code == 2, (result.stdout, result.stderr)
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    assert lines[0].startswith("cprim: error: ")
-    for needle in needles:
-        assert needle in lines[0], lines[0]
+def assert_rejected(args, *needles):
+    """``cprim sim ARGS`` (in-process) ends with the one-line bad-input error."""
+    assert_one_line_error(CliRunner().invoke(app, [str(arg) for arg in args]), *needles)
 
 
 @pytest.mark.parametrize(
@@ -54,7 +50,7 @@ def assert_one_line_error(args, *needles):
     ],
 )
 def test_demonstrate_bad_input(tmp_path, args, needles):
-    assert_one_line_error(["sim", "demonstrate", "--out", tmp_path, *args], *needles)
+    assert_rejected(["sim", "demonstrate", "--out", tmp_path, *args], *needles)
 
 
 @pytest.mark.parametrize(
@@ -70,7 +66,7 @@ def test_demonstrate_bad_input(tmp_path, args, needles):
 )
 def test_reproduce_bad_input(record_file, args, needles):
     scene = [] if "--scene" in args else ["--scene", "funnel"]
-    assert_one_line_error(["sim", "reproduce", record_file, *scene, *args], *needles)
+    assert_rejected(["sim", "reproduce", record_file, *scene, *args], *needles)
 
 
 @pytest.mark.parametrize(
@@ -88,13 +84,9 @@ def test_reproduce_rejects_bad_records(record_file, edit, needles):
     record = json.loads(record_file.read_text())
     edit(record)
     record_file.write_text(json.dumps(record))
-    assert_one_line_error(
-        ["sim", "reproduce", record_file, "--scene", "funnel"], "record.json", *needles
-    )
+    assert_rejected(["sim", "reproduce", record_file, "--scene", "funnel"], "record.json", *needles)
 
 
 def test_missing_record_file(tmp_path):
     missing = tmp_path / "none.json"
-    assert_one_line_error(
-        ["sim", "reproduce", missing, "--scene", "funnel"], "none.json", "no such file"
-    )
+    assert_rejected(["sim", "reproduce", missing, "--scene", "funnel"], "none.json", "no such file")

@@ -16,6 +16,7 @@ from contextlib import contextmanager
 import numpy as np
 import pytest
 import zenoh
+from helpers import wait_until
 from typer.testing import CliRunner
 
 from pipeline.logs import ros2
@@ -85,14 +86,13 @@ def reset(client: zenoh.Session, body: dict | bytes | None):
     return query(client, keys.reset_key(ROBOT), payload)
 
 
-def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition"):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.02)
-    raise AssertionError(f"timed out waiting for {what}")
+def status_after(client: zenoh.Session, earlier: dict, robot_s: float) -> dict:
+    """The first status at least ``robot_s`` of robot time after the status ``earlier``."""
+    since_ns = earlier["stamp_ns"] + round(robot_s * 1e9)
+    return wait_until(
+        lambda: (s := status(client))["stamp_ns"] >= since_ns and s,
+        what=f"{robot_s} s of robot time",
+    )
 
 
 def command_publisher(client: zenoh.Session) -> zenoh.Publisher:
@@ -115,7 +115,7 @@ def impedance(setpoint, k: float, d: float, mode=CommandMode.IMPEDANCE, frame="b
 
 
 class Collector:
-    """Every sample on a key expression: (key, payload, attachment, receive time)."""
+    """Every sample on a key expression: (key, payload, attachment, receive time in epoch ns)."""
 
     def __init__(self, client: zenoh.Session, key: str) -> None:
         self.samples: list[tuple[str, bytes, bytes | None, float]] = []
@@ -126,7 +126,7 @@ class Collector:
         attachment = None if sample.attachment is None else sample.attachment.to_bytes()
         with self._lock:
             self.samples.append(
-                (str(sample.key_expr), sample.payload.to_bytes(), attachment, time.monotonic())
+                (str(sample.key_expr), sample.payload.to_bytes(), attachment, time.time_ns())
             )
 
     def snapshot(self):
@@ -141,17 +141,35 @@ def stamp_ns(message) -> int:
     return int(message.header.stamp.sec) * 10**9 + int(message.header.stamp.nanosec)
 
 
+def latest_stamp_ns(collector: Collector, msgtype: str) -> int:
+    messages = collector.decoded(msgtype)
+    return stamp_ns(messages[-1]) if messages else 0
+
+
 def test_state_arrives_at_the_sensor_rate_with_rmw_attachments():
     with running_robot("funnel") as (_robot, client):
         wrench = Collector(client, keys.subscribe_key(ROBOT, keys.WRENCH))
         pose = Collector(client, keys.subscribe_key(ROBOT, keys.POSE))
         wait_until(lambda: len(wrench.snapshot()) > 5, what="wrenches")
-        begin = time.monotonic()
-        time.sleep(1.0)
-        window = [s for s in wrench.snapshot() if begin <= s[3] < begin + 1.0]
-        truth = status(client)
-        time.sleep(0.1)
-    assert 90 <= len(window) <= 110  # 100 Hz, paced in real time
+        # One second of the robot's own clock (status stamps are sample stamps), then the
+        # samples it published in that second, counted by their stamps.
+        begin = status(client)
+        truth = status_after(client, begin, 1.0)
+        for collector, msgtype in ((wrench, ros2.WRENCH_STAMPED), (pose, ros2.POSE_STAMPED)):
+            wait_until(
+                lambda c=collector, m=msgtype: latest_stamp_ns(c, m) >= truth["stamp_ns"],
+                what="the samples up to the status",
+            )
+    wrench_stamps = [stamp_ns(m) for m in wrench.decoded(ros2.WRENCH_STAMPED)]
+    second = [t for t in wrench_stamps if begin["stamp_ns"] <= t < begin["stamp_ns"] + 10**9]
+    assert len(second) == 100  # 100 Hz on the robot's clock
+    # Paced in real time: no sample is stamped later than one sample period (10 ms) after
+    # the wall-clock moment it arrived (the robot clock never runs ahead of the wall).
+    received_ns = [t for _k, _p, _a, t in wrench.snapshot()]
+    assert all(
+        arrived >= stamped - 10_000_000 - 1_000_000
+        for arrived, stamped in zip(received_ns, wrench_stamps, strict=True)
+    )
 
     for collector, topic, msgtype in (
         (wrench, keys.WRENCH, ros2.WRENCH_STAMPED),
@@ -275,7 +293,8 @@ def test_impedance_command_moves_the_tool_and_hold_and_timeout_hold_it_still():
             sending["what"] = "hold"
             wait_until(lambda: status(client)["mode"] == "hold", what="hold")
             held = [status(client)]
-            held += [(time.sleep(0.3), status(client))[1], (time.sleep(0.2), status(client))[1]]
+            held.append(status_after(client, held[-1], 0.3))
+            held.append(status_after(client, held[-1], 0.2))
             sending["what"] = "impedance"
             wait_until(lambda: status(client)["mode"] == "impedance", what="impedance again")
             sending["what"] = "nothing"  # the executor goes silent
@@ -283,8 +302,8 @@ def test_impedance_command_moves_the_tool_and_hold_and_timeout_hold_it_still():
                 lambda: (s := status(client))["timeouts"] >= 1 and s["mode"] == "hold" and s,
                 what="the timeout",
             )
-            settled = (time.sleep(0.3), status(client))[1]
-            later = (time.sleep(0.2), status(client))[1]
+            settled = status_after(client, timed_out, 0.3)
+            later = status_after(client, settled, 0.2)
         finally:
             stop.set()
             sender.join()
