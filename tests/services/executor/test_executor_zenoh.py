@@ -165,8 +165,9 @@ def test_a_robot_without_the_sim_services(record, observer):
 
 
 def test_the_workspace_on_the_robot(record, robot):
-    floor = ControllerOptions(workspace_min_m=(-1.0, -1.0, 0.025))
-    ceiling = ControllerOptions(workspace_max_m=(1.0, 1.0, 0.01))
+    # Staleness is tested above; here a loaded machine's late state must not end the run.
+    floor = ControllerOptions(workspace_min_m=(-1.0, -1.0, 0.025), stale_s=10.0)
+    ceiling = ControllerOptions(workspace_max_m=(1.0, 1.0, 0.01), stale_s=10.0)
     with ZenohRobot.connect(ROBOT, connect=[robot.endpoint]) as link:
         (held,) = run_zenoh(record, link, count=1, seed=3, scene="funnel", options=floor)
         (outside,) = run_zenoh(record, link, count=1, seed=3, options=ceiling)
