@@ -6,6 +6,7 @@ ARG UV_VERSION=0.13.15
 ENV UV_PROJECT_ENVIRONMENT=/opt/venv \
     UV_COMPILE_BYTECODE=1 \
     UV_LINK_MODE=copy \
+    UV_PYTHON_DOWNLOADS=never \
     PATH=/opt/venv/bin:$PATH
 RUN pip install --no-cache-dir "uv==${UV_VERSION}"
 WORKDIR /app

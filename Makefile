@@ -9,6 +9,7 @@ DEMO_DIR ?= demo-out
 UV_VERSION := 0.13.15
 UV := $(BIN)/uv
 export UV_PROJECT_ENVIRONMENT := $(VENV)
+export UV_PYTHON_DOWNLOADS := never
 
 .PHONY: test demo lint lock lock-check bench clean
 
