@@ -6,7 +6,7 @@ interval before the kill is in the recovered file, byte for byte.
 
 from __future__ import annotations
 
-import json
+import re
 import signal
 import time
 from pathlib import Path
@@ -18,15 +18,13 @@ from pipeline.logs import ros2
 from services.registry import Catalog
 
 FLUSH_INTERVAL_S = 1.0
+STAMP = re.compile(r'"ts": (\d+)')
 
 
 def stamps_so_far(path: Path) -> list[int]:
-    """The stamps of the wrench and pose lines the publisher has written out so far."""
-    if not path.exists():
-        return []
-    *complete, _partial = path.read_text().split("\n")
-    items = [json.loads(line) for line in complete]
-    return [item["ts"] for item in items if item["topic"] != "/robot_1/teach/events"]
+    """The stamps of the complete lines the publisher has written out so far (cheaply)."""
+    text = path.read_text() if path.exists() else ""
+    return [int(ts) for ts in STAMP.findall(text, 0, text.rfind("\n") + 1)]
 
 
 def test_kill_9_then_restart_recovers_within_the_flush_bound(tools, tmp_path, endpoint):
