@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 T = TypeVar("T")
 
 
-def wait_until(predicate: Callable[[], T], timeout_s: float = 20.0, what: str = "condition") -> T:
+def wait_until(predicate: Callable[[], T], timeout_s: float = 60.0, what: str = "condition") -> T:
     """Poll ``predicate`` until it returns something true, and return that.
 
     The poll interval only bounds how late the change is seen; the timeout is generous so

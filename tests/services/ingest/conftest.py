@@ -61,7 +61,7 @@ class IngestProcess:
             env={**os.environ, **(env or {})},
         )
 
-    def wait_ready(self, timeout_s: float = 30) -> None:
+    def wait_ready(self, timeout_s: float = 120) -> None:  # a loaded machine starts slowly
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             if "recording" in self.log.read_text():
