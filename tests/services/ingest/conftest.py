@@ -68,7 +68,9 @@ class IngestProcess:
                 return
             assert self.process.poll() is None, self.log.read_text()
             time.sleep(0.05)
-        raise AssertionError(f"ingest not ready: {self.log.read_text()}")
+        self.process.kill()  # a test that fails here leaves no ingest running
+        self.process.wait(timeout=60)
+        raise AssertionError(f"ingest not ready in {timeout_s} s: {self.log.read_text()}")
 
     def stop(self, sig: int = signal.SIGTERM) -> int:
         self.process.send_signal(sig)
