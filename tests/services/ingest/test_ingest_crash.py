@@ -6,8 +6,10 @@ interval before the kill is in the recovered file, byte for byte.
 
 from __future__ import annotations
 
+import re
 import signal
 import time
+from pathlib import Path
 
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
@@ -16,6 +18,13 @@ from pipeline.logs import ros2
 from services.registry import Catalog
 
 FLUSH_INTERVAL_S = 1.0
+STAMP = re.compile(r'"ts": (\d+)')
+
+
+def stamps_so_far(path: Path) -> list[int]:
+    """The stamps of the complete lines the publisher has written out so far (cheaply)."""
+    text = path.read_text() if path.exists() else ""
+    return [int(ts) for ts in STAMP.findall(text, 0, text.rfind("\n") + 1)]
 
 
 def test_kill_9_then_restart_recovers_within_the_flush_bound(tools, tmp_path, endpoint):
@@ -25,22 +34,31 @@ def test_kill_9_then_restart_recovers_within_the_flush_bound(tools, tmp_path, en
     ingest = tools.ingest(*args, env=env)
     ingest.wait_ready()
     out = tmp_path / "published.jsonl"
+    stop_file = tmp_path / "stop-publishing"
     publisher = tools.publish(
         {
             "connect": endpoint,
             "robots": ["robot_1"],
             "count": 0,
-            "duration_s": 3.3,
             "rate_hz": 400,
             "out": str(out),
+            "stop_file": str(stop_file),
         },
         wait=False,
     )
-    time.sleep(2.5)
+    # Kill mid-recording, once the publisher has sent well over 500 messages more than a
+    # flush interval (and a margin) ago: those must all survive the kill.
+    margin_ns = int(1.5 * FLUSH_INTERVAL_S * 1e9)
+    tools.wait_until(
+        lambda: sum(ts < time.time_ns() - margin_ns for ts in stamps_so_far(out)) >= 600,
+        timeout_s=60,
+    )
     kill_ns = time.time_ns()
     ingest.process.send_signal(signal.SIGKILL)
     ingest.process.wait(timeout=10)
+    stop_file.touch()
     publisher.communicate(timeout=60)
+    assert publisher.returncode == 0
 
     (path,) = data_dir.glob("robot_1/*.mcap")
     crashed_bytes = path.stat().st_size
