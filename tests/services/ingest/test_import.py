@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from helpers import shared_data
 
 from pipeline.logs import read_demonstration, write_demonstration_csv
