@@ -36,6 +36,12 @@ class ExecutionParams(BaseModel):
     speed_m_s: FiniteFloat = Field(0.03, gt=0.0, le=2.0, description="set-point speed")
     travel_m: FiniteFloat = Field(0.1, gt=0.0, le=10.0, description="longest demonstrated travel")
     travel_margin: FiniteFloat = Field(0.25, ge=0.0, le=10.0, description="share added to travel")
+    contact_travel_margin: FiniteFloat = Field(
+        1.0,
+        ge=0.0,
+        le=10.0,
+        description="share added to travel while the run progresses under contact (hard cap)",
+    )
     stall_speed_m_s: FiniteFloat = Field(0.003, ge=0.0, description="slower than this is a stall")
     stall_time_s: FiniteFloat = Field(1.0, gt=0.0, description="for this long")
     force_limit_n: FiniteFloat = Field(40.0, gt=0.0, description="stop above this force")

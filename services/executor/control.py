@@ -24,10 +24,15 @@ Pure numpy and Python floats; no simulator. Given a primitive record and the too
   the executor's own (:class:`ControllerOptions`).
 - **Stop rules**, checked every control period in this order: the measured contact force
   above ``force_limit``; the tool outside the workspace (an axis-aligned box, base frame);
-  ``time_limit_s`` elapsed; the tool's net displacement from its start at least
-  ``travel_m * (1 + travel_margin)``; the tool slower than ``stall_speed_m_s`` for
-  ``stall_time_s``. Two more end a motion from outside the law: stale state (the robot's
-  state did not come for ``stale_s``) and an interruption (:meth:`ImpedanceController.stop`).
+  ``time_limit_s`` elapsed; the travel rule (below); the tool slow for ``stall_time_s``
+  (slower than ``stall_speed_m_s``; past the learned bound, no progress along the
+  direction). Two more end a motion from outside the law: stale state (the robot's state
+  did not come for ``stale_s``) and an interruption (:meth:`ImpedanceController.stop`).
+- **Travel rule** (:mod:`services.executor.travel`): past the learned bound
+  ``travel_m * (1 + travel_margin)`` of net displacement (the longest demonstration + 25 %)
+  only guided progress goes on (along the direction and deflected by contact, each at the
+  stall speed at least; a tool that makes no progress counts as slow for the stall rule),
+  up to the hard cap ``travel_m * (1 + contact_travel_margin)``.
 
 Two ways to run it. :meth:`ImpedanceController.update` is the in-process loop (the MuJoCo
 backend): a fixed period, the force computed here. :meth:`ImpedanceController.advance` is
@@ -46,6 +51,7 @@ import numpy.typing as npt
 
 from schemas import ExecutionParams, PrimitiveRecord
 from services.executor.options import ControllerOptions, FloatArray, StopReason, Vec3
+from services.executor.travel import TravelRule
 
 
 def frame_basis(direction: npt.ArrayLike, compliant_axes: npt.ArrayLike) -> FloatArray:
@@ -180,8 +186,7 @@ class ImpedanceController:
         self._lo, self._hi = self.options.workspace
         self._direction = np.asarray(record.direction, dtype=np.float64)
         self._last_time_s = 0.0
-        self._travel2 = (execution.travel_m * (1.0 + execution.travel_margin)) ** 2
-        self._stall2 = execution.stall_speed_m_s**2
+        self.travel = TravelRule(execution, record.direction)
         self.stop_reason: StopReason | None = None
         self._setpoint: list[float] = [0.0, 0.0, 0.0]
         self._start: Vec3 = (0.0, 0.0, 0.0)
@@ -197,8 +202,8 @@ class ImpedanceController:
 
     @property
     def travel_limit_m(self) -> float:
-        """Net displacement that ends the motion, ``travel_m * (1 + travel_margin)``, metres."""
-        return math.sqrt(self._travel2)
+        """The learned bound, ``travel_m * (1 + travel_margin)``, metres."""
+        return self.travel.bound_m
 
     @property
     def setpoint_m(self) -> FloatArray:
@@ -245,7 +250,7 @@ class ImpedanceController:
         force2 = fx * fx + fy * fy + fz * fz
         if force2 > self.peak_force_n * self.peak_force_n:
             self.peak_force_n = math.sqrt(force2)
-        reason = self._stop_rule(time_s, (px, py, pz), vx * vx + vy * vy + vz * vz, force2)
+        reason = self._stop_rule(time_s, (px, py, pz), (vx, vy, vz), force2)
         if reason is not None:
             self.stop_reason = reason
             return (0.0, 0.0, 0.0)
@@ -278,7 +283,7 @@ class ImpedanceController:
         )
 
     def _stop_rule(
-        self, time_s: float, position: Vec3, speed2: float, force2: float
+        self, time_s: float, position: Vec3, velocity: Vec3, force2: float
     ) -> StopReason | None:
         if force2 > self._force_limit2:
             return StopReason.FORCE_LIMIT
@@ -288,16 +293,15 @@ class ImpedanceController:
             return StopReason.WORKSPACE
         if time_s - self._t0 >= self.execution.time_limit_s:
             return StopReason.TIME_LIMIT
-        x0, y0, z0 = self._start
-        if (px - x0) ** 2 + (py - y0) ** 2 + (pz - z0) ** 2 >= self._travel2:
+        ends, slow = self.travel.check(self._start, position, velocity)
+        if ends:
             return StopReason.TRAVEL
-        if speed2 < self._stall2:
-            if self._slow_since is None:
-                self._slow_since = time_s
-            elif time_s - self._slow_since >= self.execution.stall_time_s:
-                return StopReason.STALL
-        else:
+        if not slow:
             self._slow_since = None
+        elif self._slow_since is None:
+            self._slow_since = time_s
+        elif time_s - self._slow_since >= self.execution.stall_time_s:
+            return StopReason.STALL
         return None
 
     def stop(self, reason: StopReason) -> None:
@@ -352,7 +356,8 @@ class ImpedanceController:
         if dt <= 0.0:
             return self.setpoint_m
         x, y, z = (float(v) for v in position)
-        reason = self._stop_rule(time_s, (x, y, z), float(velocity @ velocity), force2)
+        vx, vy, vz = (float(v) for v in velocity)
+        reason = self._stop_rule(time_s, (x, y, z), (vx, vy, vz), force2)
         if reason is not None:
             self.stop_reason = reason
             return None
