@@ -9,6 +9,7 @@ import signal
 import threading
 import time
 
+import numpy as np
 import pytest
 from executor_helpers import (
     ROBOT,
@@ -29,6 +30,7 @@ from services.executor.zenoh_backend import ZenohRobot
 from services.robotbus.keys import POSE, publish_key
 from services.robotbus.messages import CommandMode
 from services.robotbus.session import open_session
+from services.sim.scenes import build_scene
 
 
 @pytest.fixture
@@ -192,3 +194,19 @@ def test_bad_state_samples_are_counted_not_fatal(robot):
         finally:
             noise.close()
     assert state.frame_id == "base"
+
+
+def test_from_the_rim_over_zenoh(record, robot):
+    # The same travel rule on the remote loop: past the learned bound the run goes on
+    # while it progresses down the wall, and ends at the bottom by stall.
+    rim = [[0.08, 0.0, 0.08], [0.0, -0.08, 0.08]]
+    scene = build_scene("funnel")
+    starts = [scene.tool_centre_m(point) for point in rim]
+    with ZenohRobot.connect(ROBOT, connect=[robot.endpoint]) as link:
+        results = run_zenoh(record, link, starts_m=starts, scene="funnel")
+    bound = record.execution.travel_m * (1.0 + record.execution.travel_margin)
+    for result in results:
+        assert result.success, result.as_dict()
+        assert result.stop_reason is StopReason.STALL
+        assert result.distance_to_goal_m < 0.002
+        assert np.linalg.norm(result.final_m - result.start_m) > bound
