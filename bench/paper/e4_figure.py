@@ -19,7 +19,7 @@ from matplotlib.lines import Line2D
 
 from bench.paper import FloatArray
 from bench.paper.dmp import DmpBaseline
-from bench.paper.e4_reproduce import SCENES, E4Data, controllers
+from bench.paper.e4_runs import SCENES, E4Data, controllers
 from services.sim.scene import Scene
 from services.sim.scenes import build_scene
 
@@ -30,6 +30,7 @@ _STYLE = {
     "stiff": ("tab:orange", ":", "^"),
     "DMP (1 funnel": ("tab:red", "--", "x"),
     "DMP (1 groove": ("tab:purple", "--", "+"),
+    "5 deg off": ("tab:cyan", "-.", "d"),
 }
 _TINY = {
     "2-axis": "2-axis",
@@ -37,6 +38,7 @@ _TINY = {
     "stiff": "stiff",
     "DMP (1 funnel": "DMP-f",
     "DMP (1 groove": "DMP-g",
+    "5 deg off": "5°-off",
 }
 _TITLES = {
     "funnel": "(a) same funnel",
@@ -149,8 +151,8 @@ def _draw_top(ax: Axes, data: E4Data, scene: Scene) -> None:
     else:
         turn = np.linspace(0, 2 * np.pi, 100)
         ax.plot(goal[0] + 2 * np.cos(turn), goal[1] + 2 * np.sin(turn), color="gold", lw=1.5)
-        ax.set_xlim(goal[0] - 70, goal[0] + 70)
-        ax.set_ylim(goal[1] - 70, goal[1] + 70)
+        ax.set_xlim(goal[0] - 90, goal[0] + 90)
+        ax.set_ylim(goal[1] - 90, goal[1] + 90)
     ax.plot(*goal[:2], "*", color="gold", mec="black", ms=13)
     for baseline in _dmps(data, scene):
         ax.plot(
@@ -209,6 +211,7 @@ _SHORT = {
     "stiff": "stiff (0 axes)",
     "DMP (1 funnel": "DMP, funnel demo",
     "DMP (1 groove": "DMP, groove demo",
+    "5 deg off": "direction 5° off",
 }
 
 

@@ -6,221 +6,103 @@ azimuths 0 and 90 degrees), each going all the way to the bottom (teacher goal r
 primitive. For the groove, its own primitive from 2 groove demonstrations (one from each
 wall); the funnel primitive is run there too.
 
-Reproduction: ``Settings.e4_starts`` random starts per scene (``Scene.random_starts_m``:
-3-6 cm from a funnel's axis at any azimuth, 1.5-5 cm from the groove's line), the same
-starts for every controller:
+Reproduction: ``Settings.e4_starts`` random starts per scene over the whole workpiece
+(:func:`bench.paper.e4_workpiece.draw_starts`: 1 cm from a funnel's axis up to its rim at
+8 cm, any azimuth, beyond the demonstrations' 6 cm; 1 cm from the groove's line up to the
+top of either wall at 5.66 cm), the same starts for every controller:
 
 - the learned primitive (``services.executor.reproduce``);
+- the same primitive with its direction (and axes) turned 5 degrees, the size of a
+  person's teaching error, towards 0, 90, 180 and 270 degrees in turn over the starts;
 - the same primitive with 0 compliant axes (``axes=0``: stiff on every axis);
 - a DMP learned on ONE of the demonstrations, tracked by a stiff impedance
   (:mod:`bench.paper.dmp`) through the same ``execute`` loop and MuJoCo backend.
 
 Every run is judged by ``services.executor.reproduce.is_success``: a stall or travel stop
-within 2 mm of the funnel's rest point (the groove's rest line).
+within 2 mm of the funnel's rest point (the groove's rest line). Success is tabled by
+start distance band too (:func:`bench.paper.e4_workpiece.band_table`).
 """
 
 from __future__ import annotations
 
-import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from bench.paper import Advance, Claim, FloatArray, Outcome, Settings, TableData, surface_start
-from bench.paper.dmp import DmpBaseline, run_dmp
-from pipeline.learn import learn
-from schemas import Demonstration, PrimitiveRecord
+from bench.paper import Advance, Claim, FloatArray, Outcome, Settings, TableData
+from bench.paper.e4_runs import (
+    FUNNEL_OFF,
+    FUNNELS,
+    GROOVE_OFF,
+    SCENES,
+    E4Data,
+    Runs,
+    controllers,
+    error_rows,
+    learn_all,
+    measure,
+    traces_of,
+)
+from bench.paper.e4_workpiece import (
+    DIRECTION_ERROR_DEG,
+    FUNNEL_BANDS_M,
+    GROOVE_BANDS_M,
+    band_table,
+    bands_m,
+    draw_starts,
+    worst_band,
+)
+from schemas import PrimitiveRecord
 from services.executor.backend import Trace
-from services.executor.reproduce import reproduce
-from services.sim.cell import Cell
-from services.sim.params import CellParams, TeacherParams
-from services.sim.scene import Scene
+from services.executor.travel import TravelRule
+from services.sim.params import CellParams
 from services.sim.scenes import build_scene
-from services.sim.teacher import demonstrate
 
-SCENES = ("funnel", "funnel-tilted", "funnel-shifted", "funnel-curved", "groove")
-FUNNELS = SCENES[:4]
 GOAL_SUCCESS = 0.95
 DESIGN_WITHIN_M = 0.25e-3
 DESIGN_DMP_MISS_M = (0.017, 0.028)
-TEACHER = TeacherParams(goal_radius_m=0.0005)
-
-
-@dataclass(frozen=True)
-class Runs:
-    """One controller from every start of one scene."""
-
-    scene: str
-    controller: str
-    success: np.ndarray  # bool (N,)
-    distance_m: FloatArray
-    peak_force_n: FloatArray
-    duration_s: FloatArray
-    stops: list[str]
-    final_m: FloatArray  # (N, 3)
-    wall_s: float
-
-    @property
-    def rate(self) -> float:
-        return float(np.mean(self.success))
-
-
-@dataclass
-class Learned:
-    """The primitives and DMPs E4 runs."""
-
-    funnel: PrimitiveRecord
-    groove: PrimitiveRecord
-    funnel_dmp: DmpBaseline
-    groove_dmp: DmpBaseline
-    demos: dict[str, list[Demonstration]] = field(default_factory=dict)
-
-
-@dataclass
-class E4Data:
-    learned: Learned
-    starts: dict[str, FloatArray]
-    runs: list[Runs]
-    traces: dict[tuple[str, str], list[Trace]]
-
-    def get(self, scene: str, controller: str) -> Runs:
-        return next(r for r in self.runs if r.scene == scene and r.controller == controller)
-
-    @property
-    def simulated_s(self) -> float:
-        return float(sum(r.duration_s.sum() for r in self.runs))
-
-    @property
-    def wall_s(self) -> float:
-        return float(sum(r.wall_s for r in self.runs))
-
-
-def _two_demos(name: str, seed: int) -> list[Demonstration]:
-    scene = build_scene(name)
-    cell = Cell(scene, CellParams())
-    return [
-        demonstrate(
-            cell, start, np.random.default_rng([seed, i]), teacher=TEACHER, source=f"{name}-{i}"
-        ).demonstration
-        for i, start in enumerate(scene.demonstration_starts_m(2))
-    ]
-
-
-def learn_all(settings: Settings) -> Learned:
-    funnel_demos = _two_demos("funnel", settings.seed)
-    groove_demos = _two_demos("groove", settings.seed + 1)
-    return Learned(
-        funnel=learn(funnel_demos),
-        groove=learn(groove_demos),
-        funnel_dmp=DmpBaseline.learn(funnel_demos[0]),
-        groove_dmp=DmpBaseline.learn(groove_demos[0]),
-        demos={"funnel": funnel_demos, "groove": groove_demos},
-    )
-
-
-def controllers(scene: str, learned: Learned) -> list[tuple[str, PrimitiveRecord, object]]:
-    """(label, record, how): how is an axes override (int or None) or a DmpBaseline."""
-    rows: list[tuple[str, PrimitiveRecord, object]] = [
-        ("2-axis primitive (funnel)", learned.funnel, None),
-    ]
-    if scene == "groove":
-        rows.append(("groove primitive (1 axis)", learned.groove, None))
-    rows += [
-        ("stiff, 0 axes (funnel, axes=0)", learned.funnel, 0),
-        ("DMP (1 funnel demo)", learned.funnel, learned.funnel_dmp),
-    ]
-    if scene == "groove":
-        rows.append(("DMP (1 groove demo)", learned.groove, learned.groove_dmp))
-    return rows
-
-
-def _measure(
-    scene: Scene,
-    label: str,
-    record: PrimitiveRecord,
-    how: object,
-    *,
-    starts: FloatArray,
-    advance: Advance,
-) -> Runs:
-    began = time.perf_counter()
-    if isinstance(how, DmpBaseline):
-        rows, _ = run_dmp(scene, how, record, starts, advance=advance)
-    else:
-        axes = how if isinstance(how, int) else None
-        results = reproduce(record, scene, starts_m=starts, axes=axes)
-        rows = [
-            (
-                r.success,
-                r.distance_to_goal_m,
-                r.peak_force_n,
-                r.duration_s,
-                str(r.stop_reason),
-                r.final_m,
-            )
-            for r in results
-        ]
-        for _ in results:
-            advance()
-    wall = time.perf_counter() - began
-    return Runs(
-        scene.name,
-        label,
-        np.array([r[0] for r in rows], dtype=bool),
-        np.array([r[1] for r in rows]),
-        np.array([r[2] for r in rows]),
-        np.array([r[3] for r in rows]),
-        [r[4] for r in rows],
-        np.array([r[5] for r in rows]).reshape(-1, 3),
-        wall,
-    )
-
-
-def figure_starts(scene: Scene) -> FloatArray:
-    """Two starts in the section plane through the goal, one on each side (for Fig. 12)."""
-    goal = scene.goal.point_m
-    points = []
-    for sign in (-1.0, 1.0):
-        if scene.name == "groove":
-            points.append(surface_start(scene, 0.0, sign * 0.04))
-        else:
-            points.append(surface_start(scene, goal[0] + sign * 0.045, goal[1]))
-    return np.array(points)
-
-
-def _traces(scene: Scene, learned: Learned) -> dict[tuple[str, str], list[Trace]]:
-    starts = figure_starts(scene)
-    out: dict[tuple[str, str], list[Trace]] = {}
-    for label, record, how in controllers(scene.name, learned):
-        if isinstance(how, DmpBaseline):
-            _, traces = run_dmp(scene, how, record, starts, trace_period_s=0.01)
-        else:
-            axes = how if isinstance(how, int) else None
-            results = reproduce(record, scene, starts_m=starts, axes=axes, trace_period_s=0.01)
-            traces = [r.trace for r in results if r.trace is not None]
-        out[(scene.name, label)] = traces
-    return out
 
 
 def work_units(settings: Settings) -> int:
-    per_scene = {name: 5 if name == "groove" else 3 for name in SCENES}
+    per_scene = {name: 6 if name == "groove" else 4 for name in SCENES}
     return settings.e4_starts * sum(per_scene.values()) + len(SCENES)
 
 
 def collect(settings: Settings, advance: Advance) -> E4Data:
     learned = learn_all(settings)
     starts: dict[str, FloatArray] = {}
+    distances: dict[str, FloatArray] = {}
     runs: list[Runs] = []
     traces: dict[tuple[str, str], list[Trace]] = {}
     for index, name in enumerate(SCENES):
         scene = build_scene(name, CellParams().tool_radius_m)
-        starts[name] = scene.random_starts_m(settings.e4_starts, settings.rng(4, index))
-        for label, record, how in controllers(name, learned):
-            runs.append(_measure(scene, label, record, how, starts=starts[name], advance=advance))
-        traces.update(_traces(scene, learned))
+        drawn = draw_starts(scene, settings.e4_starts, settings.rng(4, index))
+        starts[name], distances[name] = drawn.tool_centres_m, drawn.distance_m
+        for label, record, how in controllers(name, learned) + error_rows(name, learned):
+            runs.append(measure(scene, label, record, how, starts=starts[name], advance=advance))
+        traces.update(traces_of(scene, learned))
         advance()
-    return E4Data(learned, starts, runs, traces)
+    return E4Data(learned, starts, distances, runs, traces)
+
+
+def band_tables(data: E4Data) -> list[TableData]:
+    """Success by start distance band: the funnel variants, and the groove."""
+    tables = []
+    for title, edges, names in (
+        ("the funnel's axis (demonstrations: 6 cm, rim: 8 cm)", FUNNEL_BANDS_M, FUNNELS),
+        ("the groove's line (demonstrations: 5 cm, tops: 5.66 cm)", GROOVE_BANDS_M, ("groove",)),
+    ):
+        rows = [
+            (r.scene, r.controller, data.start_distance_m[r.scene], r.success)
+            for r in data.runs
+            if r.scene in names
+        ]
+        tables.append(band_table(f"E4: success by the start's distance from {title}", edges, rows))
+    return tables
+
+
+def _worst(data: E4Data, runs: Runs) -> str:
+    return worst_band(data.start_distance_m[runs.scene], runs.success, bands_m(runs.scene))
 
 
 def _stops(stops: list[str]) -> str:
@@ -261,6 +143,14 @@ def results_table(data: E4Data) -> TableData:
     return TableData("E4: reproduction from the same random starts", header, rows)
 
 
+def _travel_text(record: PrimitiveRecord) -> str:
+    rule = TravelRule(record.execution, record.direction)
+    return (
+        f"learned travel {1e3 * record.execution.travel_m:.0f} mm (bound "
+        f"{1e3 * rule.bound_m:.0f} mm, hard cap in contact {1e3 * rule.cap_m:.0f} mm)"
+    )
+
+
 def _learned_note(data: E4Data) -> str:
     funnel, groove = data.learned.funnel, data.learned.groove
     bottom = build_scene("funnel").goal
@@ -269,10 +159,13 @@ def _learned_note(data: E4Data) -> str:
         f"Funnel primitive: direction ({', '.join(f'{v:+.3f}' for v in funnel.direction)}), "
         f"{funnel.n_compliant_axes} compliant axes, speed "
         f"{1e3 * funnel.execution.speed_m_s:.0f} mm/s, force limit "
-        f"{funnel.execution.force_limit_n:.0f} N (set-point cap half of it). Groove "
-        f"primitive: direction ({', '.join(f'{v:+.3f}' for v in groove.direction)}), "
-        f"{groove.n_compliant_axes} compliant axis. The DMP's learned goal (the end of "
-        f"demonstration 1) is {miss:.2f} mm from the funnel's rest point. The DMP is "
+        f"{funnel.execution.force_limit_n:.0f} N (set-point cap half of it), "
+        f"{_travel_text(funnel)}. Groove primitive: direction "
+        f"({', '.join(f'{v:+.3f}' for v in groove.direction)}), "
+        f"{groove.n_compliant_axes} compliant axis, {_travel_text(groove)}. A start farther "
+        "from the goal than the learned bound goes on past it while it progresses along "
+        "the direction under contact (services.executor.travel). The DMP's learned goal "
+        f"(the end of demonstration 1) is {miss:.2f} mm from the funnel's rest point. The DMP is "
         "tracked with F = clip(K(x_ref - x), cap) + D(xdot_ref - xdot), K = 500 N/m, "
         "zeta = 0.7, the same force cap, force limit, stall rule and time limit as the "
         "primitive. On the groove the funnel primitive (2 axes, straight down) is run as "
@@ -318,16 +211,30 @@ def outcome(data: E4Data, figures: list[tuple[Path, str]], seconds: float) -> Ou
         "e4", "E4 - reproduction on the funnel, changed funnels and the groove (Fig. 12)"
     )
     result.figures += figures
-    result.tables.append(results_table(data))
+    result.tables += [results_table(data), *band_tables(data)]
     primitive = [data.get(s, "2-axis primitive (funnel)") for s in FUNNELS]
     result.claims.append(
         Claim(
             "E4",
             "2 perpendicular demonstrations suffice: the funnel motion is reproduced from "
-            "starts anywhere over the funnel, also tilted 15° (and shifted, curved)",
-            ", ".join(f"{r.scene} {r.rate:.0%}" for r in primitive),
+            "starts anywhere over the funnel up to its rim (the demonstrations started at "
+            "6 of its 8 cm), also tilted 15° (and shifted, curved)",
+            ", ".join(f"{r.scene} {r.rate:.0%}" for r in primitive)
+            + "; lowest band: "
+            + ", ".join(f"{r.scene} {_worst(data, r)}" for r in primitive),
             f">= {GOAL_SUCCESS:.0%} on every funnel variant",
             all(r.rate >= GOAL_SUCCESS for r in primitive),
+        )
+    )
+    off = [data.get(s, FUNNEL_OFF) for s in FUNNELS] + [data.get("groove", GROOVE_OFF)]
+    result.claims.append(
+        Claim(
+            "E4",
+            f"the runs survive a person's teaching error: the learned direction (and axes) "
+            f"turned {DIRECTION_ERROR_DEG:g}° (towards 4 azimuths in turn), from the same starts",
+            ", ".join(f"{r.scene} {r.rate:.0%} (lowest band: {_worst(data, r)})" for r in off),
+            f">= {GOAL_SUCCESS:.0%} on every variant",
+            all(r.rate >= GOAL_SUCCESS for r in off),
         )
     )
     p90 = max(float(np.percentile(r.distance_m, 90)) for r in primitive)
@@ -374,8 +281,9 @@ def outcome(data: E4Data, figures: list[tuple[Path, str]], seconds: float) -> Ou
     result.claims.append(
         Claim(
             "E4",
-            "reproduction down the valley after two demonstrations",
-            f"groove primitive {groove.rate:.0%} (median "
+            "reproduction down the valley after two demonstrations, from both walls up to "
+            "their top",
+            f"groove primitive {groove.rate:.0%}, lowest band: {_worst(data, groove)} (median "
             f"{1e3 * np.median(groove.distance_m):.2f} mm); funnel primitive on the groove "
             f"{data.get('groove', '2-axis primitive (funnel)').rate:.0%}",
             f">= {GOAL_SUCCESS:.0%}",
