@@ -1,9 +1,10 @@
 """E4 over the whole workpiece: its starts, success by start distance, a direction off.
 
-- :func:`draw_starts`: random starts of a scene (its own start region, which covers the
-  whole workpiece: a funnel from 1 cm off its axis to the rim at 8 cm, both groove walls
-  from 1 cm off the line to their top at 5.66 cm; ``services.sim.scenes``) with each
-  start's distance from the funnel's axis or the groove's line: that of the surface point
+- :func:`draw_starts`: random starts over the whole workpiece, wider than the scenes' own
+  random starts (which leave out the first 3 cm of a funnel and 1.5 cm of a groove): a
+  funnel from 1 cm off its axis to the rim at 8 cm at any azimuth, either groove wall from
+  1 cm off the line to its top at 5.66 cm (within 2 cm of the middle along the line), each
+  with its distance from the funnel's axis or the groove's line: that of the surface point
   the tool touches, in the workpiece's own frame (so a tilted funnel's rim is at 8 cm).
 - :func:`band_table`: success per start-distance band (:data:`FUNNEL_BANDS_M`,
   :data:`GROOVE_BANDS_M`; the demonstrations started at 6 and 5 cm, and the learned travel
@@ -23,8 +24,8 @@ import numpy as np
 
 from bench.paper import FloatArray, TableData
 from schemas import PrimitiveRecord
-from services.sim.plates import rotation_about
-from services.sim.scene import Scene
+from services.sim.plates import Pose, rotation_about
+from services.sim.scene import Scene, envelope_point
 from services.sim.scenes import FUNNEL_RIM_M, GROOVE_SLANT_M, GROOVE_WALL_DEG
 
 #: Band edges of the start distance from a funnel's axis, metres (the last: the rim).
@@ -67,16 +68,26 @@ def bands_m(scene_name: str) -> tuple[float, ...]:
 
 
 def draw_starts(scene: Scene, count: int, rng: np.random.Generator) -> Starts:
-    """``count`` random starts of ``scene`` with their distances (module docstring).
+    """``count`` random starts over the whole workpiece of ``scene`` (module docstring).
 
-    The same draws as ``scene.random_starts_m(count, rng)``, keeping the surface points.
+    Uniform in the distance from the axis (line), so that every band gets its share.
     """
-    surface = [scene.sample_local(rng) for _ in range(count)]
-    centres = np.array([scene.tool_centre_m(scene.pose.point(p)) for p in surface])
-    distance = np.array(
-        [abs(float(p[1])) if is_groove(scene.name) else math.hypot(p[0], p[1]) for p in surface]
-    )
-    return Starts(centres.reshape(count, 3), distance)
+    rotation = scene.pose.rotation.T
+    local_from_base = Pose(rotation, -rotation @ scene.pose.translation_m)
+    plates = [plate.placed(local_from_base) for plate in scene.plates]
+    edges = bands_m(scene.name)
+    centres, distances = [], []
+    for _ in range(count):
+        distance = float(rng.uniform(edges[0], edges[-1]))
+        if is_groove(scene.name):
+            x, y = float(rng.uniform(-0.02, 0.02)), float(rng.choice([-1.0, 1.0])) * distance
+        else:
+            azimuth = float(rng.uniform(0.0, 2.0 * math.pi))
+            x, y = distance * math.cos(azimuth), distance * math.sin(azimuth)
+        surface = scene.pose.point(envelope_point(plates, x, y))
+        centres.append(scene.tool_centre_m(surface))
+        distances.append(distance)
+    return Starts(np.array(centres).reshape(count, 3), np.array(distances))
 
 
 def band_counts(

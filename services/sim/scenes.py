@@ -19,10 +19,12 @@ a :class:`~services.sim.plates.Pose`:
 ========================  ====================================================================
 
 Funnel and groove scenes push -z; the goal of a funnel is the rest point of the tool's
-centre at its bottom, that of a groove the rest line along its bottom. Random starts lie
-anywhere on the workpiece (the product's promise): 1 cm from a funnel's axis up to its rim
-at 8 cm (any azimuth; the teacher starts at 6 cm), 1 cm from a groove's line up to the top
-of either wall at 5.66 cm (the teacher starts at 5 cm), or on the wall's face.
+centre at its bottom, that of a groove the rest line along its bottom. Random starts reach
+to the edge of the workpiece, past the teacher's starts (the product's promise: starts the
+teacher never showed): 3 cm from a funnel's axis up to its rim at 8 cm (any azimuth; the
+teacher starts at 6 cm), 1.5 cm from a groove's line up to the top of either wall at
+5.66 cm (the teacher starts at 5 cm), or on the wall's face. Nearer the bottom a run is a
+few millimetres long and tells little (a stiff controller often succeeds there too).
 """
 
 from __future__ import annotations
@@ -45,10 +47,10 @@ DOWN = np.array([0.0, 0.0, -1.0])
 FUNNEL_SIDES = 12
 FUNNEL_RIM_M = 0.08
 FUNNEL_SLOPE_DEG = 45.0
-#: Distance from the axis of the teacher's default starts, and the random-start band: the
-#: whole funnel from 1 cm off its bottom to the rim.
+#: Distance from the axis of the teacher's default starts, and the random-start band (up to
+#: the rim).
 FUNNEL_DEMO_RADIUS_M = 0.06
-FUNNEL_START_BAND_M = (0.01, FUNNEL_RIM_M)
+FUNNEL_START_BAND_M = (0.03, FUNNEL_RIM_M)
 #: Curved funnel: ring boundaries (distance from the axis) and slopes, bottom ring first.
 CURVED_RADII_M = (0.0, 0.025, 0.05, 0.08)
 CURVED_SLOPES_DEG = (30.0, 45.0, 60.0)
@@ -59,8 +61,8 @@ GROOVE_SLANT_M = 0.08
 GROOVE_LENGTH_M = 0.2
 GROOVE_INCLINE_DEG = 30.0
 GROOVE_DEMO_Y_M = 0.05
-#: Random starts on either wall, from 1 cm off the groove's line to the wall's top.
-GROOVE_START_BAND_M = (0.01, GROOVE_SLANT_M * math.cos(math.radians(GROOVE_WALL_DEG)))
+#: Random starts on either wall, from 1.5 cm off the groove's line up to the wall's top.
+GROOVE_START_BAND_M = (0.015, GROOVE_SLANT_M * math.cos(math.radians(GROOVE_WALL_DEG)))
 
 
 def _funnel_sampler(plates: list[Plate], band_m: tuple[float, float]) -> LocalSampler:
