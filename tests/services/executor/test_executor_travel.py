@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from pipeline import learn
 from schemas import ExecutionParams, PrimitiveRecord
 from services.executor.control import StopReason
-from services.executor.reproduce import SUCCESS_RADIUS_M, reproduce
+from services.executor.reproduce import NORMAL_STOPS, SUCCESS_RADIUS_M, reproduce
 from services.executor.travel import TravelRule
 from services.sim.cell import Cell
 from services.sim.params import CellParams
@@ -164,9 +164,12 @@ def groove_top_starts() -> np.ndarray:
 
 
 def assert_all_succeed(results, record):
+    # Success: a normal stop within 2 mm of the goal. Which normal stop is not asserted: a
+    # tool settling at the bottom may sink straight along the direction for a period past
+    # the bound (a travel stop there, at the goal), and that is decided by rounding.
     for r in results:
         assert r.success, r.as_dict()
-        assert r.stop_reason is StopReason.STALL, r.as_dict()
+        assert r.stop_reason in NORMAL_STOPS, r.as_dict()
         assert r.distance_to_goal_m < SUCCESS_RADIUS_M
         assert r.peak_force_n <= record.execution.force_limit_n
 

@@ -25,6 +25,7 @@ from executor_helpers import (
 from services.errors import RobotLinkError
 from services.executor.control import ControllerOptions, StopReason
 from services.executor.pull import pull
+from services.executor.reproduce import NORMAL_STOPS
 from services.executor.run import run_zenoh
 from services.executor.zenoh_backend import ZenohRobot
 from services.robotbus.keys import POSE, publish_key
@@ -198,7 +199,7 @@ def test_bad_state_samples_are_counted_not_fatal(robot):
 
 def test_from_the_rim_over_zenoh(record, robot):
     # The same travel rule on the remote loop: past the learned bound the run goes on
-    # while it progresses down the wall, and ends at the bottom by stall.
+    # while it progresses down the wall, and ends at the bottom (a normal stop).
     rim = [[0.08, 0.0, 0.08], [0.0, -0.08, 0.08]]
     scene = build_scene("funnel")
     starts = [scene.tool_centre_m(point) for point in rim]
@@ -207,6 +208,6 @@ def test_from_the_rim_over_zenoh(record, robot):
     bound = record.execution.travel_m * (1.0 + record.execution.travel_margin)
     for result in results:
         assert result.success, result.as_dict()
-        assert result.stop_reason is StopReason.STALL
+        assert result.stop_reason in NORMAL_STOPS
         assert result.distance_to_goal_m < 0.002
         assert np.linalg.norm(result.final_m - result.start_m) > bound
