@@ -3,12 +3,16 @@
 ``e4_fig12_trajectories.png``: one column per scene. Top row, a vertical section through
 the goal (x-z for the funnels, y-z for the groove) with the scene's surface and the tool
 centre's path from two starts, one on each side, for the learned primitive, the stiff
-controller and the DMP. Bottom row, the top view: every random start, where each controller
-ended, the goal and the DMP's learned goal.
+controller and the DMP. Bottom row, the top view: every random start (over the whole
+workpiece), where each controller ended, the goal and the DMP's learned goal.
+
+``e4_final_distance.png``: every run's final distance to the goal per scene and controller,
+and beside it the success rate per start-distance band of every scene and controller.
 """
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +23,9 @@ from matplotlib.lines import Line2D
 
 from bench.paper import FloatArray
 from bench.paper.dmp import DmpBaseline
+from bench.paper.e4_reproduce import GOAL_SUCCESS
 from bench.paper.e4_runs import SCENES, E4Data, controllers
+from bench.paper.e4_workpiece import band_counts, bands_m
 from services.sim.scene import Scene
 from services.sim.scenes import build_scene
 
@@ -215,11 +221,36 @@ _SHORT = {
 }
 
 
+def _draw_bands(ax: Axes, data: E4Data) -> None:
+    """Success per start-distance band of every controller, one line per scene."""
+    for run in data.runs:
+        colour, ls, marker = _style(run.controller)
+        edges = bands_m(run.scene)
+        counts = band_counts(data.start_distance_m[run.scene], run.success, edges)
+        mids = [50.0 * (lo + hi) for lo, hi in itertools.pairwise(edges)]  # cm
+        rates = [100.0 * k / n if n else np.nan for k, n in counts]
+        ax.plot(mids, rates, color=colour, ls=ls, marker=marker, ms=4, lw=1.0, alpha=0.6)
+    for label, (colour, ls, marker) in _STYLE.items():
+        ax.plot([], [], color=colour, ls=ls, marker=marker, label=_TINY[label])
+    ax.axvline(6.0, color="0.4", ls=":", lw=1.0)
+    ax.text(6.05, 50.0, "funnel demos", rotation=90, fontsize=8, color="0.4")
+    ax.axvline(5.0, color="0.6", ls=":", lw=1.0)
+    ax.text(5.05, 50.0, "groove demos", rotation=90, fontsize=8, color="0.6")
+    ax.axhline(100.0 * GOAL_SUCCESS, color="green", ls="--", lw=1.0)
+    ax.set_xlabel("start distance from the axis / line (cm, band middle)")
+    ax.set_ylabel("success (%)")
+    ax.set_ylim(-5.0, 105.0)
+    ax.grid(visible=True, ls=":", color="gray")
+    ax.legend(fontsize=8, loc="center left")
+    ax.set_title("success by start distance, every scene and controller", fontsize=10)
+
+
 def distance_figure(data: E4Data, path: Path) -> Path:
-    """Final distance to the goal of every run, per scene and controller (log scale)."""
-    fig = Figure(figsize=(14.0, 5.5), dpi=100, layout="constrained")
+    """Final distance to the goal of every run (log scale); success by start distance."""
+    fig = Figure(figsize=(19.0, 5.5), dpi=100, layout="constrained")
     FigureCanvasAgg(fig)
-    ax = fig.subplots()
+    ax, bands_ax = fig.subplots(1, 2, width_ratios=[2.6, 1.0])
+    _draw_bands(bands_ax, data)
     rng = np.random.default_rng(0)  # jitter of the dots only
     ticks, labels = [], []
     x = 0.0
