@@ -2,7 +2,8 @@
 
 - Control core (no simulator, no network): ``options`` (executor choices, stop reasons),
   ``control`` (the impedance law, the set-point, the stop rules; ``update`` in-process,
-  ``advance`` for remote control), ``backend`` (the in-process loop), ``records``.
+  ``advance`` for remote control), ``travel`` (the travel rule: learned bound, guided
+  progress past it, hard cap), ``backend`` (the in-process loop), ``records``.
 - Backends: ``mujoco_backend`` and ``reproduce`` (the simulated cell), ``zenoh_backend`` with
   ``robot_state`` (a robot over the robot bus).
 - The registry's side: ``refs``, ``cache``, ``api_client``, ``pull`` (versions with ETags
