@@ -141,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
                 outcomes.append(experiment.run(settings, style, out, step))
         step = task("E4 reproductions", e4_reproduce.work_units(settings))
         e4_began = time.perf_counter()
-        data = e4_reproduce.collect(settings, step)
+        data = e4_reproduce.collect(settings, step, styles[0])
         figures = [
             (e4_figure.trajectories_figure(data, out / "e4_fig12_trajectories.png"), "Fig. 12"),
             (e4_figure.distance_figure(data, out / "e4_final_distance.png"), "final distances"),
