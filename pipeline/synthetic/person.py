@@ -52,7 +52,7 @@ The values of :data:`HUMAN`, and why:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Annotated
+from typing import Annotated, Any
 
 import numpy as np
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field
@@ -94,6 +94,38 @@ class TeachingDraw:
     gravity_residual_n: float
     force_noise_n: float
     position_noise_m: float
+
+    def hand_fields(self) -> dict[str, Any]:
+        """The draw as the fields of a teacher's hand (both simulated teachers name them so).
+
+        ``push_n`` is the low end of the push and ``push_max_n`` its high end (``None`` for a
+        constant push); ``deviation_deg`` is the wander.
+        """
+        low_n, high_n = self.push_n
+        return {
+            "push_n": low_n,
+            "push_max_n": high_n if high_n > low_n else None,
+            "speed_m_s": self.speed_m_s,
+            "deviation_deg": self.wander_deg,
+            "bias_deg": self.bias_deg,
+            "max_error_deg": self.max_error_deg,
+            "pauses_per_s": self.pauses_per_s,
+            "pause_s": self.pause_s,
+            "tremor_n": self.tremor_n,
+            "tremor_hz": self.tremor_hz,
+            "approach_m": self.approach_m,
+            "retreat_m": self.retreat_m,
+        }
+
+    def sensor_fields(self) -> dict[str, Any]:
+        """The draw as the fields of the F/T sensor and pose stream that read the hand."""
+        return {
+            "force_noise_n": self.force_noise_n,
+            "force_bias_n": self.ft_bias_n,
+            "position_noise_m": self.position_noise_m,
+            "force_drift_n": self.ft_drift_n,
+            "gravity_residual_n": self.gravity_residual_n,
+        }
 
 
 class TeachingStyle(BaseModel):

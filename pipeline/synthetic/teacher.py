@@ -173,26 +173,7 @@ class Teacher:
         ValueError
             If an override is not a field, or a value is out of range.
         """
-        low_n, high_n = draw.push_n
-        values: dict[str, Any] = {
-            "push_n": low_n,
-            "push_max_n": high_n if high_n > low_n else None,
-            "speed_m_s": draw.speed_m_s,
-            "deviation_deg": draw.wander_deg,
-            "bias_deg": draw.bias_deg,
-            "max_error_deg": draw.max_error_deg,
-            "pauses_per_s": draw.pauses_per_s,
-            "pause_s": draw.pause_s,
-            "tremor_n": draw.tremor_n,
-            "tremor_hz": draw.tremor_hz,
-            "approach_m": draw.approach_m,
-            "retreat_m": draw.retreat_m,
-            "force_bias_n": draw.ft_bias_n,
-            "force_drift_n": draw.ft_drift_n,
-            "gravity_residual_n": draw.gravity_residual_n,
-            "force_noise_n": draw.force_noise_n,
-            "position_noise_m": draw.position_noise_m,
-        }
+        values = draw.hand_fields() | draw.sensor_fields()
         known = {field.name for field in fields(cls)}
         unknown = sorted(set(overrides) - known)
         if unknown:

@@ -51,25 +51,6 @@ class CellParams(BaseModel):
     frame_id: str = Field("base", min_length=1)
 
 
-def _teacher_values(draw: TeachingDraw) -> dict[str, Any]:
-    """The fields of :class:`TeacherParams` a draw sets."""
-    low_n, high_n = draw.push_n
-    return {
-        "push_n": low_n,
-        "push_max_n": high_n if high_n > low_n else None,
-        "speed_m_s": draw.speed_m_s,
-        "deviation_deg": draw.wander_deg,
-        "bias_deg": draw.bias_deg,
-        "max_error_deg": draw.max_error_deg,
-        "pauses_per_s": draw.pauses_per_s,
-        "pause_s": draw.pause_s,
-        "tremor_n": draw.tremor_n,
-        "tremor_hz": draw.tremor_hz,
-        "approach_m": draw.approach_m,
-        "retreat_m": draw.retreat_m,
-    }
-
-
 class TeacherParams(BaseModel):
     """How the simulated teacher pushes the tool (DESIGN "Simulation", paper Sec. IV).
 
@@ -160,18 +141,7 @@ class TeacherParams(BaseModel):
         pydantic.ValidationError
             Naming the field, if a value is out of range or not a field.
         """
-        return cls.model_validate(_teacher_values(draw) | overrides)
-
-
-def _sensor_values(draw: TeachingDraw) -> dict[str, Any]:
-    """The fields of :class:`SensorParams` a draw sets."""
-    return {
-        "force_noise_n": draw.force_noise_n,
-        "force_bias_n": draw.ft_bias_n,
-        "position_noise_m": draw.position_noise_m,
-        "force_drift_n": draw.ft_drift_n,
-        "gravity_residual_n": draw.gravity_residual_n,
-    }
+        return cls.model_validate(draw.hand_fields() | overrides)
 
 
 class SensorParams(BaseModel):
@@ -227,7 +197,7 @@ class SensorParams(BaseModel):
         pydantic.ValidationError
             Naming the field, if a value is out of range or not a field.
         """
-        return cls.model_validate(_sensor_values(draw) | overrides)
+        return cls.model_validate(draw.sensor_fields() | overrides)
 
 
 @dataclass(frozen=True)
@@ -257,10 +227,10 @@ class StyledTeacher:
         """
         draw = self.style.draw(rng)
         teacher = make_params(
-            TeacherParams, _teacher_values(draw) | dict(self.teacher_overrides), "teacher parameter"
+            TeacherParams, draw.hand_fields() | dict(self.teacher_overrides), "teacher parameter"
         )
         sensor = make_params(
-            SensorParams, _sensor_values(draw) | dict(self.sensor_overrides), "sensor parameter"
+            SensorParams, draw.sensor_fields() | dict(self.sensor_overrides), "sensor parameter"
         )
         return teacher, sensor
 
