@@ -18,14 +18,16 @@ back; the agreeing ones must be at least ``DOMINANCE`` times as long in windows 
 space, where a person's lift-off reverses the motion as a stroke back would: longer), or
 the recording is ambiguous and an :class:`~pipeline.errors.AmbiguousPhasesError` names
 the spans. Kept is the span from the first to the last agreeing phase, without the
-releases and the phases against the motion inside it; before it is a lead-in, after it a
-lead-out.
+releases and the phases against the motion inside it, and with the free-space phases just
+before it that agree with it (the hand bringing the tool onto the workpiece along the
+motion); before it is a lead-in, after it a lead-out.
 
 Times in messages are seconds from the demonstration's first sample, as ``FILE@START:END``.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,6 +39,11 @@ from schemas.arrays import FloatArray
 
 #: The agreeing phases must hold at least this many times the windows of those against.
 DOMINANCE = 2.0
+#: A free-space lead-in moving within this of the main motion is part of the primitive:
+#: 90 degrees less the paper's alpha (20), so that its windows' caps of radius alpha can
+#: hold a direction the contact also admits, and an approach across the motion is cut.
+LEAD_IN_MAX_DEG = 70.0
+_LEAD_IN_COS = math.cos(math.radians(LEAD_IN_MAX_DEG))
 #: Why a span was cut, as the evidence records it, and how a message says it.
 REASONS = {
     "lead_in": "lead-in, before the primitive",
@@ -176,6 +183,22 @@ def _undecided(main: Phase, agree: list[Phase], against: list[Phase]) -> bool:
     return opposing > 0 and agreeing <= opposing
 
 
+def _agreeing_lead_in(before: list[Phase], main: Phase, start: int) -> int:
+    """First window of the primitive: ``start``, or earlier by an agreeing free lead-in.
+
+    The hand bringing the tool onto the workpiece along the motion is the primitive's
+    free-space part (the paper's desired direction moves the tool "either by free-space
+    motion or by sliding"): the free-space phases just before the first agreeing contact
+    phase stay while they move within ``LEAD_IN_MAX_DEG`` of the main motion, back to a
+    release or a reverse.
+    """
+    for phase in reversed(before):
+        if phase.kind != "free" or float(phase.direction @ main.direction) < _LEAD_IN_COS:
+            break
+        start = phase.start
+    return start
+
+
 def choose_primitive(
     windows: Windows, phases: list[Phase], where: str, t0_ns: int, window_s: float
 ) -> PhaseChoice:
@@ -218,7 +241,8 @@ def choose_primitive(
     # back would: only a reverse at least as long as the motion leaves it undecided.
     if _undecided(main, agree, against):
         raise _ambiguous(windows, (agree, against), where, t0_ns, window_s)
-    first, last = agree[0].start, agree[-1].stop
+    first = _agreeing_lead_in(phases[low + 1 : phases.index(agree[0])], main, agree[0].start)
+    last = agree[-1].stop
     keep = np.zeros(len(windows), dtype=bool)
     reasons: list[str] = []
     for phase in phases:

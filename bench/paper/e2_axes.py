@@ -113,7 +113,9 @@ def demonstrations(
         if scene_name in {"free", "wall"}:
             # No goal ends these: a stroke of STROKE_M at the drawn speed, not the scene's
             # 3 s (3 cm at a person's slowest 1 cm/s, no longer than the lift-off after it).
-            duration_s = max(cell.scene.duration_s, STROKE_M / teacher.speed_m_s)
+            duration_s = max(
+                cell.scene.duration_s, (teacher.approach_m + STROKE_M) / teacher.speed_m_s
+            )
             teacher = teacher.model_copy(update={"max_duration_s": duration_s})
         run = demonstrate(
             cell, start, rng, teacher=teacher, sensor=sensor, source=f"{scene_name}-{i}"

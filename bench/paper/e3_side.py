@@ -86,7 +86,10 @@ def side_demo(
     start = surface_start(
         cell.scene, -0.065 + rng.uniform(-0.005, 0.005), rng.uniform(0.035, 0.045)
     )
-    teacher, sensor = demonstration_params(style, rng, max_duration_s=DURATION_S)
+    teacher, sensor = demonstration_params(style, rng)
+    # DURATION_S of sliding after the approach onto the wall (the time limit counts it too).
+    approach_s = teacher.approach_m / teacher.speed_m_s
+    teacher = teacher.model_copy(update={"max_duration_s": DURATION_S + approach_s})
     return demonstrate(
         cell, start, rng, teacher=teacher, sensor=sensor, direction=PUSH, source=source
     ).demonstration

@@ -38,6 +38,10 @@ _PR_SET_PDEATHSIG = 1
 _THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
+#: What the dynamic loader says when the address-space cap stops it mapping a library.
+_NO_MAPPING = "failed to map segment from shared object"
+
+
 def _start_child(memory_bytes: int) -> None:
     for variable in _THREAD_VARIABLES:
         os.environ.setdefault(variable, "1")
@@ -101,7 +105,10 @@ class Learner:
         future = self._executor().submit(_learn_in_child, paths, request, figures, decode_bytes)
         try:
             return future.result()
-        except MemoryError:
+        except (MemoryError, ImportError) as exc:
+            # The loader's mmap of a library fails under the cap as an ImportError.
+            if isinstance(exc, ImportError) and _NO_MAPPING not in str(exc):
+                raise
             self.close()  # a fresh child: the old one may be fragmented
             raise LearningLimitError(
                 f"learning needed more memory than the limit of {self.memory_bytes} bytes "

@@ -62,16 +62,16 @@ def press_and_release(source="press.mcap", seed=0):
     )
 
 
-def test_a_press_is_learned_and_its_lead_in_release_and_lift_off_are_cut():
+def test_a_press_is_learned_with_its_lead_in_and_its_release_and_lift_off_are_cut():
     demo = press_and_release()
     result = analyse([demo])
     evidence = result.record.evidence.demonstrations[0]
-    assert [c.reason for c in evidence.cut] == ["lead_in", "release", "lead_out"]
-    # Contact starts when the spring holds 2 N (2.5 mm deep, 0.42 s into the press); the
-    # release starts at 3.0 s and the lift-off at 4.0 s, to the window.
-    lead_in, release, lead_out = evidence.cut
-    assert lead_in.start_ns == 0
-    assert 1.2e9 <= lead_in.end_ns == evidence.used_start_ns <= 1.6e9
+    # The way down onto the surface is within 70 degrees of the press (pipeline.phases
+    # LEAD_IN_MAX_DEG): the hand bringing the tool along the motion, kept. The release
+    # starts at 3.0 s and the lift-off at 4.0 s, to the window.
+    assert [c.reason for c in evidence.cut] == ["release", "lead_out"]
+    release, lead_out = evidence.cut
+    assert evidence.used_start_ns == 0
     assert release.start_ns == evidence.used_end_ns == pytest.approx(3.0e9, abs=0.2e9)
     assert release.end_ns == pytest.approx(4.0e9, abs=0.2e9)
     assert lead_out.end_ns == pytest.approx(5.0e9, abs=0.2e9)
@@ -84,17 +84,9 @@ def test_a_press_is_learned_and_its_lead_in_release_and_lift_off_are_cut():
     spread = angle_between_deg(press, push)
     assert angle_between_deg(direction, press) < spread
     assert angle_between_deg(direction, push) < spread
-    assert result.record.execution.travel_m == pytest.approx(
-        np.linalg.norm([0.03, 0.0, -0.006])
-        * (evidence.used_end_ns - evidence.used_start_ns)
-        * 1e-9,
-        rel=0.05,
-    )
     (warning,) = [w.message for w in result.record.evidence.warnings if w.code == "phases_cut"]
-    assert warning.startswith("press.mcap: learned from 1.")
+    assert warning.startswith("press.mcap: learned from 0.00-3.")
     assert "(release: the surface gives back stored energy)" in warning
-    assert "0.00-1." in warning
-    assert "(lead-in, before the primitive)" in warning
     assert result.record.provenance.sources[0].start_ns == evidence.used_start_ns
 
 
