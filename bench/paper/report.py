@@ -158,9 +158,9 @@ def write(
         markdown_table(*_parts(teacher_table(styles))),
         "",
         (
-            f"E1-E3 use this teacher. Of each draw the cell takes today: {DRAW_USED}. E4 and "
-            "the speed measurement do not depend on it (teacher column '-'): E4 learns from "
-            "the cell's fixed default teacher."
+            f"E1-E4 use this teacher (E4 learns its primitives from the first one; with "
+            f"--compare, E1-E3 run with each). Of each draw the cell takes: {DRAW_USED}. The "
+            "speed measurement does not depend on it (teacher column '-')."
         ),
         "",
         "## Summary",
