@@ -19,6 +19,7 @@ from bench.paper import Advance, FloatArray, Settings, demonstration_params, sur
 from bench.paper.dmp import DmpBaseline, run_dmp
 from bench.paper.e4_workpiece import DIRECTION_ERROR_DEG, ERROR_AZIMUTHS_DEG, turned
 from pipeline.learn import learn
+from pipeline.segmentation import cut_span
 from pipeline.synthetic.person import TeachingStyle
 from schemas import Demonstration, PrimitiveRecord
 from services.executor.backend import Trace
@@ -99,14 +100,28 @@ def _two_demos(name: str, seed: int, style: TeachingStyle) -> list[Demonstration
     return demos
 
 
+def _primitive_span(record: PrimitiveRecord, demo: Demonstration) -> Demonstration:
+    """The first demonstration as the learning used it (no approach across, no lift-off).
+
+    The DMP imitates a whole trajectory and goes to its end: learned on a recording that
+    ends with the hand lifting the tool away, it would go there.
+    """
+    assert record.evidence is not None
+    used = record.evidence.demonstrations[0]
+    if used.used_start_ns is None or used.used_end_ns is None:
+        return demo
+    return cut_span(demo, used.used_start_ns, used.used_end_ns)
+
+
 def learn_all(settings: Settings, style: TeachingStyle) -> Learned:
     funnel_demos = _two_demos("funnel", settings.seed, style)
     groove_demos = _two_demos("groove", settings.seed + 1, style)
+    funnel, groove = learn(funnel_demos), learn(groove_demos)
     return Learned(
-        funnel=learn(funnel_demos),
-        groove=learn(groove_demos),
-        funnel_dmp=DmpBaseline.learn(funnel_demos[0]),
-        groove_dmp=DmpBaseline.learn(groove_demos[0]),
+        funnel=funnel,
+        groove=groove,
+        funnel_dmp=DmpBaseline.learn(_primitive_span(funnel, funnel_demos[0])),
+        groove_dmp=DmpBaseline.learn(_primitive_span(groove, groove_demos[0])),
         demos={"funnel": funnel_demos, "groove": groove_demos},
     )
 
