@@ -19,6 +19,11 @@ from schemas.primitive import WindowStability
 
 #: Below this margin (Chebyshev radius of Phi) a small execution error leaves Phi.
 NARROW_MARGIN_DEG = 2.0
+#: Slowest stall speed, m/s. A robot's velocity is estimated from its poses (the executor
+#: fits 80 ms of them): pose noise of 0.05 mm per sample at 100 Hz gives about 0.8 mm/s per
+#: axis, 1.3 mm/s in 3-D. A tool at rest must read as stalled: below 0.1 of a person's
+#: slow 7 mm/s (0.7 mm/s) it never would. 3 mm/s, the record's default, is 2.3x the noise.
+STALL_FLOOR_M_S = 0.003
 #: A demonstration with fewer of its windows in the consensus disagrees with the rest.
 DISAGREE_SHARE = 0.5
 #: More than this share of a demonstration's time at rest (dropped) is worth a warning.
@@ -221,8 +226,9 @@ def execution_params(windows: Sequence[Windows]) -> ExecutionParams:
     """Execution parameters learned from the demonstrations.
 
     Speed: the median window speed. Travel: the longest net displacement of a demonstration.
-    Force limit: twice the 95th percentile of the demonstrated force, at least 20 N. Time
-    limit: three times the travel (with its margin) at that speed, at least 5 s.
+    Stall speed: a tenth of the speed, at least :data:`STALL_FLOOR_M_S`. Force limit: twice
+    the 95th percentile of the demonstrated force, at least 20 N. Time limit: three times
+    the travel (with its margin) at that speed, at least 5 s.
     """
     speed = float(np.median(np.concatenate([w.speed_m_s for w in windows])))
     travel = max(w.travel_m for w in windows)
@@ -233,7 +239,7 @@ def execution_params(windows: Sequence[Windows]) -> ExecutionParams:
     return ExecutionParams(
         speed_m_s=speed,
         travel_m=travel,
-        stall_speed_m_s=0.1 * speed,
+        stall_speed_m_s=max(0.1 * speed, STALL_FLOOR_M_S),
         force_limit_n=max(20.0, 2.0 * float(np.percentile(force, 95))),
         time_limit_s=max(5.0, 3.0 * travel * (1.0 + defaults.travel_margin) / speed),
     )

@@ -238,6 +238,10 @@ def demo(
         list[str] | None,
         typer.Option(help="Only these lessons (funnel, groove; repeatable)."),
     ] = None,
+    teacher: Annotated[
+        str,
+        typer.Option(help="How the simulated robots teach: 'precise' or 'human' (a person)."),
+    ] = "precise",
 ) -> None:
     """Teach simulated robots over Zenoh, learn through the API, execute, report."""
     from services.demo import LESSONS, run_demo
@@ -245,6 +249,8 @@ def demo(
     with _one_line_errors():
         if backend not in ("zenoh", "sim"):
             raise CliError(f"--backend {backend!r}: expected zenoh or sim")
+        if teacher not in ("precise", "human"):
+            raise CliError(f"--teacher {teacher!r}: expected precise or human")
         known = {lesson.name: lesson for lesson in LESSONS}
         unknown = sorted(set(primitive or []) - set(known))
         if unknown:
@@ -262,6 +268,7 @@ def demo(
             console=console,
             backend="zenoh" if backend == "zenoh" else "sim",
             lessons=lessons,
+            teacher=teacher,
         )
 
 

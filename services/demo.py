@@ -94,6 +94,7 @@ class _Run:
     starts: int
     backend: Backend
     lessons: tuple[Lesson, ...]
+    teacher: str
     stack: Stack
     api: DemoApi
     url: str
@@ -109,6 +110,7 @@ def run_demo(
     console: Console,
     backend: Backend = "zenoh",
     lessons: tuple[Lesson, ...] = LESSONS,
+    teacher: str = "precise",
 ) -> list[Row]:
     """Run the whole demo into ``out`` (module docstring); return the table's rows.
 
@@ -128,7 +130,7 @@ def run_demo(
         url = stack.start_api()
         stack.start_ingest()
         api = DemoApi(url, token)
-        run = _Run(out, seed, starts, backend, lessons, stack, api, url, token, progress)
+        run = _Run(out, seed, starts, backend, lessons, teacher, stack, api, url, token, progress)
         timings["start services"] = time.perf_counter() - mark
         mark = time.perf_counter()
         _teach(run)
@@ -167,7 +169,9 @@ def _teach(run: _Run) -> None:
         name = f"teacher_{lesson.name}"
         names.append(name)
         teach = (DEMONSTRATIONS, lesson.name)
-        run.stack.start_robot(name, lesson.taught_on, seed=run.seed, teach=teach)
+        run.stack.start_robot(
+            name, lesson.taught_on, seed=run.seed, teach=teach, teacher=run.teacher
+        )
     deadline_s = time.monotonic() + 120.0
     while not all(run.stack.exited(name) for name in names):
         done = sum(len(_TAUGHT.findall(run.stack.output(name))) for name in names)

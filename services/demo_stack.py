@@ -78,7 +78,13 @@ class Stack(AbstractContextManager["Stack"]):
         self._wait_for(ingest, "recording", timeout_s)
 
     def start_robot(
-        self, robot: str, scene: str, *, seed: int, teach: tuple[int, str] | None = None
+        self,
+        robot: str,
+        scene: str,
+        *,
+        seed: int,
+        teach: tuple[int, str] | None = None,
+        teacher: str = "precise",
     ) -> str:
         """Start ``cprim sim robot`` connected to the ingest; return its own endpoint.
 
@@ -90,6 +96,7 @@ class Stack(AbstractContextManager["Stack"]):
         if teach is not None:
             count, label = teach
             args += ["--teach", str(count), "--label", label, "--exit-after-teach"]
+            args += ["--teacher", teacher]
         child = self._spawn(robot, args)
         self._wait_for(child, "listening", 60.0)
         return endpoint

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import psutil
+import pytest
 from mcap.reader import make_reader
 
 CPRIM = str(Path(sys.executable).parent / "cprim")
@@ -86,18 +87,24 @@ def test_demo_teaches_over_zenoh_learns_through_the_api_and_executes(tmp_path):
         assert f"{robot} stopped" in (out / "logs" / f"{robot}.log").read_text()
 
 
-def test_demo_refuses_an_unknown_lesson(tmp_path):
+@pytest.mark.parametrize(
+    ("args", "line"),
+    [
+        (["--primitive", "peg"], "cprim: error: --primitive 'peg': expected one of funnel, groove"),
+        (["--teacher", "robot"], "cprim: error: --teacher 'robot': expected precise or human"),
+    ],
+)
+def test_demo_refuses_an_unknown_lesson_or_teacher(tmp_path, args, line):
     result = subprocess.run(
-        [CPRIM, "demo", "--out", str(tmp_path), "--primitive", "peg"],
+        [CPRIM, "demo", "--out", str(tmp_path), *args],
         capture_output=True,
         text=True,
         timeout=60,
         check=False,
     )
     assert result.returncode == 2
-    assert result.stderr.strip().splitlines() == [
-        "cprim: error: --primitive 'peg': expected one of funnel, groove"
-    ]
+    assert result.stderr.strip().splitlines() == [line]
+    assert not any(tmp_path.iterdir())  # refused before anything started
 
 
 def test_sigterm_stops_the_demo_and_every_service_it_started(tmp_path):
