@@ -21,6 +21,7 @@ from services.robotbus.cli_options import (
     ZenohTlsKey,
     ZenohTlsRootCa,
     ZenohUser,
+    credential_flags,
 )
 
 ROBOT_ENDPOINT = "tcp/127.0.0.1:7448"
@@ -142,14 +143,14 @@ def register(app: typer.Typer) -> None:
                 stale_ms=stale_ms,
                 state_timeout_s=state_timeout_s,
                 as_json=as_json,
-                credentials={
-                    "user": zenoh_user,
-                    "password": zenoh_password,
-                    "password_file": zenoh_password_file,
-                    "tls_root_ca": zenoh_tls_root_ca,
-                    "tls_cert": zenoh_tls_cert,
-                    "tls_key": zenoh_tls_key,
-                },
+                credentials=credential_flags(
+                    zenoh_user,
+                    zenoh_password,
+                    zenoh_password_file,
+                    zenoh_tls_root_ca,
+                    zenoh_tls_cert,
+                    zenoh_tls_key,
+                ),
             )
         )
         if status:

@@ -18,6 +18,7 @@ from services.robotbus.cli_options import (
     ZenohTlsKey,
     ZenohTlsRootCa,
     ZenohUser,
+    credential_flags,
 )
 
 
@@ -125,14 +126,14 @@ def register(app: typer.Typer) -> None:
             database_url=database_url,
             mode=mode,
             rotate_on_teach_stop=rotate_on_teach_stop,
-            credentials={
-                "user": zenoh_user,
-                "password": zenoh_password,
-                "password_file": zenoh_password_file,
-                "tls_root_ca": zenoh_tls_root_ca,
-                "tls_cert": zenoh_tls_cert,
-                "tls_key": zenoh_tls_key,
-            },
+            credentials=credential_flags(
+                zenoh_user,
+                zenoh_password,
+                zenoh_password_file,
+                zenoh_tls_root_ca,
+                zenoh_tls_cert,
+                zenoh_tls_key,
+            ),
         )
         if code:
             raise typer.Exit(code)

@@ -61,6 +61,25 @@ ZenohTlsKey = Annotated[
 ]
 
 
+def credential_flags(  # noqa: PLR0917 - the six flags in the order typer declares them
+    user: str | None,
+    password: str | None,
+    password_file: Path | None,
+    tls_root_ca: Path | None,
+    tls_cert: Path | None,
+    tls_key: Path | None,
+) -> dict[str, object]:
+    """The six flags as the keyword arguments of ``security.load_security``."""
+    return {
+        "user": user,
+        "password": password,
+        "password_file": password_file,
+        "tls_root_ca": tls_root_ca,
+        "tls_cert": tls_cert,
+        "tls_key": tls_key,
+    }
+
+
 __all__ = [
     "ZenohPassword",
     "ZenohPasswordFile",
@@ -68,4 +87,5 @@ __all__ = [
     "ZenohTlsKey",
     "ZenohTlsRootCa",
     "ZenohUser",
+    "credential_flags",
 ]

@@ -30,6 +30,7 @@ from services.robotbus.cli_options import (
     ZenohTlsKey,
     ZenohTlsRootCa,
     ZenohUser,
+    credential_flags,
 )
 
 sim_app = typer.Typer(help="The simulated robot cell (MuJoCo).", no_args_is_help=True)
@@ -288,14 +289,14 @@ def robot(
                 "position_noise_m": position_noise_m,
                 "rate_hz": rate_hz,
             },
-            credentials={
-                "user": zenoh_user,
-                "password": zenoh_password,
-                "password_file": zenoh_password_file,
-                "tls_root_ca": zenoh_tls_root_ca,
-                "tls_cert": zenoh_tls_cert,
-                "tls_key": zenoh_tls_key,
-            },
+            credentials=credential_flags(
+                zenoh_user,
+                zenoh_password,
+                zenoh_password_file,
+                zenoh_tls_root_ca,
+                zenoh_tls_cert,
+                zenoh_tls_key,
+            ),
         )
 
 

@@ -16,7 +16,7 @@ sys.path.insert(0, str(HERE))  # executor_helpers, for the test modules
 sys.path.insert(0, str(HERE.parent / "api"))  # api_helpers
 
 from api_helpers import ADMIN, start_server, unique  # noqa: E402
-from executor_helpers import Api, free_endpoint, sim_robot  # noqa: E402
+from executor_helpers import Api, free_endpoint, sim_learn, sim_robot  # noqa: E402
 
 from services.sim.session import record_demonstrations  # noqa: E402
 
@@ -81,3 +81,11 @@ def robot():
     endpoint (``robot.endpoint``)."""
     with sim_robot(free_endpoint()) as sim:
         yield sim
+
+
+@pytest.fixture(scope="session")
+def funnel_record():
+    """The funnel primitive learned in the cell from its two default demonstrations."""
+    record = sim_learn("funnel")
+    assert record.n_compliant_axes == 2
+    return record

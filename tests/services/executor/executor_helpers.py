@@ -12,14 +12,30 @@ import httpx
 import numpy as np
 from helpers import wait_until
 
+from pipeline.learn import learn
 from pipeline.logs.ros2 import serialize_pose_stamped, serialize_wrench_stamped
 from services.api.launch import CPRIM, ServerProcess, free_port
 from services.robotbus.keys import COMMAND, POSE, WRENCH, publish_key, status_key, subscribe_key
 from services.robotbus.messages import CommandMode, deserialize_command
 from services.robotbus.session import RmwPublisher, open_session
+from services.sim.cell import Cell
+from services.sim.params import CellParams
 from services.sim.robot import RobotParams, SimRobot
+from services.sim.scenes import build_scene
+from services.sim.teacher import demonstrate
 
 ROBOT = "sim_robot"
+
+
+def sim_learn(name: str):
+    """The primitive learned from the cell's two default demonstrations of scene ``name``."""
+    scene = build_scene(name)
+    cell = Cell(scene, CellParams())
+    demos = [
+        demonstrate(cell, start, np.random.default_rng(i)).demonstration
+        for i, start in enumerate(scene.demonstration_starts_m(2))
+    ]
+    return learn(demos)
 
 
 def free_endpoint() -> str:

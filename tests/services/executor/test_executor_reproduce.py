@@ -6,34 +6,15 @@ import re
 
 import numpy as np
 import pytest
+from executor_helpers import sim_learn
 
-from pipeline import learn
 from schemas import ExecutionParams, PrimitiveRecord
 from services.errors import InvalidRecordError, StartOffSurfaceError, UnknownSceneError
 from services.executor.control import StopReason
 from services.executor.records import check_record, load_record, with_axes
 from services.executor.reproduce import SUCCESS_RADIUS_M, reproduce, summarize
-from services.sim.cell import Cell
 from services.sim.params import CellParams
 from services.sim.scenes import build_scene
-from services.sim.teacher import demonstrate
-
-
-def sim_learn(name):
-    scene = build_scene(name)
-    cell = Cell(scene, CellParams())
-    demos = [
-        demonstrate(cell, start, np.random.default_rng(i)).demonstration
-        for i, start in enumerate(scene.demonstration_starts_m(2))
-    ]
-    return learn(demos)
-
-
-@pytest.fixture(scope="module")
-def funnel_record():
-    record = sim_learn("funnel")
-    assert record.n_compliant_axes == 2
-    return record
 
 
 def test_two_axes_reach_the_bottom_of_a_shifted_funnel(funnel_record):

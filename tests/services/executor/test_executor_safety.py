@@ -10,16 +10,11 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from pipeline import learn
 from schemas import ExecutionParams, PrimitiveRecord
 from services.executor.backend import BackendState, execute
 from services.executor.control import ControllerOptions, ImpedanceController, StopReason
 from services.executor.robot_state import _slope
 from services.executor.run import StopSignal, judge, run_sim
-from services.sim.cell import Cell
-from services.sim.params import CellParams
-from services.sim.scenes import build_scene
-from services.sim.teacher import demonstrate
 
 DOWN = (0.0, 0.0, -1.0)
 ZERO = np.zeros(3)
@@ -181,17 +176,6 @@ def test_judge():
     assert not judge(StopReason.STALL, None, False)
     assert judge(StopReason.STALL, None, None)  # a real robot: a normal stop
     assert not judge(StopReason.FORCE_LIMIT, None, None)
-
-
-@pytest.fixture(scope="module")
-def funnel_record():
-    scene = build_scene("funnel")
-    cell = Cell(scene, CellParams())
-    demos = [
-        demonstrate(cell, start, np.random.default_rng(i)).demonstration
-        for i, start in enumerate(scene.demonstration_starts_m(2))
-    ]
-    return learn(demos)
 
 
 def test_on_the_cell_the_force_cap_and_the_workspace_hold(funnel_record):

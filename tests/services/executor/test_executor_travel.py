@@ -9,16 +9,14 @@ import math
 
 import numpy as np
 import pytest
+from executor_helpers import sim_learn
 from hypothesis import given
 from hypothesis import strategies as st
 
-from pipeline import learn
 from schemas import ExecutionParams, PrimitiveRecord
 from services.executor.control import StopReason
 from services.executor.reproduce import NORMAL_STOPS, SUCCESS_RADIUS_M, reproduce
 from services.executor.travel import TravelRule
-from services.sim.cell import Cell
-from services.sim.params import CellParams
 from services.sim.plates import Pose, rotation_about
 from services.sim.scene import envelope_point
 from services.sim.scenes import (
@@ -27,7 +25,6 @@ from services.sim.scenes import (
     GROOVE_WALL_DEG,
     build_scene,
 )
-from services.sim.teacher import demonstrate
 
 DOWN = (0.0, 0.0, -1.0)
 #: The top of a groove wall, distance from the groove's line, metres.
@@ -110,23 +107,6 @@ def test_guided_progress_goes_on_in_any_frame(direction, across, progress, defle
 
 
 # --- on the cell ----------------------------------------------------------------------------
-
-
-def sim_learn(name: str) -> PrimitiveRecord:
-    scene = build_scene(name)
-    cell = Cell(scene, CellParams())
-    demos = [
-        demonstrate(cell, start, np.random.default_rng(i)).demonstration
-        for i, start in enumerate(scene.demonstration_starts_m(2))
-    ]
-    return learn(demos)
-
-
-@pytest.fixture(scope="module")
-def funnel_record():
-    record = sim_learn("funnel")
-    assert record.n_compliant_axes == 2
-    return record
 
 
 @pytest.fixture(scope="module")
