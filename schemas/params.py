@@ -50,8 +50,9 @@ class LearningParams(BaseModel):
     says whether the axis count and the direction hold (``pipeline/stability.py``). Each
     length re-runs the whole chain (three more runs for :data:`STABILITY_WINDOWS_S`, about
     4 times the learning time), so it is empty (not checked) by default here, which keeps
-    the learning-speed goals of ``bench/learn_speed.py``; ``cprim learn`` checks
-    :data:`STABILITY_WINDOWS_S` unless told otherwise. As text, a comma-separated list.
+    the learning-speed goals of ``bench/learn_speed.py``; ``cprim learn`` and the API's
+    ``POST /primitives`` check :data:`STABILITY_WINDOWS_S` unless told otherwise. As text,
+    a comma-separated list.
 
     **Bounds on the work.** The vote grid covers the polygons' extent in angular
     coordinates, at most 180 x 180 degrees, so ``grid_deg`` >= 0.1 bounds it at

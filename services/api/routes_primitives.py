@@ -32,6 +32,7 @@ from schemas.api import (
     PrimitiveSummaryView,
     PrimitiveView,
 )
+from schemas.params import STABILITY_WINDOWS_S, LearningParams
 from services.api.auth import Principal, authorize, require
 from services.api.errors import ApiError
 from services.api.etag import conditional
@@ -125,10 +126,19 @@ def _check_span(log: LogRecord, start_ns: int | None, end_ns: int | None, where:
         )
 
 
+def _job_params(given: LearningParams | None) -> dict[str, Any]:
+    # A person reads this record, as from ``cprim learn``: the window lengths are checked
+    # (the record's evidence says how stable it is) unless the request names them.
+    params = given if given is not None else LearningParams()
+    if "stability_windows_s" not in params.model_fields_set:
+        params = params.model_copy(update={"stability_windows_s": STABILITY_WINDOWS_S})
+    return params.model_dump(mode="json")
+
+
 def _submit(state: AppState, body: PrimitiveRequest) -> JobInfo:
     job_request = {
         "demonstrations": _resolve_demonstrations(state, body),
-        "params": (body.params.model_dump(mode="json") if body.params else {}),
+        "params": _job_params(body.params),
         "tool": body.tool.model_dump(mode="json") if body.tool else None,
     }
     return submit_job(state.database, body.name, job_request)

@@ -24,6 +24,11 @@ def test_learn_and_pull_with_etags(client, logs):
     record = PrimitiveRecord.model_validate(body)  # the body is exactly a primitive record
     assert record.direction[2] < -0.99  # the funnel's axis: straight down
     assert record.n_compliant_axes == 2  # two sides of a funnel: compliant in the plane
+    # Checked at the window lengths, as cprim learn does, without being asked.
+    stability = record.evidence.window_stability
+    assert stability is not None
+    assert sorted(run.window_s for run in stability.runs) == [0.1, 0.2, 0.5, 1.0]
+    assert stability.axis_counts_agree
     sources = [s["source"] for s in body["provenance"]["sources"]]
     assert sources == [f"log:{logs['funnel-0']}", f"log:{logs['funnel-90']}"]
     assert answer.headers["cprim-version"] == "1"
@@ -78,6 +83,14 @@ def test_learn_and_pull_with_etags(client, logs):
         ).status_code
         == 304
     )
+
+
+def test_a_request_that_names_no_window_lengths_is_not_checked(client, logs):
+    name = unique("unchecked")
+    demonstrations = [{"log_id": logs["funnel-0"]}, {"log_id": logs["funnel-90"]}]
+    answer = learn(client, name, demonstrations, params={"stability_windows_s": []})
+    assert answer.status_code == 201, answer.text
+    assert PrimitiveRecord.model_validate(answer.json()).evidence.window_stability is None
 
 
 def test_versions_and_aliases(client, logs):
