@@ -22,6 +22,15 @@ releases and the phases against the motion inside it, and with the free-space ph
 before it that agree with it (the hand bringing the tool onto the workpiece along the
 motion); before it is a lead-in, after it a lead-out.
 
+Free-space phases *inside* that span, after the first agreeing contact phase, are cut as
+**eased**: a person's push varies and pauses, and where it drops below ``contact_force_n``
+between two contacts the tool has not left the surface; it creeps along it. Its motion is
+then the surface's, not the desired direction pressed into it, so taking those windows as
+free-space evidence (the desired direction within alpha of the motion) would exclude the
+direction the contacts on both sides admit: in the bench's E1 (human teacher, pairs of
+funnel demonstrations) one such window in a slide put every point of Phi 18-24 degrees
+from the axis. A lead-in is not eased: before the first contact the tool is in the air.
+
 Times in messages are seconds from the demonstration's first sample, as ``FILE@START:END``.
 """
 
@@ -50,6 +59,7 @@ REASONS = {
     "lead_out": "lead-out, after the primitive",
     "release": "release: the surface gives back stored energy",
     "reverse": "stroke against the main motion",
+    "eased": "push eased below contact_force_n between contacts (the tool stays on the surface)",
 }
 
 
@@ -199,6 +209,21 @@ def _agreeing_lead_in(before: list[Phase], main: Phase, start: int) -> int:
     return start
 
 
+def _reason(phase: Phase, main: Phase, kept: tuple[int, int], contact_from: int) -> str:
+    """Why ``phase`` is cut (a key of :data:`REASONS`), or "" when it is the primitive."""
+    if phase.kind == "release":
+        return "release"
+    if phase.stop <= kept[0]:
+        return "lead_in"
+    if phase.start >= kept[1]:
+        return "lead_out"
+    if float(phase.direction @ main.direction) <= 0.0:
+        return "reverse"
+    if phase.kind == "free" and main.kind == "contact" and phase.start >= contact_from:
+        return "eased"
+    return ""
+
+
 def choose_primitive(
     windows: Windows, phases: list[Phase], where: str, t0_ns: int, window_s: float
 ) -> PhaseChoice:
@@ -246,16 +271,7 @@ def choose_primitive(
     keep = np.zeros(len(windows), dtype=bool)
     reasons: list[str] = []
     for phase in phases:
-        if phase.kind == "release":
-            reason = "release"
-        elif phase.stop <= first:
-            reason = "lead_in"
-        elif phase.start >= last:
-            reason = "lead_out"
-        elif float(phase.direction @ main.direction) <= 0.0:
-            reason = "reverse"
-        else:
-            reason = ""
+        reason = _reason(phase, main, (first, last), agree[0].stop)
         keep[phase.start : phase.stop] = not reason
         reasons.extend([reason] * len(phase))
     cut: list[tuple[int, int, str]] = []

@@ -65,7 +65,8 @@ class CutSpan(BaseModel):
     start_ns: int
     end_ns: int
     reason: str = Field(
-        min_length=1, description="lead_in, lead_out, release or reverse (pipeline.phases)"
+        min_length=1,
+        description="lead_in, lead_out, release, reverse or eased (pipeline.phases)",
     )
 
 

@@ -179,3 +179,32 @@ def test_free_space_strokes_of_equal_length_are_undecided():
     demo = recording([(0.0, 0.0, -0.02), (0.0, 0.0, 0.02)], [2.0, 2.0], "free.mcap", 1.0)
     with pytest.raises(AmbiguousPhasesError, match=r"free\.mcap: it holds motions in opposite"):
         analyse([demo])
+
+
+def test_a_push_eased_between_contacts_is_cut_and_the_lead_in_stays():
+    # Down onto the surface at 60 degrees from the slide (1 s), then a slide along +x
+    # pressed 5 mm in (4 N); from 2.0 to 2.6 s the hand eases to a fifth of the push: the
+    # tool stays on the surface (its motion is the surface's), below contact_force_n. Those
+    # windows are not free-space evidence of the desired direction: taken as such they
+    # would admit only directions within alpha of the slide, excluding the desired one
+    # pressed into the surface.
+    demo = recording([(0.02, 0.0, -0.035), (0.03, 0.0, 0.0)], [1.0, 3.0], "slide.mcap", 0.03)
+    eased = (demo.wrench_t_ns >= 2.0e9) & (demo.wrench_t_ns < 2.6e9)
+    force = demo.force_n.copy()
+    force[eased] *= 0.2
+    demo = demo.model_copy(update={"force_n": force})
+    evidence = analyse([demo]).record.evidence.demonstrations[0]
+    assert [c.reason for c in evidence.cut] == ["eased"]
+    (cut,) = evidence.cut
+    assert cut.start_ns == pytest.approx(2.0e9, abs=0.2e9)
+    assert cut.end_ns == pytest.approx(2.6e9, abs=0.2e9)
+    assert evidence.used_start_ns == 0  # the way down is the primitive's free-space part
+
+
+def test_free_windows_after_the_last_contact_are_a_lead_out_not_eased():
+    demo = recording([(0.02, 0.0, -0.035), (0.03, 0.0, 0.0)], [1.0, 3.0], "slide.mcap", 0.03)
+    late = demo.wrench_t_ns >= 3.4e9
+    force = demo.force_n.copy()
+    force[late] *= 0.2
+    evidence = analyse([demo.model_copy(update={"force_n": force})]).record.evidence
+    assert [c.reason for c in evidence.demonstrations[0].cut] == ["lead_out"]
