@@ -240,8 +240,11 @@ def demo(
     ] = None,
     teacher: Annotated[
         str,
-        typer.Option(help="How the simulated robots teach: 'precise' or 'human' (a person)."),
-    ] = "precise",
+        typer.Option(
+            help="How the simulated robots teach: 'human' (a person's errors, pauses and "
+            "sensor) or 'precise' (the cell's fixed teacher, faster)."
+        ),
+    ] = "human",
 ) -> None:
     """Teach simulated robots over Zenoh, learn through the API, execute, report."""
     from services.demo import LESSONS, run_demo

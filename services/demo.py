@@ -110,7 +110,7 @@ def run_demo(
     console: Console,
     backend: Backend = "zenoh",
     lessons: tuple[Lesson, ...] = LESSONS,
-    teacher: str = "precise",
+    teacher: str = "human",
 ) -> list[Row]:
     """Run the whole demo into ``out`` (module docstring); return the table's rows.
 

@@ -25,7 +25,12 @@ CPRIM = str(Path(sys.executable).parent / "cprim")
 def test_demo_teaches_over_zenoh_learns_through_the_api_and_executes(tmp_path):
     out = tmp_path / "demo"
     result = subprocess.run(
-        [CPRIM, "demo", "--out", str(out), "--starts", "3", "--primitive", "funnel"],
+        # The precise teacher: this test is about the chain (Zenoh, ingest, API, executor);
+        # the human one is the default, measured in bench/paper and the README.
+        [
+            *(CPRIM, "demo", "--out", str(out), "--starts", "3", "--primitive", "funnel"),
+            *("--teacher", "precise"),
+        ],
         capture_output=True,
         text=True,
         timeout=300,
