@@ -1,4 +1,6 @@
-"""The direction inside Phi that the demonstrations agree on best (DESIGN step 4, refined).
+"""The direction inside Phi that the demonstrations agree on best.
+
+In words, and why: docs/algorithm.md#the-chosen-direction.
 
 Phi (Alg. 1) is the set of desired directions that every inlier window admits within the
 human error alpha. The paper takes its Chebyshev centre. That centre is set by Phi's

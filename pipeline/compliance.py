@@ -1,4 +1,4 @@
-"""The number of compliant axes and their directions (Alg. 4, DESIGN step 6).
+"""The number of compliant axes and their directions (Alg. 4, docs/algorithm.md#compliant-axes).
 
 The paper's assumption: motion away from the desired direction is caused by contact, and
 calls for compliance. Alg. 4 as printed takes *all* of each demonstration's deviation from

@@ -1,4 +1,6 @@
-"""The desired direction from the constraint polygons (Alg. 1 rows 6-22, DESIGN step 4).
+"""The desired direction from the constraint polygons (Alg. 1 rows 6-22).
+
+In words: docs/algorithm.md#voting-and-the-consensus and the sections after it.
 
 Voting counts, for every cell of a grid, the polygons containing the cell's centre, with a
 vectorised scanline rasteriser (:func:`vote`): no Python loop over cells.

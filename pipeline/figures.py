@@ -1,4 +1,4 @@
-"""Figures of one learning run, like the paper's Figs. 6/7, 9 and 10 (DESIGN steps 3-6).
+"""Figures of one learning run, like the paper's Figs. 6/7, 9 and 10 (docs/algorithm.md).
 
 :func:`learning_figure` builds a four-panel :class:`matplotlib.figure.Figure` from a
 :class:`pipeline.learn.LearningResult`; :func:`plot_learning` writes it as a PNG. The figure

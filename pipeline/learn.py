@@ -1,4 +1,4 @@
-"""The whole learning chain: demonstrations -> primitive record (DESIGN steps 1-6)."""
+"""The whole learning chain: demonstrations -> primitive record (docs/algorithm.md)."""
 
 from __future__ import annotations
 

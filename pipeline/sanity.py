@@ -18,8 +18,9 @@ along its unit motion ``v_a`` exceeds what noise and the sensor's residual can p
 ``F_m . v_a > sin(POSITIVE_WORK_DEG) |F_m| + residual_n``. Two budgets:
 
 - directions, an angle (in quadrature): the motion's direction from position noise 5e-5 m
-  per axis at both ends of a window that moves 4 mm (2 cm/s, the slow end of DESIGN's
-  sliding speeds, over 0.2 s), ``sqrt(2) 5e-5 / 4e-3`` = 1.0 degree, and the force's from
+  per axis at both ends of a window that moves 4 mm (2 cm/s, the slow end of a teacher's
+  sliding speeds, docs/architecture.md#the-simulated-cell, over 0.2 s),
+  ``sqrt(2) 5e-5 / 4e-3`` = 1.0 degree, and the force's from
   0.1 N of noise per sample averaged over 20 samples at the 2 N contact threshold, 0.6
   degree: 1.2 degrees, rounded up to 2;
 - the residual, a force: a tared wrist sensor's bias, drift and gravity-compensation

@@ -1,6 +1,6 @@
 """Cut a demonstration into windows: net motion direction and mean force.
 
-DESIGN step 1. Pose and wrench are put on one clock, the edges of base windows of
+docs/algorithm.md#windows. Pose and wrench are put on one clock, the edges of base windows of
 ``window_s``: positions are interpolated at the edges, forces are averaged exactly over each
 window (the integral of their piecewise-linear interpolant), so every raw wrench sample
 counts whatever its rate.

@@ -26,7 +26,7 @@ UnitVector3 = Annotated[Vector3, AfterValidator(_unit)]
 
 
 class ExecutionParams(BaseModel):
-    """How the impedance executor runs the primitive (DESIGN step 7)."""
+    """How the impedance executor runs the primitive (docs/algorithm.md#reproduction)."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
@@ -128,7 +128,7 @@ class WindowStability(BaseModel):
 
 
 class Evidence(BaseModel):
-    """What the learned primitive rests on (DESIGN "Primitive record")."""
+    """What the learned primitive rests on (docs/contracts.md#the-primitive-record)."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 

@@ -79,7 +79,7 @@ def speed(settings: Settings, data: e4_reproduce.E4Data, advance: Advance) -> Ou
     outcome.claims.append(
         Claim(
             "speed",
-            "DESIGN: roughly 45-90x real time with a Python controller at a 1 ms step",
+            "docs: roughly 45-90x real time with a Python controller at a 1 ms step",
             f"{median:.0f}x (bench.sim_speed), E4 primitive runs "
             + rows[1][2]
             + f", DMP runs {rows[2][2]}",

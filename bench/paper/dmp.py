@@ -42,7 +42,7 @@ from services.sim.scene import Scene
 
 FloatArray = npt.NDArray[np.float64]
 
-#: Paper Sec. IV / DESIGN: stiff axes and the damping ratio.
+#: Paper Sec. IV / docs/algorithm.md#reproduction: stiff axes and the damping ratio.
 STIFFNESS_N_M = 500.0
 DAMPING_RATIO = 0.7
 N_WEIGHTS = 20

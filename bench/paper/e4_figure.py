@@ -283,7 +283,7 @@ def distance_figure(data: E4Data, path: Path) -> Path:
     ax.axhline(2.0, color="green", ls="--", lw=1.2)
     ax.text(-0.5, 2.3, "success: within 2 mm", color="green", fontsize=9)
     ax.axhline(0.25, color="0.4", ls=":", lw=1.0)
-    ax.text(-0.5, 0.28, "0.25 mm (DESIGN)", color="0.4", fontsize=9)
+    ax.text(-0.5, 0.28, "0.25 mm (docs)", color="0.4", fontsize=9)
     ax.set_ylabel("final distance to the goal (mm, log)")
     ax.grid(visible=True, axis="y", ls=":", color="gray")
     ax.set_title(

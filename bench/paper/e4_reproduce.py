@@ -61,8 +61,8 @@ from services.sim.params import CellParams
 from services.sim.scenes import build_scene
 
 GOAL_SUCCESS = 0.95
-DESIGN_WITHIN_M = 0.25e-3
-DESIGN_DMP_MISS_M = (0.017, 0.028)
+DOCS_WITHIN_M = 0.25e-3
+DOCS_DMP_MISS_M = (0.017, 0.028)
 
 
 def work_units(settings: Settings) -> int:
@@ -203,9 +203,9 @@ def _dmp_note(data: E4Data) -> str:
 
 
 def _in_range(distance_m: float) -> str:
-    if DESIGN_DMP_MISS_M[0] <= distance_m <= DESIGN_DMP_MISS_M[1]:
-        return "in DESIGN's range"
-    return "below DESIGN's range" if distance_m < DESIGN_DMP_MISS_M[0] else "above it"
+    if DOCS_DMP_MISS_M[0] <= distance_m <= DOCS_DMP_MISS_M[1]:
+        return "in the docs' range"
+    return "below the docs' range" if distance_m < DOCS_DMP_MISS_M[0] else "above it"
 
 
 def outcome(data: E4Data, figures: list[tuple[Path, str]], seconds: float) -> Outcome:
@@ -243,19 +243,19 @@ def outcome(data: E4Data, figures: list[tuple[Path, str]], seconds: float) -> Ou
     result.claims.append(
         Claim(
             "E4",
-            "DESIGN: the 2-axis primitive ends within 0.25 mm of the funnel's bottom",
+            "docs: the 2-axis primitive ends within 0.25 mm of the funnel's bottom",
             f"worst p90 over the funnel variants {1e3 * p90:.2f} mm (median "
             + ", ".join(f"{1e3 * np.median(r.distance_m):.2f}" for r in primitive)
             + " mm)",
             "p90 <= 0.25 mm",
-            p90 <= DESIGN_WITHIN_M,
+            p90 <= DOCS_WITHIN_M,
         )
     )
     dmp = [data.get(s, "DMP (1 funnel demo)") for s in ("funnel-shifted", "funnel-tilted")]
     result.claims.append(
         Claim(
             "E4",
-            "DESIGN: a DMP from one demonstration misses a shifted or rim-tilted funnel's "
+            "docs: a DMP from one demonstration misses a shifted or rim-tilted funnel's "
             "bottom by 17-28 mm",
             "; ".join(
                 f"{r.scene}: median {1e3 * np.median(r.distance_m):.1f} mm "

@@ -1,7 +1,7 @@
 """``report.md``, ``claims.json`` and the console tables of ``python -m bench.paper``.
 
 The first table states the teacher(s) the run used; the second puts each of the paper's
-(and DESIGN's, and the issue's) statements, worded by what was tested, beside what was
+(and the docs', and the issue's) statements, worded by what was tested, beside what was
 re-measured here, the goal and whether it was met (with ``--compare`` each claim once per
 teacher, one row after the other); then one section per experiment and teacher with its
 tables, figures and notes. ``claims.json`` holds the same claims for programs.
@@ -103,7 +103,7 @@ def ordered_claims(outcomes: Sequence[Outcome]) -> list[Claim]:
 def claims_table(outcomes: Sequence[Outcome]) -> TableData:
     return TableData(
         "Section IV, re-measured: claim beside measurement",
-        ["", "teacher", "claim (paper / DESIGN)", "re-measured here", "goal", "met?"],
+        ["", "teacher", "claim (paper / docs)", "re-measured here", "goal", "met?"],
         [
             [c.experiment, c.teacher or "-", c.claim, c.measured, c.goal, _met(c.met)]
             for c in ordered_claims(outcomes)

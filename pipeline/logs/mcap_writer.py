@@ -1,6 +1,6 @@
 """Write a ``Demonstration`` as a ROS 2 MCAP file (WrenchStamped + PoseStamped, CDR).
 
-The files follow DESIGN.md "Contracts / MCAP": ``ros2`` profile, ``ros2msg`` schemas with
+The files follow docs/contracts.md#the-mcap-profile: ``ros2`` profile, ``ros2msg`` schemas with
 the full message definition, ``cdr`` channels with ``offered_qos_profiles`` metadata, one
 ``cprim`` metadata record, chunk and message indexes. They read back with
 ``mcap.reader.make_reader``, ``rosbags.highlevel.AnyReader`` and :func:`read_demonstration`.

@@ -24,8 +24,8 @@ The values of :data:`HUMAN`, and why:
     The paper's teachers push with 5-10 N; people press harder and lighter within one
     stroke. The magnitude wanders over the range with periods of 1-3 s.
 ``speed_m_s`` 0.01-0.05 (free-space speed the hand's damping allows)
-    DESIGN: sliding at 2-5 cm/s; a careful person goes down to 1 cm/s; above 0.1 m/s the
-    cell's soft contact lifts off.
+    docs/architecture.md#the-simulated-cell: sliding at a few cm/s; a careful person goes
+    down to 1 cm/s; above 0.1 m/s the cell's soft contact lifts off.
 ``pauses_per_s`` 0.15, ``pause_s`` 0.3-1.0
     A person stops now and then to look (about one pause in 6-7 s), for a fraction of a
     second, without letting go: the push drops to 0-20 % of its magnitude.

@@ -1,4 +1,6 @@
-"""The control core of the executor: the impedance law of DESIGN step 7 and its stop rules.
+"""The control core of the executor: the impedance law and its stop rules.
+
+The law and the rules in words: docs/algorithm.md#reproduction.
 
 Pure numpy and Python floats; no simulator. Given a primitive record and the tool's mass:
 

@@ -19,7 +19,8 @@ from schemas import PrimitiveRecord
 from services.errors import InvalidRecordError
 from services.executor.control import ControllerOptions, frame_basis
 
-#: Above this set-point speed the default soft contact lifts off (DESIGN "Simulation").
+#: Above this set-point speed the default soft contact lifts off
+#: (docs/architecture.md#the-simulated-cell).
 MAX_SPEED_M_S = 0.1
 #: The explicit loop needs ``sqrt(k/m) dt`` and ``d dt / m`` below these.
 MAX_STIFFNESS_STEP = 0.3

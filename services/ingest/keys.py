@@ -1,6 +1,6 @@
 """Zenoh key expressions of ROS 2 topics: which robot, which topic, which message type.
 
-Two layouts are accepted (DESIGN.md "Contracts"):
+Two layouts are accepted (docs/contracts.md#key-expressions):
 
 - **rmw_zenoh**: ``<domain>/<namespace>/<topic>/<dds type name>/<type hash>``, e.g.
   ``0/robot_7/ft_sensor/wrench/geometry_msgs::msg::dds_::WrenchStamped_/RIHS01_<hex>``. The
@@ -28,7 +28,7 @@ from services.errors import BadKeyError
 
 Layout = Literal["rmw_zenoh", "bridge"]
 
-#: The topics every ingest knows, and their ROS types (DESIGN.md "Topics").
+#: The topics every ingest knows, and their ROS types (docs/contracts.md#topics-and-messages).
 DEFAULT_TOPIC_TYPES: dict[str, str] = {
     "ft_sensor/wrench": "geometry_msgs/msg/WrenchStamped",
     "tcp_pose": "geometry_msgs/msg/PoseStamped",

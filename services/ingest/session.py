@@ -33,7 +33,7 @@ SampleSink = Callable[[str, bytes, bytes | None, int], object]
 
 
 def zenoh_config(settings: IngestSettings) -> zenoh.Config:
-    """The session's configuration (DESIGN.md: JSON5 strings, explicit endpoints)."""
+    """The session's configuration (docs/contracts.md#zenoh-sessions)."""
     return bus_config(settings.mode, settings.listen, settings.connect, settings.security)
 
 

@@ -42,7 +42,7 @@ _FILE_VALUES: contextvars.ContextVar[dict[str, Any] | None] = contextvars.Contex
 
 
 class IngestSettings(BaseSettings):
-    """Everything ``cprim ingest`` can be told (see DESIGN.md "Contracts")."""
+    """Everything ``cprim ingest`` can be told (docs/contracts.md#configuration)."""
 
     model_config = SettingsConfigDict(env_prefix="CPRIM_", extra="forbid", frozen=True)
 

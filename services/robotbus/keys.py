@@ -1,4 +1,4 @@
-"""Topics of the robot bus and their Zenoh keys (DESIGN.md "Contracts").
+"""Topics of the robot bus and their Zenoh keys (docs/contracts.md#key-expressions).
 
 A robot publishes under the rmw_zenoh layout,
 ``<domain>/<robot>/<topic>/<dds type name>/<type hash>``, so a ROS 2 robot on rmw_zenoh is

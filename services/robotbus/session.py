@@ -2,10 +2,11 @@
 
 A session is a peer listening on explicit endpoints (a peer without ``listen/endpoints``
 listens on every interface; an empty list listens nowhere) or a client of a router, with
-multicast scouting off, connecting to explicit endpoints (DESIGN.md "Zenoh": config values
-are JSON5 strings), presenting the credentials of :mod:`services.robotbus.security` if
-any. Peers connected to a common peer do not route for each other: whoever
-must reach a robot connects to the robot's own endpoint (or everyone uses a router).
+multicast scouting off, connecting to explicit endpoints (docs/contracts.md#zenoh-sessions:
+config values are JSON5 strings), presenting the credentials of
+:mod:`services.robotbus.security` if any. Peers connected to a common peer do not route for
+each other: whoever must reach a robot connects to the robot's own endpoint (or everyone
+uses a router).
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ The tool is a sphere on three slide joints along the base frame's x, y and z (a 
 rolls and the friction reading collapses), with ``gravcomp="1"`` and motors of gear 1 on
 the joints, so ``ctrl`` is the force on the tool in newtons, base frame. Contacts use the
 elliptic friction cone (Coulomb's model exactly), the default ``solref`` and margin 0
-(DESIGN "Simulation"). Because the joints are the base axes and the body sits at the
+(docs/architecture.md#the-simulated-cell). With the joints on the base axes and the body at the
 origin, ``qpos`` is the tool centre, ``qvel`` its velocity and ``qfrc_constraint`` the total
 contact force of the environment on the tool (the sum of ``mj_contactForce`` over the
 contacts, about 100x cheaper).

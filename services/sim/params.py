@@ -25,7 +25,9 @@ Model = TypeVar("Model", bound=BaseModel)
 
 
 class CellParams(BaseModel):
-    """The simulated robot cell: a sphere on three slide joints (DESIGN "Simulation").
+    """The simulated robot cell: a sphere on three slide joints.
+
+    Why these joints and defaults: docs/architecture.md#the-simulated-cell.
 
     Attributes
     ----------
@@ -52,7 +54,7 @@ class CellParams(BaseModel):
 
 
 class TeacherParams(BaseModel):
-    """How the simulated teacher pushes the tool (DESIGN "Simulation", paper Sec. IV).
+    """How the simulated teacher pushes the tool (docs/architecture.md#the-simulated-cell).
 
     The teacher applies ``F = push - c v`` on the slide joints: a push of ``push_n`` along
     the desired direction, deviated by a slowly varying angle (peak ``deviation_deg``) and a

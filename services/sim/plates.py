@@ -2,11 +2,12 @@
 
 A scene's material is a union of thin boxes ("plates"); the top face of each is the contact
 surface and its normal points to the tool's side. A mesh would collide as its convex hull
-(a funnel would be filled in), so funnels are rings of tilted plates (DESIGN
-"Simulation"). Every scene is *convex* from the tool's side: the region the tool moves in
-is the intersection of the half-spaces above all plate planes. That makes plates that run
-past their neighbours harmless (the overhang lies under a neighbour), and lets
-:mod:`services.sim.scenes` find the surface as an upper envelope of planes.
+(a funnel would be filled in), so funnels are rings of tilted plates
+(docs/architecture.md#the-simulated-cell). Every scene is *convex* from the tool's side:
+the region the tool moves in is the intersection of the half-spaces above all plate
+planes. That makes plates that run past their neighbours harmless (the overhang lies
+under a neighbour), and lets :mod:`services.sim.scenes` find the surface as an upper
+envelope of planes.
 """
 
 from __future__ import annotations

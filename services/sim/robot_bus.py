@@ -13,8 +13,9 @@ multicast scouting off: :func:`services.robotbus.session.open_session`) and decl
 - the ``<robot>/sim/reset`` and ``<robot>/sim/status`` queryables
   (:class:`~services.sim.robot_services.RobotServices`).
 
-The publishers use congestion control BLOCK (DESIGN "Zenoh": DROP silently loses samples
-under saturation), so a slow subscriber slows the loop down rather than losing state.
+The publishers use congestion control BLOCK (DROP silently loses samples under saturation:
+docs/decisions.md#publishers-block-instead-of-dropping), so a slow subscriber slows the loop
+down rather than losing state.
 """
 
 from __future__ import annotations

@@ -5,7 +5,8 @@ The teacher holds the tool and applies, on the three slide joints, the force
 desired one (a sum of sinusoids with periods of 1-3 s and a peak of ``deviation_deg``, plus
 a constant per-demonstration ``bias_deg``, the sum capped at ``max_error_deg``), held over
 each sample period; ``c = |push| / speed_m_s`` is the damping of the hand, which keeps the
-speed at a few cm/s (DESIGN: above about 0.1 m/s the soft contact lifts off). The push and
+speed at a few cm/s (docs/architecture.md#the-simulated-cell: above about 0.1 m/s the soft
+contact lifts off). The push and
 its series are the analytic teacher's (:meth:`pipeline.synthetic.Teacher.schedule`,
 :mod:`pipeline.synthetic.hand`): with a person's parameters (``TeacherParams.from_draw``,
 ``cprim sim demonstrate --teacher human``) its magnitude also wanders over

@@ -43,7 +43,7 @@ def test_quick_check_run_exits_as_its_claims_say(tmp_path):
     report = (tmp_path / "report.md").read_text(encoding="utf-8")
     assert report.startswith("# Section IV")
     teacher_at = report.index("| teacher | wander, deg | bias, deg |")
-    summary_at = report.index("| teacher | claim (paper / DESIGN) | re-measured here |")
+    summary_at = report.index("| teacher | claim (paper / docs) | re-measured here |")
     assert teacher_at < summary_at
     assert "\n| human | 8-12 | 5-10 |" in report
     for key in ("E1", "E2", "E3", "E4", "speed"):

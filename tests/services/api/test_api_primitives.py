@@ -89,7 +89,8 @@ def test_versions_and_aliases(client, logs):
     assert second.headers["cprim-version"] == "2"
     groove = PrimitiveRecord.model_validate(second.json())
     assert groove.n_compliant_axes == 1  # a groove: compliant along its line only
-    assert abs(groove.compliant_axes[0][1]) > 0.99  # across the groove (y), as DESIGN says
+    # across the groove (y): docs/algorithm.md#compliant-axes
+    assert abs(groove.compliant_axes[0][1]) > 0.99
     assert client.get(f"/primitives/{name}@latest").headers["cprim-version"] == "2"
 
     moved = client.put(f"/primitives/{name}/aliases/production", json={"version": 1})
