@@ -19,6 +19,8 @@ if TYPE_CHECKING:
     from collections.abc import Callable
 
 ROOT = Path(__file__).resolve().parents[1]
+#: ``../shared/data`` next to the repository: the real recordings some tests read.
+SHARED_DATA = ROOT.parent / "shared" / "data"
 T = TypeVar("T")
 
 
@@ -62,7 +64,7 @@ def assert_one_line_error(result: _Finished, *needles: str) -> str:
 
 def shared_data_path(*parts: str) -> Path:
     """``../shared/data/<parts>`` next to the repository (whether or not it exists)."""
-    return ROOT.parent.joinpath("shared", "data", *parts)
+    return SHARED_DATA.joinpath(*parts)
 
 
 def shared_data(*parts: str) -> Path:

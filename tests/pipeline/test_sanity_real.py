@@ -15,11 +15,10 @@ What was measured (share of contact windows doing clearly positive work, per fil
 """
 
 import functools
-import os
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import shared_data, shared_data_path
 from scipy.spatial.transform import Rotation
 
 from pipeline import analyse
@@ -29,7 +28,7 @@ from pipeline.logs import read_demonstration
 from pipeline.logs.invariants import INVARIANTS_TOOLS, configuration_of
 from schemas import Demonstration
 
-DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "invariants_mat"
+DATA = shared_data_path("invariants_mat")
 CONTOUR = [f"contour/data_demo_{letter}_{n}.dat" for letter in "abcdef" for n in (1, 2)]
 PEG = [f"peg/data_demo_a_{n}.dat" for n in range(1, 8)] + [
     f"peg/data_demo_b_{n}.dat" for n in range(1, 6)
@@ -38,11 +37,7 @@ PEG = [f"peg/data_demo_a_{n}.dat" for n in range(1, 8)] + [
 
 @pytest.fixture(scope="module", autouse=True)
 def _needs_data() -> None:
-    if not DATA.is_dir():
-        message = f"real recordings not found at {DATA} (../shared/data)"
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"{message}; CI=true: these tests must run")
-        pytest.skip(message)
+    shared_data("invariants_mat")  # skips without the data, fails under CI=true
 
 
 @functools.cache
