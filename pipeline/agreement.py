@@ -21,11 +21,12 @@ the same::
 with ``dist`` the angle, minimised over Phi shrunk by half its Chebyshev radius (so the
 chosen direction keeps a margin of at least half the best one). Where ``J`` is flat
 (directions no window constrains beyond alpha: along a groove's two walls, the arcs overlap
-over tens of degrees) the Chebyshev centre decides, through a term that weighs
-:data:`TIE_WEIGHT` of the data. A sliding demonstration cannot show the part of the push
-that lies in its own sliding plane (Coulomb friction fixes ``F_m`` whatever the push), so
-with two perpendicular funnel demonstrations each component of the answer rests on one of
-them; more demonstrations, or a free-space approach, average it down.
+over tens of degrees) the Chebyshev centre decides, through a term of weight 1: it counts
+as one observation, as one demonstration does. A sliding demonstration cannot show the
+part of the push that lies in its own sliding plane (Coulomb friction fixes ``F_m``
+whatever the push), so with two perpendicular funnel demonstrations each component of the
+answer rests on one of them; more demonstrations, or a free-space approach, average it
+down.
 """
 
 from __future__ import annotations

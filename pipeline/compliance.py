@@ -4,7 +4,7 @@ The paper's assumption: motion away from the desired direction is caused by cont
 calls for compliance. Alg. 4 as printed takes *all* of each demonstration's deviation from
 the learned direction as caused by contact; under a person's teaching error (sigma = 0.03
 rad^2, about 10 degrees) that reads human error as compliance: two free-space motions 12
-degrees apart already choose 2 axes. The rule here uses the evidence Alg. 4 ignores, the
+degrees apart already choose a compliant axis. The rule here uses the evidence Alg. 4 ignores, the
 contact force: **a contact can deflect the motion only along the force it exerts**.
 
 Seen from the learned direction ``d`` (rotated to +z and projected, Alg. 2), a window's

@@ -26,7 +26,7 @@ along its unit motion ``v_a`` exceeds what noise and the sensor's residual can p
 - the residual, a force: a tared wrist sensor's bias, drift and gravity-compensation
   residual add a force of their own whatever the contact force is (0.3, 0.2 and up to
   0.5 N in :data:`pipeline.synthetic.person.HUMAN`, 0.62 N together); the learning allows
-  :attr:`schemas.LearningParams.force_residual_n` (half ``contact_force_n``, 1 N).
+  :attr:`schemas.LearningParams.force_residual_n` (a quarter of ``contact_force_n``, 0.5 N).
 
 Coulomb friction with mu = 0.25 gives ``F_m . v_a = -mu N``: well below it. A negated force
 gives ``+mu N``: refused once the friction exceeds the residual (``N > 4 N`` at mu = 0.25);

@@ -16,7 +16,7 @@ Pure numpy and Python floats; no simulator. Given a primitive record and the too
   speed of 8 cm/s, a tool coming down a funnel wall rides 4-5 mm up the opposite wall
   before friction settles it; with the default it arrives without overshoot. The damping
   adds no stiffness, so the geometry still decides where the tool ends.
-- **Set-point** ``x*_t = x*_{t-1} + d v dt`` (eq. 8) from the start position, with
+- **Set-point** ``x*_t = x*_{t-1} + d v dt`` (eq. 7) from the start position, with
   ``v = speed_m_s``; it does not run away: a step that would make the spring force
   ``|K (x* - x)|`` exceed ``setpoint_force_cap_share * force_limit`` is not taken (the
   set-point waits for the tool), nor one that would leave the workspace.
