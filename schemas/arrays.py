@@ -17,8 +17,11 @@ UNIT_TOLERANCE = 1e-3
 #: Tolerance on the dot product of vectors that claim to be orthogonal.
 ORTHOGONAL_TOLERANCE = 1e-3
 
+#: The one float array type of the project (every package imports it from here).
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
+#: A 3-vector as plain floats (the hot loops avoid numpy scalars).
+Vec3 = tuple[float, float, float]
 
 
 def _first_bad_index(finite: npt.NDArray[np.bool_]) -> int:

@@ -16,7 +16,7 @@ import numpy as np
 from rich import box
 from rich.table import Table
 
-from services.sim.plates import FloatArray
+from schemas.arrays import FloatArray
 
 COLUMNS = (
     "primitive",

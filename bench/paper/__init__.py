@@ -20,13 +20,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import numpy.typing as npt
 
 from pipeline.synthetic.person import TeachingStyle
+from schemas.arrays import FloatArray
 from services.sim.params import SensorParams, TeacherParams
 from services.sim.scene import Scene, envelope_point
 
-FloatArray = npt.NDArray[np.float64]
 #: Called once per finished unit of work (a demonstration, a learning, a run).
 Advance = Callable[[], None]
 

@@ -32,15 +32,14 @@ import numpy.typing as npt
 from movement_primitives.dmp import DMP  # type: ignore[import-untyped]
 
 from schemas import Demonstration, ExecutionParams, PrimitiveRecord
+from schemas.arrays import FloatArray, Vec3
 from services.executor.backend import Trace
-from services.executor.control import ControllerOptions, StopReason, Vec3
+from services.executor.control import ControllerOptions, StopReason
 from services.executor.mujoco_backend import MujocoBackend, run_on_cell
 from services.executor.reproduce import is_success
 from services.sim.cell import Cell
 from services.sim.params import CellParams
 from services.sim.scene import Scene
-
-FloatArray = npt.NDArray[np.float64]
 
 #: Paper Sec. IV / DESIGN: stiff axes and the damping ratio.
 STIFFNESS_N_M = 500.0

@@ -32,7 +32,6 @@ from bench.paper import (
     DOWN,
     Advance,
     Claim,
-    FloatArray,
     Outcome,
     Settings,
     TableData,
@@ -44,6 +43,7 @@ from pipeline.geometry import angle_between_deg
 from pipeline.learn import LearningResult, analyse
 from pipeline.synthetic.person import TeachingStyle
 from schemas import Demonstration
+from schemas.arrays import FloatArray
 from services.sim.cell import Cell
 from services.sim.params import CellParams
 from services.sim.scenes import build_scene

@@ -30,7 +30,6 @@ import numpy as np
 from bench.paper import (
     Advance,
     Claim,
-    FloatArray,
     Outcome,
     Settings,
     TableData,
@@ -43,6 +42,7 @@ from pipeline.errors import PipelineError
 from pipeline.learn import analyse
 from pipeline.synthetic.person import TeachingStyle
 from schemas import Demonstration
+from schemas.arrays import FloatArray
 from services.sim.cell import Cell
 from services.sim.params import CellParams
 from services.sim.scenes import build_scene

@@ -33,7 +33,6 @@ from matplotlib.figure import Figure
 from bench.paper import (
     Advance,
     Claim,
-    FloatArray,
     Outcome,
     Settings,
     TableData,
@@ -44,6 +43,7 @@ from pipeline.geometry import angle_between_deg, rotation_to_z
 from pipeline.learn import LearningResult, analyse
 from pipeline.synthetic.person import TeachingStyle
 from schemas import Demonstration
+from schemas.arrays import FloatArray
 from services.sim.cell import Cell
 from services.sim.params import CellParams
 from services.sim.scenes import build_scene

@@ -21,11 +21,11 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from bench.paper import FloatArray
 from bench.paper.dmp import DmpBaseline
 from bench.paper.e4_reproduce import GOAL_SUCCESS
 from bench.paper.e4_runs import SCENES, E4Data, controllers
 from bench.paper.e4_workpiece import band_counts, bands_m
+from schemas.arrays import FloatArray
 from services.sim.scene import Scene
 from services.sim.scenes import build_scene
 

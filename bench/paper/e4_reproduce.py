@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.paper import Advance, Claim, FloatArray, Outcome, Settings, TableData
+from bench.paper import Advance, Claim, Outcome, Settings, TableData
 from bench.paper.e4_runs import (
     FUNNEL_OFF,
     FUNNELS,
@@ -55,6 +55,7 @@ from bench.paper.e4_workpiece import (
 )
 from pipeline.synthetic.person import TeachingStyle
 from schemas import PrimitiveRecord
+from schemas.arrays import FloatArray
 from services.executor.backend import Trace
 from services.executor.travel import TravelRule
 from services.sim.params import CellParams

@@ -15,13 +15,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bench.paper import Advance, FloatArray, Settings, demonstration_params, surface_start
+from bench.paper import Advance, Settings, demonstration_params, surface_start
 from bench.paper.dmp import DmpBaseline, run_dmp
 from bench.paper.e4_workpiece import DIRECTION_ERROR_DEG, ERROR_AZIMUTHS_DEG, turned
 from pipeline.learn import learn
 from pipeline.segmentation import cut_span
 from pipeline.synthetic.person import TeachingStyle
 from schemas import Demonstration, PrimitiveRecord
+from schemas.arrays import FloatArray
 from services.executor.backend import Trace
 from services.executor.reproduce import reproduce
 from services.sim.cell import Cell

@@ -22,8 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bench.paper import FloatArray, TableData
+from bench.paper import TableData
 from schemas import PrimitiveRecord
+from schemas.arrays import FloatArray
 from services.sim.plates import Pose, rotation_about
 from services.sim.scene import Scene, envelope_point
 from services.sim.scenes import FUNNEL_RIM_M, GROOVE_SLANT_M, GROOVE_WALL_DEG

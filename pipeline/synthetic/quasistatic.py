@@ -22,7 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.synthetic.hand import HandSchedule
-from pipeline.synthetic.scenes import ON_SURFACE_M, FloatArray, Scene, Vec3
+from pipeline.synthetic.scenes import ON_SURFACE_M, Scene
+from schemas.arrays import FloatArray, Vec3
 
 #: A demonstration stops when the tool has stuck this long (while the hand pushes), seconds.
 STICK_STOP_S = 0.5

@@ -23,8 +23,8 @@ from typing import ClassVar
 import numpy as np
 import numpy.typing as npt
 
-FloatArray = npt.NDArray[np.float64]
-Vec3 = tuple[float, float, float]
+from schemas.arrays import FloatArray, Vec3
+
 #: Signed distance to the face that governs contact, then its outward unit normal.
 Face = tuple[float, float, float, float]
 

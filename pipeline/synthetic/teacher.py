@@ -38,7 +38,8 @@ from pipeline.synthetic.hand import (
 )
 from pipeline.synthetic.person import TeachingDraw
 from pipeline.synthetic.quasistatic import STICK_STOP_S, integrate
-from pipeline.synthetic.scenes import FloatArray, Scene, Vec3, as_unit3, as_vec3
+from pipeline.synthetic.scenes import Scene, as_unit3, as_vec3
+from schemas.arrays import FloatArray, Vec3
 from schemas.demonstration import Demonstration
 
 __all__ = ["RETREAT_TIME_FACTOR", "STICK_STOP_S", "Teacher", "demonstrate"]

@@ -17,7 +17,8 @@ from typing import Protocol
 
 import numpy as np
 
-from services.executor.control import FloatArray, StopReason, Vec3
+from schemas.arrays import FloatArray, Vec3
+from services.executor.control import StopReason
 
 
 @dataclass

@@ -28,8 +28,9 @@ from pydantic import ValidationError
 from rich.console import Console
 from rich.table import Table
 
+from schemas.arrays import FloatArray
 from services.errors import InvalidParameterError, ServiceError
-from services.executor.control import ControllerOptions, FloatArray
+from services.executor.control import ControllerOptions
 from services.executor.pull import PulledPrimitive, load_local, pull
 from services.executor.refs import parse_ref
 from services.executor.reports import Delivery, post_reports

@@ -50,7 +50,8 @@ import numpy as np
 import numpy.typing as npt
 
 from schemas import ExecutionParams, PrimitiveRecord
-from services.executor.options import ControllerOptions, FloatArray, StopReason, Vec3
+from schemas.arrays import FloatArray, Vec3
+from services.executor.options import ControllerOptions, StopReason
 from services.executor.travel import TravelRule
 
 
@@ -375,11 +376,9 @@ class ImpedanceController:
 
 __all__ = [
     "ControllerOptions",
-    "FloatArray",
     "Gains",
     "ImpedanceController",
     "StopReason",
-    "Vec3",
     "frame_basis",
     "impedance_gains",
 ]

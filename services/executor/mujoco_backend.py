@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import numpy.typing as npt
 
+from schemas.arrays import Vec3
 from services.errors import InvalidParameterError
 from services.executor.backend import BackendState, Controller, Execution, execute
-from services.executor.control import Vec3
 from services.sim.cell import Cell
 
 

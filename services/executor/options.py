@@ -11,12 +11,10 @@ from __future__ import annotations
 from enum import StrEnum
 from typing import Annotated
 
-import numpy as np
-import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-FloatArray = npt.NDArray[np.float64]
-Vec3 = tuple[float, float, float]
+from schemas.arrays import Vec3
+
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 Vector3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
 
@@ -81,4 +79,4 @@ class ControllerOptions(BaseModel):
         return self.workspace_min_m, self.workspace_max_m
 
 
-__all__ = ["ControllerOptions", "FloatArray", "StopReason", "Vec3"]
+__all__ = ["ControllerOptions", "StopReason"]

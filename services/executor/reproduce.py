@@ -25,8 +25,9 @@ import numpy.typing as npt
 
 from schemas import PrimitiveRecord
 from schemas.api import ExecutionReport
+from schemas.arrays import FloatArray
 from services.executor.backend import Execution, Trace
-from services.executor.control import ControllerOptions, FloatArray, ImpedanceController, StopReason
+from services.executor.control import ControllerOptions, ImpedanceController, StopReason
 from services.executor.mujoco_backend import MujocoBackend, run_on_cell
 from services.executor.records import check_record, with_axes
 from services.sim.cell import Cell

@@ -27,8 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 import zenoh
 
+from schemas.arrays import FloatArray
 from services.errors import BadMessageError
-from services.executor.control import FloatArray
 from services.robotbus.keys import POSE, WRENCH, subscribe_key
 from services.robotbus.messages import decode_pose, decode_wrench
 

@@ -39,7 +39,7 @@ import numpy as np
 import numpy.typing as npt
 
 from schemas import ExecutionParams
-from services.executor.options import Vec3
+from schemas.arrays import Vec3
 
 
 class TravelRule:

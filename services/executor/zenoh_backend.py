@@ -29,9 +29,10 @@ from typing import Any
 
 import zenoh
 
+from schemas.arrays import FloatArray
 from services.errors import RobotLinkError
 from services.executor.backend import Execution
-from services.executor.control import FloatArray, ImpedanceController, StopReason
+from services.executor.control import ImpedanceController, StopReason
 from services.executor.robot_state import RobotState, StateListener
 from services.robotbus.keys import COMMAND, publish_key, reset_key, status_key
 from services.robotbus.messages import CommandMode, ImpedanceCommand, serialize_command

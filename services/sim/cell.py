@@ -21,9 +21,9 @@ import mujoco  # type: ignore[import-untyped]
 import numpy as np
 import numpy.typing as npt
 
+from schemas.arrays import FloatArray
 from services.errors import SimulationError
 from services.sim.params import CellParams
-from services.sim.plates import FloatArray
 from services.sim.scene import Scene
 
 

@@ -16,11 +16,11 @@ from rich import box
 from rich.console import Console
 from rich.table import Table
 
+from schemas.arrays import FloatArray
 from services.errors import InvalidParameterError, InvalidRecordError
 from services.executor.records import load_record
 from services.executor.reproduce import SUCCESS_RADIUS_M, reproduce, summarize
 from services.sim.params import CellParams, choose_teacher, make_params
-from services.sim.plates import FloatArray
 from services.sim.scene import GoalKind
 from services.sim.scenes import SCENES, build_scene
 from services.sim.session import record_demonstrations

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-FloatArray = npt.NDArray[np.float64]
+from schemas.arrays import FloatArray
 
 #: Thickness of every plate, metres.
 PLATE_THICKNESS_M = 0.01

@@ -44,6 +44,7 @@ from typing import Any
 
 import numpy as np
 
+from schemas.arrays import FloatArray
 from services.errors import InvalidParameterError, ServiceError, SimulationError
 from services.robotbus import keys
 from services.robotbus.messages import CommandMode, serialize_teach_event
@@ -57,7 +58,6 @@ from services.sim.params import (
     StyledTeacher,
     TeacherParams,
 )
-from services.sim.plates import FloatArray
 from services.sim.robot_bus import RobotBus
 from services.sim.robot_control import (
     CommandAges,

@@ -49,11 +49,11 @@ import numpy as np
 import zenoh
 from pydantic import BaseModel, ConfigDict, Field, Strict, StrictInt, ValidationError
 
+from schemas.arrays import FloatArray
 from services.errors import ServiceError
 from services.robotbus import keys
 from services.sim.cell import Cell
 from services.sim.params import CellParams
-from services.sim.plates import FloatArray
 from services.sim.scene import Scene
 from services.sim.scenes import build_scene
 

@@ -28,9 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from schemas.arrays import FloatArray
 from services.sim.cell import Cell
 from services.sim.params import SensorParams, StyledTeacher, TeacherParams
-from services.sim.plates import FloatArray
 from services.sim.teacher import DemonstrationEnd, Lesson
 
 

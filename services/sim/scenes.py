@@ -36,8 +36,9 @@ from collections.abc import Callable
 import numpy as np
 
 from pipeline.synthetic.sets import WALL_PUSH
+from schemas.arrays import FloatArray
 from services.errors import UnknownSceneError
-from services.sim.plates import FloatArray, Plate, Pose, groove_plates, ring
+from services.sim.plates import Plate, Pose, groove_plates, ring
 from services.sim.scene import Goal, GoalKind, LocalSampler, LocalSpread, Scene, envelope_point
 
 #: A scene builder: tool radius (metres) -> scene.

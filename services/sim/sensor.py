@@ -21,10 +21,10 @@ import numpy as np
 
 from pipeline.synthetic.hand import drift_step_std_n, drift_walk_n, gravity_residual_vector_n
 from schemas import Demonstration
+from schemas.arrays import FloatArray
 from services.errors import InvalidParameterError
 from services.sim.cell import Cell
 from services.sim.params import SensorParams
-from services.sim.plates import FloatArray
 
 
 def steps_per_sample(rate_hz: float, timestep_s: float) -> int:

@@ -17,10 +17,10 @@ import numpy as np
 import numpy.typing as npt
 
 from pipeline.logs import write_demonstration_mcap
+from schemas.arrays import FloatArray
 from services.errors import InvalidParameterError
 from services.sim.cell import Cell
 from services.sim.params import CellParams, SensorParams, StyledTeacher, TeacherParams
-from services.sim.plates import FloatArray
 from services.sim.scene import Scene
 from services.sim.scenes import build_scene
 from services.sim.teacher import DemonstrationRun, demonstrate

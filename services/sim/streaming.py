@@ -21,10 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.logs.ros2 import serialize_pose_stamped, serialize_wrench_stamped
+from schemas.arrays import FloatArray
 from services.errors import InvalidParameterError
 from services.sim.cell import Cell
 from services.sim.params import SensorParams
-from services.sim.plates import FloatArray
 from services.sim.sensor import Drift, ForceAverage, add_noise, steps_per_sample
 
 _ZERO_TORQUE_NM = np.zeros(3)

@@ -37,10 +37,10 @@ import numpy.typing as npt
 
 from pipeline.synthetic import Teacher
 from schemas import Demonstration
+from schemas.arrays import FloatArray
 from services.errors import InvalidParameterError, InvalidStartError
 from services.sim.cell import Cell
 from services.sim.params import SensorParams, TeacherParams
-from services.sim.plates import FloatArray
 from services.sim.sensor import FtSensor, mean_force_n, steps_per_sample
 
 #: The hand's damping ``c`` is applied as an explicit force while ``c dt / m`` is at most
