@@ -5,9 +5,6 @@ from __future__ import annotations
 import math
 import re
 import signal
-import sys
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated
 
@@ -15,10 +12,10 @@ import typer
 from pydantic import ValidationError
 from rich.console import Console
 
-from pipeline.errors import InvalidParameterError, PipelineError
+from pipeline.errors import InvalidParameterError
 from schemas import Demonstration, LearningParams, LearningWarning
 from schemas.params import STABILITY_WINDOWS_S
-from services.errors import ServiceError
+from services.cli_errors import CliError, one_line_errors
 
 app = typer.Typer(
     name="cprim",
@@ -27,21 +24,6 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-
-
-class CliError(Exception):
-    """A usage error found by the command itself (exit 2, one line)."""
-
-
-@contextmanager
-def _one_line_errors() -> Iterator[None]:
-    # Bad input ends the command with one line on stderr and exit status 2.
-    try:
-        yield
-    except (PipelineError, ServiceError, CliError) as exc:
-        message = " ".join(str(exc).split())
-        print(f"cprim: error: {message}", file=sys.stderr)
-        raise typer.Exit(2) from None
 
 
 def _parse_params(items: list[str]) -> dict[str, str]:
@@ -177,7 +159,7 @@ def learn(
     from services.limits import decode_limits_from_env
 
     console = Console(stderr=as_json)
-    with _one_line_errors():
+    with one_line_errors():
         items = param or []
         # A person reads this record: check the window lengths unless told otherwise.
         if not any(item.partition("=")[0].strip() == "stability_windows_s" for item in items):
@@ -246,7 +228,7 @@ def demo(
     """Teach simulated robots over Zenoh, learn through the API, execute, report."""
     from services.demo import LESSONS, run_demo
 
-    with _one_line_errors():
+    with one_line_errors():
         if backend not in ("zenoh", "sim"):
             raise CliError(f"--backend {backend!r}: expected zenoh or sim")
         if teacher not in ("precise", "human"):

@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from services.cli_errors import CliError, one_line_errors
+
 if TYPE_CHECKING:
     from services.registry.connect import Registry
 
@@ -30,19 +32,13 @@ DatabaseUrlOption = Annotated[
 ]
 
 
-def _fail(message: str) -> typer.Exit:
-    print(f"cprim: error: {' '.join(message.split())}", file=sys.stderr)
-    return typer.Exit(2)
-
-
 def _serve(overrides: dict[str, object]) -> None:
     import uvicorn  # noqa: PLC0415 - keep `cprim --help` fast
 
     from services.api.app import create_app  # noqa: PLC0415
     from services.api.settings import load_settings, uvicorn_options  # noqa: PLC0415
-    from services.errors import ServiceError  # noqa: PLC0415
 
-    try:
+    with one_line_errors():
         settings = load_settings(**overrides)
         logging.basicConfig(
             level=settings.log_level.upper(),
@@ -50,8 +46,6 @@ def _serve(overrides: dict[str, object]) -> None:
             format="%(asctime)s %(levelname)s %(name)s %(message)s",
         )
         app = create_app(settings)
-    except ServiceError as exc:
-        raise _fail(str(exc)) from None
     # Once shut down gracefully, uvicorn re-raises the signal that stopped it: SIGTERM is
     # then a clean exit (status 0), not a death by signal.
     signal.signal(signal.SIGTERM, _exit_cleanly)
@@ -69,7 +63,7 @@ def _registry(data_dir: Path | None, database_url: str | None) -> Registry:
         data_dir = Path(os.environ["CPRIM_DATA_DIR"])
     database_url = database_url or os.environ.get("CPRIM_DATABASE_URL")
     if data_dir is None and database_url is None:
-        raise _fail("give --data-dir or --database-url (or CPRIM_DATA_DIR / CPRIM_DATABASE_URL)")
+        raise CliError("give --data-dir or --database-url (or CPRIM_DATA_DIR / CPRIM_DATABASE_URL)")
     return open_registry(data_dir or Path.cwd(), database_url)
 
 
@@ -91,20 +85,17 @@ def token_create(
 ) -> None:
     """Make a token and print it (it is shown this once; only its hash is stored)."""
     from schemas.robot import robot_name_problem  # noqa: PLC0415
-    from services.errors import ServiceError  # noqa: PLC0415
     from services.registry.tokens import create_token  # noqa: PLC0415
 
-    problem = robot_name_problem(robot) if robot is not None else None
-    if problem is not None:
-        raise _fail(f"--robot: {problem}")
-    try:
+    with one_line_errors():
+        problem = robot_name_problem(robot) if robot is not None else None
+        if problem is not None:
+            raise CliError(f"--robot: {problem}")
         registry = _registry(data_dir, database_url)
         try:
             token, info = create_token(registry.database, scope, label, robot)
         finally:
             registry.close()
-    except ServiceError as exc:
-        raise _fail(str(exc)) from None
     print(
         f"token {info.id} ({', '.join(info.scopes)}): store it now, it is not shown again",
         file=sys.stderr,
@@ -115,17 +106,14 @@ def token_create(
 @token_app.command("list")
 def token_list(data_dir: DataDirOption = None, database_url: DatabaseUrlOption = None) -> None:
     """List tokens (ids, scopes, labels; never the tokens)."""
-    from services.errors import ServiceError  # noqa: PLC0415
     from services.registry.tokens import list_tokens  # noqa: PLC0415
 
-    try:
+    with one_line_errors():
         registry = _registry(data_dir, database_url)
         try:
             tokens = list_tokens(registry.database)
         finally:
             registry.close()
-    except ServiceError as exc:
-        raise _fail(str(exc)) from None
     for info in tokens:
         state = f"revoked {info.revoked_at.isoformat()}" if info.revoked_at else "active"
         print(f"{info.id}\t{','.join(info.scopes)}\t{state}\t{info.label}")
@@ -138,17 +126,14 @@ def token_revoke(
     database_url: DatabaseUrlOption = None,
 ) -> None:
     """Revoke a token."""
-    from services.errors import ServiceError  # noqa: PLC0415
     from services.registry.tokens import revoke_token  # noqa: PLC0415
 
-    try:
+    with one_line_errors():
         registry = _registry(data_dir, database_url)
         try:
             revoke_token(registry.database, token_id)
         finally:
             registry.close()
-    except ServiceError as exc:
-        raise _fail(str(exc)) from None
     print(f"token {token_id} revoked", file=sys.stderr)
 
 

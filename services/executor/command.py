@@ -29,6 +29,7 @@ from rich.console import Console
 from rich.table import Table
 
 from schemas.arrays import FloatArray
+from services.cli_errors import one_line_errors, parse_point
 from services.errors import InvalidParameterError, ServiceError
 from services.executor.control import ControllerOptions
 from services.executor.pull import PulledPrimitive, load_local, pull
@@ -78,23 +79,6 @@ class ExecuteRequest:
     as_json: bool
     #: ``--zenoh-*`` flags (:func:`services.robotbus.security.load_security` keywords).
     credentials: dict[str, Any] = field(default_factory=dict)
-
-
-def parse_point(text: str, option: str) -> FloatArray:
-    """``"X,Y,Z"`` given to ``option`` (metres).
-
-    Raises
-    ------
-    InvalidParameterError
-        If it is not three comma-separated finite numbers.
-    """
-    try:
-        values = [float(part) for part in text.split(",")]
-    except ValueError:
-        values = []
-    if len(values) != 3 or not all(math.isfinite(v) for v in values):
-        raise InvalidParameterError(f"{option} {text!r}: expected X,Y,Z, three finite numbers")
-    return np.array(values)
 
 
 def controller_options(request: ExecuteRequest) -> ControllerOptions:
@@ -271,8 +255,6 @@ def _json_row(result: RunResult, pulled: PulledPrimitive, robot: str) -> dict[st
 
 def execute_command(request: ExecuteRequest) -> int:
     """Run ``cprim execute``; the exit status (0 done, 130 interrupted; 2 raised as Exit)."""
-    from services.cli import _one_line_errors  # noqa: PLC0415 - services.cli imports us
-
     stop = StopSignal()
     results: list[RunResult] = []
 
@@ -280,7 +262,7 @@ def execute_command(request: ExecuteRequest) -> int:
         stop.trigger()
         signal.signal(signal.SIGINT, signal.default_int_handler)  # a second one aborts
 
-    with _one_line_errors():
+    with one_line_errors():
         settings = load_executor_settings(
             api_url=request.api,
             token=request.token,
@@ -347,7 +329,6 @@ __all__ = [
     "ExecuteRequest",
     "controller_options",
     "execute_command",
-    "parse_point",
     "print_runs",
     "summary_line",
 ]

@@ -11,6 +11,7 @@ from typing import Annotated
 
 import typer
 
+from services.cli_errors import one_line_errors
 from services.robotbus.cli_options import (
     ZenohPassword,
     ZenohPasswordFile,
@@ -33,9 +34,8 @@ def _run_ingest(
     mode: str | None,
     rotate_on_teach_stop: bool | None,
     credentials: dict[str, object],
-) -> int:
-    from services.errors import ServiceError  # noqa: PLC0415 - keep `cprim --help` fast
-    from services.ingest.service import Ingest  # noqa: PLC0415
+) -> None:
+    from services.ingest.service import Ingest  # noqa: PLC0415 - keep `cprim --help` fast
     from services.ingest.settings import load_settings  # noqa: PLC0415
     from services.ingest.status import StatusReporter  # noqa: PLC0415
 
@@ -43,7 +43,7 @@ def _run_ingest(
         level=logging.INFO, stream=sys.stderr, format="%(asctime)s %(levelname)s %(message)s"
     )
     stop = threading.Event()
-    try:
+    with one_line_errors():
         settings = load_settings(
             config,
             data_dir=data_dir,
@@ -57,9 +57,6 @@ def _run_ingest(
         )
         ingest = Ingest(settings)
         ingest.start()
-    except ServiceError as exc:
-        print(f"cprim: error: {' '.join(str(exc).split())}", file=sys.stderr)
-        return 2
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_args: stop.set())
     status = StatusReporter(ingest.stats, settings.status_interval_s)
@@ -75,7 +72,6 @@ def _run_ingest(
     logging.getLogger("cprim.ingest").info(
         "ingest: stopped; %d messages recorded%s", stats.total, f"; {problems}" if problems else ""
     )
-    return 0
 
 
 def register(app: typer.Typer) -> None:
@@ -117,7 +113,7 @@ def register(app: typer.Typer) -> None:
         zenoh_tls_key: ZenohTlsKey = None,
     ) -> None:
         """Record robots' force/torque, tool pose and teach events from Zenoh into MCAP."""
-        code = _run_ingest(
+        _run_ingest(
             data_dir=data_dir,
             listen=listen,
             connect=connect,
@@ -135,8 +131,6 @@ def register(app: typer.Typer) -> None:
                 zenoh_tls_key,
             ),
         )
-        if code:
-            raise typer.Exit(code)
 
     @app.command("import")
     def import_command(
@@ -151,17 +145,12 @@ def register(app: typer.Typer) -> None:
         ] = "imported",
     ) -> None:
         """Import logs recorded elsewhere; print the new log ids."""
-        from pipeline.errors import PipelineError  # noqa: PLC0415
-        from services.errors import ServiceError  # noqa: PLC0415
         from services.ingest.importer import import_logs  # noqa: PLC0415
         from services.limits import decode_limits_from_env  # noqa: PLC0415
 
-        try:
+        with one_line_errors():
             limits = decode_limits_from_env()
             imported = import_logs(path, data_dir, robot=robot, tool_file=tool, limits=limits)
-        except (PipelineError, ServiceError) as exc:
-            print(f"cprim: error: {' '.join(str(exc).split())}", file=sys.stderr)
-            raise typer.Exit(2) from None
         for item in imported:
             for warning in item.warnings:
                 print(f"warning: {warning}", file=sys.stderr)

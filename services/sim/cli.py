@@ -16,13 +16,13 @@ drift and gravity residual); the explicit teacher and sensor options override th
 
 from __future__ import annotations
 
-from contextlib import AbstractContextManager
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.console import Console
 
+from services.cli_errors import one_line_errors
 from services.robotbus.cli_options import (
     ZenohPassword,
     ZenohPasswordFile,
@@ -65,13 +65,6 @@ ChosenStartOption = Annotated[
         help="A start point X,Y,Z on the scene's surfaces, m (repeatable; replaces --starts).",
     ),
 ]
-
-
-def _errors() -> AbstractContextManager[None]:
-    # services.cli imports this module to register it: import it back lazily.
-    from services.cli import _one_line_errors  # noqa: PLC0415
-
-    return _one_line_errors()
 
 
 @sim_app.command("scenes")
@@ -126,7 +119,7 @@ def demonstrate(
     teacher: TeacherOption = "precise",
 ) -> None:
     """Let the simulated teacher demonstrate in a scene; write one MCAP file each."""
-    with _errors():
+    with one_line_errors():
         from services.sim.commands import run_demonstrate  # noqa: PLC0415
 
         run_demonstrate(
@@ -179,7 +172,7 @@ def reproduce(
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
     """Run a primitive record on the cell from many starts and report each run."""
-    with _errors():
+    with one_line_errors():
         from services.sim.commands import run_reproduce  # noqa: PLC0415
 
         run_reproduce(
@@ -259,7 +252,7 @@ def robot(
     zenoh_tls_key: ZenohTlsKey = None,
 ) -> None:
     """Run the cell as a simulated robot on Zenoh until SIGINT or SIGTERM."""
-    with _errors():
+    with one_line_errors():
         from services.sim.robot_run import run_robot  # noqa: PLC0415
 
         run_robot(

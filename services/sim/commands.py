@@ -17,6 +17,7 @@ from rich.console import Console
 from rich.table import Table
 
 from schemas.arrays import FloatArray
+from services.cli_errors import parse_point
 from services.errors import InvalidParameterError, InvalidRecordError
 from services.executor.records import load_record
 from services.executor.reproduce import SUCCESS_RADIUS_M, reproduce, summarize
@@ -24,24 +25,6 @@ from services.sim.params import CellParams, choose_teacher, make_params
 from services.sim.scene import GoalKind
 from services.sim.scenes import SCENES, build_scene
 from services.sim.session import record_demonstrations
-
-
-def parse_point(text: str, option: str) -> FloatArray:
-    """Parse ``"X,Y,Z"`` (metres) given to ``option``.
-
-    Raises
-    ------
-    InvalidParameterError
-        If it is not 3 comma-separated finite numbers.
-    """
-    parts = [part.strip() for part in text.split(",")]
-    try:
-        values = [float(part) for part in parts]
-    except ValueError:
-        values = []
-    if len(values) != 3 or not all(math.isfinite(v) for v in values):
-        raise InvalidParameterError(f"{option} {text!r}: expected X,Y,Z, three finite numbers")
-    return np.array(values)
 
 
 def _vector_mm(vector: FloatArray) -> str:

@@ -21,6 +21,7 @@ import typer
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from services.cli_errors import CliError, one_line_errors
 from services.limits import DecodeSettings
 
 
@@ -40,36 +41,30 @@ class WorkerSettings(DecodeSettings, BaseSettings):
     )
 
 
-def _run_worker(overrides: dict[str, Any], once: bool) -> int:
+def _run_worker(overrides: dict[str, Any], once: bool) -> None:
     from pydantic import ValidationError  # noqa: PLC0415 - keep `cprim --help` fast
 
-    from services.errors import ServiceError  # noqa: PLC0415
     from services.registry.connect import open_registry  # noqa: PLC0415
     from services.worker.run import Worker, WorkerOptions  # noqa: PLC0415
 
     logging.basicConfig(
         level=logging.INFO, stream=sys.stderr, format="%(asctime)s %(levelname)s %(message)s"
     )
-    try:
-        settings = WorkerSettings(**{k: v for k, v in overrides.items() if v is not None})
-    except ValidationError as exc:
-        error = exc.errors()[0]
-        where = ".".join(str(part) for part in error["loc"])
-        print(f"cprim: error: {where}: {error['msg']}", file=sys.stderr)
-        return 2
     stop = threading.Event()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_args: stop.set())
-    try:
+    with one_line_errors():
+        try:
+            settings = WorkerSettings(**{k: v for k, v in overrides.items() if v is not None})
+        except ValidationError as exc:
+            error = exc.errors()[0]
+            where = ".".join(str(part) for part in error["loc"])
+            raise CliError(f"{where}: {error['msg']}") from None
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, lambda *_args: stop.set())
         if settings.data_dir is None and settings.database_url is None:
-            print("cprim: error: give --data-dir or --database-url", file=sys.stderr)
-            return 2
+            raise CliError("give --data-dir or --database-url")
         registry = open_registry(
             settings.data_dir or Path.cwd(), settings.database_url, wait_s=3600.0, stop=stop
         )
-    except ServiceError as exc:
-        print(f"cprim: error: {' '.join(str(exc).split())}", file=sys.stderr)
-        return 2
     options = WorkerOptions(
         lease_s=settings.lease_s,
         poll_s=settings.poll_s,
@@ -89,7 +84,6 @@ def _run_worker(overrides: dict[str, Any], once: bool) -> int:
     finally:
         worker.close()
         registry.close()
-    return 0
 
 
 def register(app: typer.Typer) -> None:
@@ -121,6 +115,4 @@ def register(app: typer.Typer) -> None:
             "poll_s": poll_s,
             "figures": figures,
         }
-        code = _run_worker(overrides, once)
-        if code:
-            raise typer.Exit(code)
+        _run_worker(overrides, once)

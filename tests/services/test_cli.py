@@ -13,7 +13,8 @@ from mcap.writer import Writer
 from pipeline.logs import write_demonstration_csv, write_demonstration_mcap
 from pipeline.synthetic.sets import free_space_set, funnel_set, groove_set
 from schemas import Demonstration
-from services.cli import CliError, cut_seconds, parse_span, split_file_span
+from services.cli import cut_seconds, parse_span, split_file_span
+from services.cli_errors import CliError
 
 CPRIM = str(Path(sys.executable).parent / "cprim")
 

@@ -1,0 +1,63 @@
+"""How every ``cprim`` command ends on bad input: one line on stderr, exit status 2.
+
+The line is ``cprim: error: <message>``, the message on one line (whitespace folded), and
+no traceback. Every command group (``services/cli.py``, ``services/*/cli.py`` and the
+bodies they import) uses this module:
+
+- :func:`one_line_errors`: a ``with`` block that turns a :class:`CliError`, a
+  :class:`~services.errors.ServiceError` or a :class:`~pipeline.errors.PipelineError` into
+  that line and ``typer.Exit(2)``;
+- :class:`CliError`: a usage error found by a command itself;
+- :func:`parse_point`: ``X,Y,Z`` given to a flag (``--start``, ``--direction``,
+  ``--workspace-min``), the one parser the executor's and the sim's commands share.
+
+Nothing heavy is imported here, so that ``cprim --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+import numpy as np
+import typer
+
+from pipeline.errors import PipelineError
+from schemas.arrays import FloatArray
+from services.errors import InvalidParameterError, ServiceError
+
+
+class CliError(Exception):
+    """A usage error found by the command itself (exit 2, one line)."""
+
+
+@contextmanager
+def one_line_errors() -> Iterator[None]:
+    """End the command with one line and exit status 2 on bad input (module docstring)."""
+    try:
+        yield
+    except (PipelineError, ServiceError, CliError) as exc:
+        print(f"cprim: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        raise typer.Exit(2) from None
+
+
+def parse_point(text: str, option: str) -> FloatArray:
+    """``"X,Y,Z"`` given to ``option`` (metres), as an array of shape (3,).
+
+    Raises
+    ------
+    InvalidParameterError
+        If it is not three comma-separated finite numbers.
+    """
+    try:
+        values = [float(part) for part in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise InvalidParameterError(f"{option} {text!r}: expected X,Y,Z, three finite numbers")
+    return np.array(values)
+
+
+__all__ = ["CliError", "one_line_errors", "parse_point"]
