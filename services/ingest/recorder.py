@@ -21,7 +21,6 @@ from pathlib import Path
 
 from pipeline.logs import ros2
 from services.errors import CatalogError
-from services.ingest.attachment import decode_fields
 from services.ingest.keys import KeyParser
 from services.ingest.logfile import LogFile, Opener, OsFile, error_kind
 from services.ingest.routes import Rejection, RobotState, Route, Router
@@ -29,6 +28,7 @@ from services.ingest.settings import IngestSettings
 from services.ingest.status import Problems
 from services.registry.catalog import Catalog, TeachEvent
 from services.registry.models import TEACH_EVENTS
+from services.robotbus.attachment import decode_fields
 
 _NS_PER_S = 1_000_000_000
 _UINT32_MASK = 0xFFFFFFFF

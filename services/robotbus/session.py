@@ -18,8 +18,8 @@ from typing import Any, Literal
 import zenoh
 
 from services.errors import ConfigError, InvalidParameterError
-from services.ingest.attachment import GID_SIZE
-from services.ingest.attachment import encode as rmw_attachment
+from services.robotbus.attachment import GID_SIZE
+from services.robotbus.attachment import encode as rmw_attachment
 from services.robotbus.security import BusSecurity
 
 Mode = Literal["peer", "client"]

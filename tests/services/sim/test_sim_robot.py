@@ -22,8 +22,8 @@ from typer.testing import CliRunner
 from pipeline.logs import ros2
 from services.api.launch import ChildProcess, free_port
 from services.cli import app
-from services.ingest.attachment import decode as decode_attachment
 from services.robotbus import keys
+from services.robotbus.attachment import decode as decode_attachment
 from services.robotbus.messages import CommandMode, ImpedanceCommand, serialize_command
 from services.robotbus.session import open_session
 from services.sim.params import RobotParams, SensorParams, TeacherParams
