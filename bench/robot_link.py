@@ -5,9 +5,9 @@ Run as ``.venv/bin/python -m bench.robot_link [--starts 10] [--seed 1] [--real-t
 1. **Learn**: the simulated teacher demonstrates the funnel twice (``record_demonstrations``,
    perpendicular sides, seed 0) into a temporary folder; the MCAP files are read back with
    ``pipeline.logs.read_demonstration`` and learned with ``pipeline.analyse``.
-2. **In-process** (``run_sim``): the primitive on the MuJoCo cell of ``funnel-shifted`` and
-   ``funnel-tilted``, from ``--starts`` random starts drawn with ``--seed``. The controller
-   runs at every 1 ms physics step on the true, noise-free state.
+2. **In-process** (``services.cell_run.reproduce``): the primitive on the MuJoCo cell of
+   ``funnel-shifted`` and ``funnel-tilted``, from ``--starts`` random starts drawn with
+   ``--seed``. The controller runs at every 1 ms physics step on the true, noise-free state.
 3. **Over Zenoh** (``run_zenoh``): the same starts (the robot's ``sim/reset`` draws start
    ``i`` of the same ``random_starts_m(N, rng(seed))``) against a ``cprim sim robot`` child
    process listening on a free loopback port, at ``--real-time-factor``. The executor gets
@@ -57,8 +57,9 @@ from pipeline import analyse
 from pipeline.logs import read_demonstration
 from schemas import PrimitiveRecord
 from services.api.launch import ChildProcess, free_port
+from services.cell_run import reproduce
 from services.errors import RobotLinkError
-from services.executor.run import RunResult, ZenohRobot, run_sim, run_zenoh
+from services.executor.run import RunResult, ZenohRobot, run_zenoh
 from services.sim.scenes import build_scene
 from services.sim.session import record_demonstrations
 
@@ -110,7 +111,7 @@ def learn_funnel(folder: Path) -> PrimitiveRecord:
 def run_in_process(record: PrimitiveRecord, scene: str, count: int, seed: int) -> SceneRuns:
     runs = SceneRuns("in-process", scene)
     start = time.perf_counter()
-    runs.results = run_sim(record, scene, count=count, seed=seed)
+    runs.results = reproduce(record, scene, count=count, seed=seed)
     runs.wall_s = time.perf_counter() - start
     return runs
 

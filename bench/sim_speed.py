@@ -29,7 +29,7 @@ from rich.table import Table
 from schemas import ExecutionParams, PrimitiveRecord
 from services.executor.backend import execute
 from services.executor.control import ImpedanceController
-from services.executor.mujoco_backend import MujocoBackend
+from services.sim.backend import MujocoBackend
 from services.sim.cell import Cell
 from services.sim.params import CellParams
 from services.sim.scenes import build_scene

@@ -1,4 +1,10 @@
-"""The ``cprim`` command."""
+"""The ``cprim`` command: the root that puts the command groups together.
+
+``learn`` and ``demo`` are defined here; the services' groups register themselves
+(``services/*/cli.py``). Being the root, this module also composes what no package may: it
+hands ``cprim execute`` the MuJoCo cell for ``--backend sim`` and adds the deprecated
+``cprim sim reproduce`` to the ``sim`` group (both in :mod:`services.cell_run`'s terms).
+"""
 
 from __future__ import annotations
 
@@ -6,7 +12,7 @@ import math
 import re
 import signal
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from pydantic import ValidationError
@@ -16,6 +22,10 @@ from pipeline.errors import InvalidParameterError
 from schemas import Demonstration, LearningParams, LearningWarning
 from schemas.params import STABILITY_WINDOWS_S
 from services.cli_errors import CliError, one_line_errors
+from services.sim.cli import MassOption, MuOption, RadiusOption, SceneOption, TimestepOption
+
+if TYPE_CHECKING:
+    from services.executor.backend import CellBackend
 
 app = typer.Typer(
     name="cprim",
@@ -258,18 +268,76 @@ def _exit_on_signal(signum: int, _frame: object) -> None:
     raise SystemExit(128 + signum)
 
 
+def _open_cell(scene: str) -> CellBackend:
+    # `cprim execute --backend sim`: the executor runs on the MuJoCo cell through its
+    # backend protocol; the composition is here, so that neither package imports the other.
+    from services.sim.backend import open_backend
+
+    return open_backend(scene)
+
+
+def _sim_reproduce(
+    record: Annotated[Path, typer.Argument(help="The primitive record (JSON).")],
+    *,
+    scene: SceneOption,
+    starts: Annotated[int, typer.Option("--starts", help="Number of random starts.")] = 20,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the random starts.")] = 0,
+    axes: Annotated[
+        int | None, typer.Option("--axes", help="Override the number of compliant axes (0-2).")
+    ] = None,
+    start: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--start",
+            help="A start point X,Y,Z on the scene's surfaces, m (repeatable; replaces --starts).",
+        ),
+    ] = None,
+    mu: MuOption = None,
+    timestep_s: TimestepOption = None,
+    tool_mass_kg: MassOption = None,
+    tool_radius_m: RadiusOption = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Deprecated: use `cprim execute --record FILE --backend sim --scene NAME`.
+
+    Runs a primitive record on the cell from many starts and reports each run.
+    """
+    with one_line_errors():
+        from services.cell_run import sim_reproduce_command
+
+        sim_reproduce_command(
+            record_path=record,
+            scene=scene,
+            starts=starts,
+            seed=seed,
+            axes=axes,
+            chosen=start or [],
+            cell_values={
+                "mu": mu,
+                "timestep_s": timestep_s,
+                "tool_mass_kg": tool_mass_kg,
+                "tool_radius_m": tool_radius_m,
+            },
+            as_json=as_json,
+            console=Console(),
+        )
+
+
 def _register_services() -> None:
     from services.api.cli import register as register_api
     from services.executor.cli import register as register_executor
     from services.ingest.cli import register as register_ingest
     from services.sim.cli import register as register_sim
+    from services.sim.cli import sim_app
     from services.worker.cli import register as register_worker
 
+    # The deprecated alias of `cprim execute --backend sim` (services.cell_run).
+    sim_app.command("reproduce")(_sim_reproduce)
     register_sim(app)
     register_ingest(app)
     register_api(app)
     register_worker(app)
-    register_executor(app)
+    register_executor(app, open_cell=_open_cell)
 
 
 _register_services()

@@ -33,17 +33,10 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from schemas import PrimitiveRecord
+from services.cell_run import reproduce
 from services.demo_report import LEGEND, Row, plot_executions, table, write_report
 from services.demo_stack import DemoApi, DemoError, Stack
-from services.executor.run import (
-    RunResult,
-    ZenohRobot,
-    post_reports,
-    pull,
-    reports_of,
-    run_sim,
-    run_zenoh,
-)
+from services.executor.run import RunResult, ZenohRobot, post_reports, pull, reports_of, run_zenoh
 from services.sim.scenes import build_scene
 
 Backend = Literal["zenoh", "sim"]
@@ -234,7 +227,9 @@ def _execute_one(run: _Run, lesson: Lesson, scene: str, robot: tuple[str, str] |
         run.progress.advance(task)
 
     if robot is None:
-        results = run_sim(pulled.record, scene, count=run.starts, seed=run.seed, on_result=advance)
+        results = reproduce(
+            pulled.record, scene, count=run.starts, seed=run.seed, on_result=advance
+        )
     else:
         with ZenohRobot.connect(robot[0], connect=[robot[1]]) as link:
             results = run_zenoh(

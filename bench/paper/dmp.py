@@ -18,7 +18,7 @@ execute` runs in the same MuJoCo loop as the compliant primitive:
   travel rule: the DMP's path ends at its goal.
 
 :func:`run_dmp` runs it from many starts on a scene and judges each run with
-``services.executor.reproduce.is_success``, like the primitive's runs.
+``services.executor.results.judge``, like the primitive's runs.
 """
 
 from __future__ import annotations
@@ -33,10 +33,10 @@ from movement_primitives.dmp import DMP  # type: ignore[import-untyped]
 
 from schemas import Demonstration, ExecutionParams, PrimitiveRecord
 from schemas.arrays import FloatArray, Vec3
-from services.executor.backend import Trace
+from services.executor.backend import Trace, execute
 from services.executor.control import ControllerOptions, StopReason
-from services.executor.mujoco_backend import MujocoBackend, run_on_cell
-from services.executor.reproduce import is_success
+from services.executor.results import judge
+from services.sim.backend import MujocoBackend
 from services.sim.cell import Cell
 from services.sim.params import CellParams
 from services.sim.scene import Scene
@@ -196,9 +196,11 @@ def run_dmp(
             mass_kg=backend.mass_kg,
             period_s=backend.period_s,
         )
-        run = run_on_cell(backend, tracker, start, trace_period_s=trace_period_s)
-        distance = scene.goal.distance_m(run.final_m)
-        ok = is_success(scene, run.stop_reason, distance)
+        backend.reset(start)
+        run = execute(backend, tracker, trace_period_s=trace_period_s)
+        backend.check()
+        distance = backend.distance_to_goal_m(run.final_m)
+        ok = judge(run.stop_reason, distance, backend.has_goal)
         results.append(
             (ok, distance, run.peak_force_n, run.duration_s, str(run.stop_reason), run.final_m)
         )

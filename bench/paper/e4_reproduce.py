@@ -11,14 +11,14 @@ Reproduction: ``Settings.e4_starts`` random starts per scene over the whole work
 8 cm, any azimuth, beyond the demonstrations' 6 cm; 1 cm from the groove's line up to the
 top of either wall at 5.66 cm), the same starts for every controller:
 
-- the learned primitive (``services.executor.reproduce``);
+- the learned primitive (``services.cell_run.reproduce``);
 - the same primitive with its direction (and axes) turned 5 degrees, the size of a
   person's teaching error, towards 0, 90, 180 and 270 degrees in turn over the starts;
 - the same primitive with 0 compliant axes (``axes=0``: stiff on every axis);
 - a DMP learned on ONE of the demonstrations, tracked by a stiff impedance
   (:mod:`bench.paper.dmp`) through the same ``execute`` loop and MuJoCo backend.
 
-Every run is judged by ``services.executor.reproduce.is_success``: a stall or travel stop
+Every run is judged by ``services.executor.results.judge``: a stall or travel stop
 within 2 mm of the funnel's rest point (the groove's rest line). Success is tabled by
 start distance band too (:func:`bench.paper.e4_workpiece.band_table`).
 """

@@ -23,8 +23,8 @@ from pipeline.segmentation import cut_span
 from pipeline.synthetic.person import TeachingStyle
 from schemas import Demonstration, PrimitiveRecord
 from schemas.arrays import FloatArray
+from services.cell_run import reproduce
 from services.executor.backend import Trace
-from services.executor.reproduce import reproduce
 from services.sim.cell import Cell
 from services.sim.params import CellParams
 from services.sim.scene import Scene

@@ -1,12 +1,15 @@
-"""The executor's backend interface and the loop that runs a controller on a backend.
+"""The executor's backend interfaces and the loop that runs a controller on a backend.
 
-A backend is whatever moves the tool: the MuJoCo robot cell
-(:class:`services.executor.mujoco_backend.MujocoBackend`), or later a command stream to a
-real robot's controller. It reads the state (time, position, velocity, measured contact
-force, all base frame), takes a force command, and advances one control period.
-:func:`execute` runs a :class:`Controller` (the
-:class:`~services.executor.control.ImpedanceController`) on it until a stop rule fires.
-Nothing here imports a simulator.
+A :class:`Backend` is whatever moves the tool in-process: it reads the state (time,
+position, velocity, measured contact force, all base frame), takes a force command, and
+advances one control period. :func:`execute` runs a :class:`Controller` (the
+:class:`~services.executor.control.ImpedanceController`) on it until a stop rule fires. A
+:class:`CellBackend` can also put the tool at rest anywhere on its workpiece and knows the
+goal: :func:`services.executor.run.run_local` runs a record on one from many starts.
+
+These are protocols: a backend implements them without importing the executor. The MuJoCo
+robot cell does (:class:`services.sim.backend.MujocoBackend`); nothing here imports a
+simulator.
 """
 
 from __future__ import annotations
@@ -16,13 +19,13 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+import numpy.typing as npt
 
 from schemas.arrays import FloatArray, Vec3
 from services.executor.control import StopReason
 
 
-@dataclass
-class BackendState:
+class BackendState(Protocol):
     """The measured state of the tool, base frame.
 
     The arrays may be views into the backend's buffers that change at the next
@@ -67,6 +70,53 @@ class Backend(Protocol):
 
     def step(self) -> None:
         """Advance one control period."""
+        ...
+
+
+class CellBackend(Backend, Protocol):
+    """A backend that places the tool and knows the goal: a simulated robot cell."""
+
+    @property
+    def frame_id(self) -> str:
+        """The base frame the state and the record's vectors are in."""
+        ...
+
+    @property
+    def scene(self) -> str:
+        """The name of the workpiece (scene)."""
+        ...
+
+    @property
+    def has_goal(self) -> bool:
+        """Whether the workpiece has a goal (a funnel's bottom, a groove's line)."""
+        ...
+
+    def starts_m(self, starts_m: npt.ArrayLike | None, *, count: int, seed: int) -> FloatArray:
+        """The checked tool centres ``starts_m``, or ``count`` random ones drawn with ``seed``.
+
+        Raises
+        ------
+        StartOffSurfaceError
+            If a given start is not on the workpiece.
+        """
+        ...
+
+    def reset(self, start_m: npt.ArrayLike) -> None:
+        """Put the tool at rest at ``start_m`` (its centre), with no force applied."""
+        ...
+
+    def check(self) -> None:
+        """Raise a :class:`~services.errors.ServiceError` if the last run was not valid.
+
+        Raises
+        ------
+        SimulationError
+            If the physics diverged.
+        """
+        ...
+
+    def distance_to_goal_m(self, position_m: npt.ArrayLike) -> float:
+        """Distance of a tool centre to the goal, metres (``nan`` without a goal)."""
         ...
 
 

@@ -10,7 +10,7 @@ Exit status: 0 when the runs completed (successful or not), 2 on bad input (one 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -24,11 +24,18 @@ from services.robotbus.cli_options import (
     credential_flags,
 )
 
+if TYPE_CHECKING:
+    from services.executor.command import OpenCell
+
 ROBOT_ENDPOINT = "tcp/127.0.0.1:7448"
 
 
-def register(app: typer.Typer) -> None:
-    """Add ``cprim execute`` to ``app``."""
+def register(app: typer.Typer, *, open_cell: OpenCell) -> None:
+    """Add ``cprim execute`` to ``app``; ``open_cell(scene)`` opens the cell (``--backend sim``).
+
+    The root command passes the MuJoCo cell (:func:`services.sim.backend.open_backend`), so
+    that the executor runs on it without importing the simulator.
+    """
 
     @app.command("execute")
     def execute(
@@ -151,7 +158,8 @@ def register(app: typer.Typer) -> None:
                     zenoh_tls_cert,
                     zenoh_tls_key,
                 ),
-            )
+            ),
+            open_cell,
         )
         if status:
             raise typer.Exit(status)

@@ -18,6 +18,7 @@ import json
 import math
 import signal
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import FrameType
@@ -30,17 +31,20 @@ from rich.table import Table
 
 from schemas.arrays import FloatArray
 from services.cli_errors import one_line_errors, parse_point
-from services.errors import InvalidParameterError, ServiceError
+from services.errors import InvalidParameterError, ServiceError, UnknownSceneError
+from services.executor.backend import CellBackend
 from services.executor.control import ControllerOptions
 from services.executor.pull import PulledPrimitive, load_local, pull
 from services.executor.refs import parse_ref
 from services.executor.reports import Delivery, post_reports
-from services.executor.run import RunResult, StopSignal, reports_of, run_sim, run_zenoh
+from services.executor.run import RunResult, StopSignal, reports_of, run_local, run_zenoh
 from services.executor.settings import ExecutorSettings, load_executor_settings
 from services.robotbus.keys import check_robot
 from services.robotbus.security import BusSecurity, load_security
 from services.robotbus.session import Mode, check_endpoints
 
+#: Opens the simulated cell of a scene for ``--backend sim`` (:func:`execute_command`).
+OpenCell = Callable[[str], CellBackend]
 _FLAGS = {
     "max_force_n": "--max-force-n",
     "workspace_min_m": "--workspace-min",
@@ -100,7 +104,10 @@ def controller_options(request: ExecuteRequest) -> ControllerOptions:
         raise InvalidParameterError(f"{flag}: {message}") from None
 
 
-def _check(request: ExecuteRequest, settings: ExecutorSettings) -> None:
+def _check(
+    request: ExecuteRequest, settings: ExecutorSettings, open_cell: OpenCell
+) -> CellBackend | None:
+    """Validate the flags; with ``--backend sim``, open the cell (its scene is a flag)."""
     if request.backend not in ("zenoh", "sim"):
         raise InvalidParameterError(f"--backend {request.backend!r}: expected zenoh or sim")
     if (request.ref is None) == (request.record is None):
@@ -114,13 +121,12 @@ def _check(request: ExecuteRequest, settings: ExecutorSettings) -> None:
         )
     if request.backend == "sim" and request.scene is None:
         raise InvalidParameterError("--backend sim needs --scene NAME (see cprim sim scenes)")
-    if request.backend == "sim":
-        from services.sim.scenes import SCENES  # noqa: PLC0415 - MuJoCo only for the cell
-
-        if request.scene not in SCENES:
-            raise InvalidParameterError(
-                f"--scene {request.scene!r}: unknown; known scenes: {', '.join(SCENES)}"
-            )
+    cell = None
+    if request.scene is not None and request.backend == "sim":
+        try:
+            cell = open_cell(request.scene)
+        except UnknownSceneError as exc:
+            raise InvalidParameterError(f"--scene {request.scene!r}: {exc}") from None
     if request.start and request.starts is not None:
         raise InvalidParameterError("give --starts N or --start X,Y,Z (repeatable), not both")
     if request.mode not in ("peer", "client"):
@@ -136,6 +142,7 @@ def _check(request: ExecuteRequest, settings: ExecutorSettings) -> None:
     check_endpoints(request.listen, "listen")
     if request.ref is not None:
         parse_ref(request.ref)
+    return cell
 
 
 def _pull(request: ExecuteRequest, settings: ExecutorSettings) -> PulledPrimitive:
@@ -161,12 +168,12 @@ def _run(
     stop: StopSignal,
     results: list[RunResult],
     security: BusSecurity,
+    cell: CellBackend | None,
 ) -> None:
-    if request.backend == "sim":
-        assert request.scene is not None
-        run_sim(
+    if cell is not None:
+        run_local(
             pulled.record,
-            request.scene,
+            cell,
             starts_m=starts_m,
             count=request.starts or 1,
             seed=request.seed,
@@ -253,8 +260,12 @@ def _json_row(result: RunResult, pulled: PulledPrimitive, robot: str) -> dict[st
     }
 
 
-def execute_command(request: ExecuteRequest) -> int:
-    """Run ``cprim execute``; the exit status (0 done, 130 interrupted; 2 raised as Exit)."""
+def execute_command(request: ExecuteRequest, open_cell: OpenCell) -> int:
+    """Run ``cprim execute``; the exit status (0 done, 130 interrupted; 2 raised as Exit).
+
+    ``open_cell(scene)`` opens the simulated cell for ``--backend sim`` (the root command
+    passes :func:`services.sim.backend.open_backend`: the executor never imports the sim).
+    """
     stop = StopSignal()
     results: list[RunResult] = []
 
@@ -269,7 +280,7 @@ def execute_command(request: ExecuteRequest) -> int:
             cache_dir=request.cache_dir,
             api_timeout_s=request.api_timeout_s,
         )
-        _check(request, settings)
+        cell = _check(request, settings, open_cell)
         security = load_security(**request.credentials)
         options = controller_options(request)
         points = [parse_point(text, "--start") for text in request.start]
@@ -292,6 +303,7 @@ def execute_command(request: ExecuteRequest) -> int:
                 stop=stop,
                 results=results,
                 security=security,
+                cell=cell,
             )
         except ServiceError as exc:
             failure = exc
@@ -327,6 +339,7 @@ def execute_command(request: ExecuteRequest) -> int:
 __all__ = [
     "INTERRUPTED_STATUS",
     "ExecuteRequest",
+    "OpenCell",
     "controller_options",
     "execute_command",
     "print_runs",

@@ -64,7 +64,8 @@ class RobotState:
     force_n: FloatArray
 
 
-def _slope(times_s: FloatArray, positions_m: FloatArray) -> FloatArray:
+def velocity_fit(times_s: FloatArray, positions_m: FloatArray) -> FloatArray:
+    """The least-squares velocity of ``positions_m`` (N, 3) over ``times_s`` (zeros if N < 2)."""
     if len(times_s) < 2:
         return np.zeros(3)
     centred = times_s - times_s.mean()
@@ -165,7 +166,7 @@ class StateListener:
             frame_id=self._pose_frame,
             position_m=np.array(values[:3]),
             orientation_xyzw=np.array(values[3:7]),
-            velocity_m_s=_slope(times, np.array([v for _, v in window]).reshape(-1, 3)),
+            velocity_m_s=velocity_fit(times, np.array([v for _, v in window]).reshape(-1, 3)),
             force_n=np.array(force),
         )
 

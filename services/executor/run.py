@@ -3,14 +3,14 @@
 What ``cprim execute`` does, for callers in-process (the demo)::
 
     from services.executor.run import (
-        StopSignal, ZenohRobot, post_reports, pull, reports_of, run_sim, run_zenoh,
+        StopSignal, ZenohRobot, post_reports, pull, reports_of, run_local, run_zenoh,
     )
 
     pulled = pull("funnel@latest", api_url, token=token, cache_dir=cache_dir)
     with ZenohRobot.connect("sim", connect=["tcp/127.0.0.1:7448"]) as robot:
         results = run_zenoh(pulled.record, robot, count=5, seed=1, scene="funnel-shifted")
-    # or, in-process on the MuJoCo cell:
-    results = run_sim(pulled.record, "funnel-shifted", count=5, seed=1)
+    # or, in-process on a cell backend (the MuJoCo cell: services.sim.backend.open_backend)
+    results = run_local(pulled.record, backend, count=5, seed=1)
     delivery = post_reports(
         api_url, pulled.name, pulled.version, reports_of(results, "sim"),
         token=token, cache_dir=cache_dir,
@@ -23,18 +23,21 @@ What ``cprim execute`` does, for callers in-process (the demo)::
   start_timeout_s, stop, on_result) -> list[RunResult]``: on a robot over Zenoh; starts
   by ``sim/reset`` (``starts_m`` chosen tool centres, or ``count`` random ones with
   ``seed``; ``scene`` swaps the workpiece), or once from where the tool is.
-- :func:`run_sim` ``(record, scene, *, starts_m, count, seed, options, stop, on_result)
-  -> list[RunResult]``: in-process on the MuJoCo cell (:class:`~.reproduce.CellSession`).
+- :func:`run_local` ``(record, backend, *, starts_m, count, seed, options, stop,
+  on_result, trace_period_s) -> list[RunResult]``: in-process on a
+  :class:`~services.executor.backend.CellBackend`; :func:`services.cell_run.reproduce`
+  does it on the MuJoCo cell of a scene by name.
 - :func:`~services.executor.reports.post_reports` ``(api_url, name, version, reports, *,
   token, cache_dir, timeout_s, warn) -> Delivery``: never raises for the API's sake
   (outbox, ``_rejected``).
 - :class:`StopSignal`: ``trigger()`` it (e.g. from a SIGINT handler) to end the current run
   with ``interrupted`` (HOLD on a robot) and skip the remaining starts.
 
-**Success.** On the cell, and on a simulated robot that reports its distance to the goal
-(``sim/status``), as :mod:`services.executor.reproduce` judges it: a normal stop (stall,
-travel) within 2 mm of the goal; in a scene without a goal, the travel rule. On a robot
-without ``sim/status`` (a real one) the executor cannot see the goal: a normal stop.
+**Success**: :func:`~services.executor.results.judge`, on what the backend knows. A cell
+backend, and a simulated robot that reports its distance to the goal (``sim/status``):
+a normal stop (stall, travel) within 2 mm of the goal; in a scene without a goal, the
+travel rule. On a robot without ``sim/status`` (a real one) the executor cannot see the
+goal: a normal stop.
 """
 
 from __future__ import annotations
@@ -50,11 +53,12 @@ import numpy.typing as npt
 
 from schemas import PrimitiveRecord
 from schemas.api import ExecutionReport
+from services.executor.backend import CellBackend, execute
 from services.executor.control import ControllerOptions, ImpedanceController, StopReason
 from services.executor.pull import PulledPrimitive, load_local, pull
 from services.executor.records import check_record
 from services.executor.reports import Delivery, post_reports
-from services.executor.reproduce import NORMAL_STOPS, SUCCESS_RADIUS_M, CellSession, RunResult
+from services.executor.results import RunResult, judge
 from services.executor.zenoh_backend import RemoteExecution, ZenohRobot
 
 #: The robot's own controller rate assumed by the record checks (the bus contract: 1 kHz).
@@ -89,15 +93,6 @@ class StopSignal:
         self.event.set()
         if self.controller is not None:
             self.controller.stop(StopReason.INTERRUPTED)
-
-
-def judge(stop_reason: StopReason, distance_to_goal_m: float | None, has_goal: bool | None) -> bool:
-    """Whether a run is a success (module docstring); ``has_goal`` ``None``: not known."""
-    if has_goal is None:
-        return stop_reason in NORMAL_STOPS
-    if not has_goal or distance_to_goal_m is None:
-        return stop_reason is StopReason.TRAVEL
-    return stop_reason in NORMAL_STOPS and distance_to_goal_m <= SUCCESS_RADIUS_M
 
 
 def _reset_plans(
@@ -232,9 +227,9 @@ def run_zenoh(
     return results
 
 
-def run_sim(
+def run_local(
     record: PrimitiveRecord,
-    scene: str,
+    backend: CellBackend,
     *,
     starts_m: npt.ArrayLike | None = None,
     count: int = 1,
@@ -242,26 +237,60 @@ def run_sim(
     options: ControllerOptions | None = None,
     stop: StopSignal | None = None,
     on_result: Callable[[RunResult], None] | None = None,
+    trace_period_s: float | None = None,
 ) -> list[RunResult]:
-    """Run ``record`` in-process on the MuJoCo cell in ``scene``, from each start.
+    """Run ``record`` in-process on ``backend`` from each start, and judge every run.
 
-    ``starts_m`` (shape (N, 3), tool centres on the surfaces) or ``count`` random starts
-    drawn with ``seed``, judged as :func:`~services.executor.reproduce.reproduce` does.
+    The record is checked (:func:`~services.executor.records.check_record`) for the
+    backend's frame, mass and period, then for each of ``starts_m`` (shape (N, 3), tool
+    centres on the workpiece) or of ``count`` random starts drawn with ``seed``: the tool is
+    put at rest there, the impedance controller runs until a stop rule fires, the backend
+    checks the run, and :func:`~services.executor.results.judge` judges where it stopped.
+
+    Parameters
+    ----------
+    trace_period_s
+        Keep a trace of every run sampled at this period, seconds (``None``: none).
 
     Raises
     ------
-    UnknownSceneError, StartOffSurfaceError, InvalidRecordError, SimulationError
-        Before any motion, except the last (diverged physics).
+    InvalidRecordError, StartOffSurfaceError, SimulationError
+        Before any motion, except the last (e.g. diverged physics).
     """
+    check_record(
+        record,
+        frame_id=backend.frame_id,
+        mass_kg=backend.mass_kg,
+        period_s=backend.period_s,
+        options=options,
+    )
+    controller = ImpedanceController(
+        record, mass_kg=backend.mass_kg, period_s=backend.period_s, options=options
+    )
     stop = stop or StopSignal()
-    session = CellSession(record, scene, options=options)
     results: list[RunResult] = []
-    for index, start in enumerate(session.starts(starts_m, count=count, seed=seed)):
+    for index, start in enumerate(backend.starts_m(starts_m, count=count, seed=seed)):
         if stop.triggered:
             break
-        stop.controller = session.controller
-        result = session.run(index, start)
+        stop.controller = controller
+        backend.reset(start)
+        run = execute(backend, controller, trace_period_s=trace_period_s)
         stop.controller = None
+        backend.check()
+        distance = backend.distance_to_goal_m(run.final_m)
+        result = RunResult(
+            index=index,
+            start_m=run.start_m,
+            final_m=run.final_m,
+            success=judge(run.stop_reason, distance, backend.has_goal),
+            distance_to_goal_m=distance,
+            peak_force_n=run.peak_force_n,
+            duration_s=run.duration_s,
+            stop_reason=run.stop_reason,
+            held_periods=run.held_periods,
+            scene=backend.scene,
+            trace=run.trace,
+        )
         results.append(result)
         if on_result is not None:
             on_result(result)
@@ -281,6 +310,6 @@ __all__ = [
     "post_reports",
     "pull",
     "reports_of",
-    "run_sim",
+    "run_local",
     "run_zenoh",
 ]

@@ -28,6 +28,8 @@ package's ``__init__``, so importing ``services.sim.cli`` stays free of MuJoCo:
 - Parameters: :mod:`services.sim.params` (``CellParams``, ``TeacherParams``,
   ``SensorParams``, ``StyledTeacher``, ``RobotParams``).
 
-Reproduction lives in :mod:`services.executor` (:func:`services.executor.reproduce.
-reproduce`).
+- :class:`services.sim.backend.MujocoBackend` (``open_backend(scene)``): the cell as the
+  executor's backend (its protocols, implemented without importing the executor).
+  Reproduction, the executor on the cell, is :func:`services.cell_run.reproduce`; the sim
+  never imports the executor (``tests/test_layering.py``).
 """

@@ -1,10 +1,11 @@
 """``cprim sim ...``: the robot cell's commands (heavy imports stay inside the commands).
 
 ``cprim sim scenes`` lists the scenes; ``cprim sim demonstrate`` lets the simulated teacher
-demonstrate in a scene and writes ROS 2 MCAP files; ``cprim sim reproduce`` runs a learned
-primitive record on the cell from many starts and reports how each run ended; ``cprim sim
-robot`` runs the cell as a long-running robot on Zenoh (rmw_zenoh keys), teaching and
-following the executor's impedance commands in real time.
+demonstrate in a scene and writes ROS 2 MCAP files; ``cprim sim robot`` runs the cell as a
+long-running robot on Zenoh (rmw_zenoh keys), teaching and following the executor's
+impedance commands in real time. ``cprim sim reproduce`` (deprecated: ``cprim execute
+--backend sim``) runs the executor on the cell, so the root command adds it to this group
+(:mod:`services.cell_run`): the sim imports nothing of the executor.
 
 ``--teacher`` (``demonstrate`` and ``robot``) picks the simulated teacher: ``precise`` (the
 default) is the earlier teacher with fixed parameters (constant push, a few degrees of
@@ -56,13 +57,6 @@ StartOption = Annotated[
     typer.Option(
         "--start",
         help="A start point X,Y,Z on the scene's surfaces, m (repeatable; used first).",
-    ),
-]
-ChosenStartOption = Annotated[
-    list[str] | None,
-    typer.Option(
-        "--start",
-        help="A start point X,Y,Z on the scene's surfaces, m (repeatable; replaces --starts).",
     ),
 ]
 
@@ -150,45 +144,6 @@ def demonstrate(
             random_starts=random_starts,
             direction=direction,
             robot=robot,
-            console=Console(),
-        )
-
-
-@sim_app.command("reproduce")
-def reproduce(
-    record: Annotated[Path, typer.Argument(help="The primitive record (JSON).")],
-    *,
-    scene: SceneOption,
-    starts: Annotated[int, typer.Option("--starts", help="Number of random starts.")] = 20,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the random starts.")] = 0,
-    axes: Annotated[
-        int | None, typer.Option("--axes", help="Override the number of compliant axes (0-2).")
-    ] = None,
-    start: ChosenStartOption = None,
-    mu: MuOption = None,
-    timestep_s: TimestepOption = None,
-    tool_mass_kg: MassOption = None,
-    tool_radius_m: RadiusOption = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
-) -> None:
-    """Run a primitive record on the cell from many starts and report each run."""
-    with one_line_errors():
-        from services.sim.commands import run_reproduce  # noqa: PLC0415
-
-        run_reproduce(
-            record_path=record,
-            scene=scene,
-            starts=starts,
-            seed=seed,
-            axes=axes,
-            chosen=start or [],
-            cell_values={
-                "mu": mu,
-                "timestep_s": timestep_s,
-                "tool_mass_kg": tool_mass_kg,
-                "tool_radius_m": tool_radius_m,
-            },
-            as_json=as_json,
             console=Console(),
         )
 

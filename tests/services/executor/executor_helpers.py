@@ -27,6 +27,16 @@ from services.sim.teacher import demonstrate
 ROBOT = "sim_robot"
 
 
+@dataclass
+class FakeState:
+    """What a fake backend's ``read_state`` returns (the executor's ``BackendState``)."""
+
+    time_s: float
+    position_m: np.ndarray
+    velocity_m_s: np.ndarray
+    force_n: np.ndarray
+
+
 def sim_learn(name: str):
     """The primitive learned from the cell's two default demonstrations of scene ``name``."""
     scene = build_scene(name)

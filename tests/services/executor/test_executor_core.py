@@ -9,9 +9,10 @@ import math
 
 import numpy as np
 import pytest
+from executor_helpers import FakeState
 
 from schemas import ExecutionParams, PrimitiveRecord
-from services.executor.backend import BackendState, execute
+from services.executor.backend import execute
 from services.executor.control import (
     ControllerOptions,
     ImpedanceController,
@@ -39,7 +40,7 @@ class FakeBackend:
         self._mass = mass_kg
         self._period = period_s
         self.blocked = blocked
-        self.state = BackendState(0.0, np.zeros(3), np.zeros(3), np.array(contact_force_n, float))
+        self.state = FakeState(0.0, np.zeros(3), np.zeros(3), np.array(contact_force_n, float))
         self.force = np.zeros(3)
         self.commands = []
 

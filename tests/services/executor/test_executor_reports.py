@@ -8,9 +8,10 @@ import numpy as np
 from api_helpers import ADMIN, start_server, unique
 from executor_helpers import cprim, dead_url
 
+from services.cell_run import reproduce
 from services.executor.pull import pull
 from services.executor.reports import post_reports
-from services.executor.run import reports_of, run_sim
+from services.executor.run import reports_of
 from services.sim.scenes import build_scene
 
 EXPIRED = "expired-" + "token"
@@ -69,7 +70,7 @@ def test_with_the_api_down_reports_wait_in_the_outbox(own_api, tmp_path, cache_d
     assert offline.record == pulled.record
     assert "connection refused" in warnings[0]
 
-    results = run_sim(offline.record, "funnel", count=2, seed=5)
+    results = reproduce(offline.record, "funnel", count=2, seed=5)
     warnings.clear()
     reports = reports_of(results, "robot_a")
     delivery = post_reports(
@@ -84,7 +85,7 @@ def test_with_the_api_down_reports_wait_in_the_outbox(own_api, tmp_path, cache_d
 
     server = start_server(tmp_path / "serve", env={"CPRIM_FIGURES": "false"})  # back, new port
     try:
-        later = run_sim(offline.record, "funnel", count=1, seed=6)
+        later = reproduce(offline.record, "funnel", count=1, seed=6)
         delivery = post_reports(
             server.url, name, 1, reports_of(later, "robot_a"), token=token, cache_dir=cache_dir
         )
@@ -102,7 +103,7 @@ def test_with_the_api_down_reports_wait_in_the_outbox(own_api, tmp_path, cache_d
 
 def test_a_refused_report_is_set_aside_with_the_reason(api, funnel, cache_dir):
     record = pull(funnel, api.url, token=api.token, cache_dir=cache_dir).record
-    reports = reports_of(run_sim(record, "funnel", count=1), "robot_b")
+    reports = reports_of(reproduce(record, "funnel", count=1), "robot_b")
     warnings = []
     delivery = post_reports(
         api.url, funnel, 7, reports, token=api.token, cache_dir=cache_dir, warn=warnings.append
@@ -121,7 +122,7 @@ def test_a_refused_report_is_set_aside_with_the_reason(api, funnel, cache_dir):
 
 def test_a_refused_token_keeps_reports_for_later(api, funnel, cache_dir):
     record = pull(funnel, api.url, token=api.token, cache_dir=cache_dir).record
-    reports = reports_of(run_sim(record, "funnel", count=1), "robot_c")
+    reports = reports_of(reproduce(record, "funnel", count=1), "robot_c")
     warnings = []
     queued = post_reports(
         api.url,

@@ -9,10 +9,11 @@ import pytest
 from executor_helpers import sim_learn
 
 from schemas import ExecutionParams, PrimitiveRecord
+from services.cell_run import reproduce
 from services.errors import InvalidRecordError, StartOffSurfaceError, UnknownSceneError
 from services.executor.control import StopReason
 from services.executor.records import check_record, load_record, with_axes
-from services.executor.reproduce import SUCCESS_RADIUS_M, reproduce, summarize
+from services.executor.results import SUCCESS_RADIUS_M, summarize
 from services.sim.params import CellParams
 from services.sim.scenes import build_scene
 

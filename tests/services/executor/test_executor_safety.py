@@ -1,20 +1,23 @@
 """The executor's safety rules and remote control, pure logic (a fake backend), and on the cell.
 
 Force cap, workspace, stale state, interruption, ``advance``'s measured ``dt``; then the
-same rules through :func:`run_sim` on the real MuJoCo cell.
+same rules through :func:`services.cell_run.reproduce` on the real MuJoCo cell.
 """
 
 import math
 
 import numpy as np
 import pytest
+from executor_helpers import FakeState
 from pydantic import ValidationError
 
 from schemas import ExecutionParams, PrimitiveRecord
-from services.executor.backend import BackendState, execute
+from services.cell_run import reproduce
+from services.executor.backend import execute
 from services.executor.control import ControllerOptions, ImpedanceController, StopReason
-from services.executor.robot_state import _slope
-from services.executor.run import StopSignal, judge, run_sim
+from services.executor.results import judge
+from services.executor.robot_state import velocity_fit
+from services.executor.run import StopSignal
 
 DOWN = (0.0, 0.0, -1.0)
 ZERO = np.zeros(3)
@@ -39,7 +42,7 @@ class Blocked:
     """A tool that never moves, pressed by a constant contact force; can stop its controller."""
 
     def __init__(self, contact_force_n=(0.0, 0.0, 0.0), position_m=(0.0, 0.0, 0.0)):
-        self.state = BackendState(
+        self.state = FakeState(
             0.0, np.array(position_m, float), ZERO.copy(), np.array(contact_force_n, float)
         )
         self.on_step = None
@@ -162,10 +165,10 @@ def test_options_are_checked():
 def test_velocity_fit():
     times = np.arange(9) * -0.01
     line = np.outer(times, [0.01, -0.02, 0.03])
-    np.testing.assert_allclose(_slope(times, line), [0.01, -0.02, 0.03], atol=1e-12)
+    np.testing.assert_allclose(velocity_fit(times, line), [0.01, -0.02, 0.03], atol=1e-12)
     noisy = line + np.random.default_rng(1).normal(scale=5e-5, size=line.shape)
-    assert np.linalg.norm(_slope(times, noisy) - [0.01, -0.02, 0.03]) < 2e-3
-    np.testing.assert_array_equal(_slope(times[:1], line[:1]), 0.0)
+    assert np.linalg.norm(velocity_fit(times, noisy) - [0.01, -0.02, 0.03]) < 2e-3
+    np.testing.assert_array_equal(velocity_fit(times[:1], line[:1]), 0.0)
 
 
 def test_judge():
@@ -179,13 +182,13 @@ def test_judge():
 
 
 def test_on_the_cell_the_force_cap_and_the_workspace_hold(funnel_record):
-    capped = run_sim(
+    capped = reproduce(
         funnel_record, "funnel", count=2, seed=3, options=ControllerOptions(max_force_n=6.0)
     )
     for result in capped:
         assert result.success
         assert result.peak_force_n <= 6.0
-    boxed = run_sim(
+    boxed = reproduce(
         funnel_record,
         "funnel",
         count=2,
@@ -198,7 +201,7 @@ def test_on_the_cell_the_force_cap_and_the_workspace_hold(funnel_record):
         # crossed it (the workspace rule).
         assert result.final_m[2] >= 0.02 - 1e-3
         assert result.stop_reason in (StopReason.STALL, StopReason.WORKSPACE)
-    (outside,) = run_sim(
+    (outside,) = reproduce(
         funnel_record,
         "funnel",
         count=1,
@@ -217,7 +220,7 @@ def test_a_stop_signal_skips_the_remaining_starts(funnel_record):
         seen.append(result)
         stop.trigger()
 
-    results = run_sim(
+    results = reproduce(
         funnel_record, "funnel", count=3, seed=1, stop=stop, on_result=first_then_stop
     )
     assert len(results) == len(seen) == 1

@@ -14,8 +14,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from schemas import ExecutionParams, PrimitiveRecord
+from services.cell_run import reproduce
 from services.executor.control import StopReason
-from services.executor.reproduce import NORMAL_STOPS, SUCCESS_RADIUS_M, reproduce
+from services.executor.results import NORMAL_STOPS, SUCCESS_RADIUS_M
 from services.executor.travel import TravelRule
 from services.sim.plates import Pose, rotation_about
 from services.sim.scene import envelope_point

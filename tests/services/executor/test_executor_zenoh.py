@@ -25,7 +25,7 @@ from executor_helpers import (
 from services.errors import RobotLinkError
 from services.executor.control import ControllerOptions, StopReason
 from services.executor.pull import pull
-from services.executor.reproduce import NORMAL_STOPS
+from services.executor.results import NORMAL_STOPS
 from services.executor.run import run_zenoh
 from services.executor.zenoh_backend import ZenohRobot
 from services.robotbus.keys import POSE, publish_key

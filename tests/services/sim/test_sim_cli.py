@@ -1,4 +1,8 @@
-"""``cprim sim demonstrate`` and ``cprim sim reproduce`` as a user runs them: real processes."""
+"""``cprim sim demonstrate`` and ``cprim sim reproduce`` as a user runs them: real processes.
+
+``cprim sim reproduce`` is the deprecated alias of ``cprim execute --record FILE --backend
+sim``: its own output, a deprecation line on stderr after it, the same runs.
+"""
 
 import json
 import os
@@ -13,6 +17,7 @@ from mcap.reader import make_reader
 
 from pipeline import learn
 from pipeline.logs import read_demonstration
+from services.cell_run import DEPRECATION
 from services.sim.session import record_demonstrations
 
 CPRIM = str(Path(sys.executable).parent / "cprim")
@@ -73,6 +78,7 @@ def test_reproduce_prints_a_table_and_a_summary(funnel_record):
     assert "success 3/3" in result.stdout
     for needle in ("distance mm", "peak force N", "stall", "median distance"):
         assert needle in result.stdout
+    assert result.stderr.strip().splitlines() == [DEPRECATION]
 
 
 def test_reproduce_json_is_one_object(funnel_record):
@@ -82,6 +88,7 @@ def test_reproduce_json_is_one_object(funnel_record):
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
+    assert result.stderr.strip().splitlines() == [DEPRECATION]
     assert report["n_axes"] == 0
     assert report["summary"]["n_starts"] == 3
     assert report["summary"]["n_success"] == 0
@@ -95,6 +102,19 @@ def test_reproduce_from_a_chosen_start(funnel_record):
     assert result.returncode == 0, result.stderr
     (run,) = json.loads(result.stdout)["results"]
     assert run["success"]
+
+
+def test_reproduce_runs_what_execute_on_the_cell_runs(funnel_record):
+    args = ["--scene", "funnel-tilted", "--starts", 2, "--seed", 5, "--json"]
+    alias = cprim("sim", "reproduce", funnel_record, *args)
+    assert alias.returncode == 0, alias.stderr
+    execute = cprim("execute", "--record", funnel_record, "--backend", "sim", *args)
+    assert execute.returncode == 0, execute.stderr
+    rows = [json.loads(line) for line in execute.stdout.splitlines()]
+    fields = ("start_m", "final_m", "success", "stop_reason", "distance_to_goal_m")
+    assert [{k: row[k] for k in fields} for row in rows] == [
+        {k: run[k] for k in fields} for run in json.loads(alias.stdout)["results"]
+    ]
 
 
 def test_an_unknown_scene_ends_with_one_line(tmp_path):
