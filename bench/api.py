@@ -39,7 +39,8 @@ from rich.table import Table
 
 from pipeline.logs import write_demonstration_mcap
 from pipeline.synthetic.sets import funnel_set
-from services.api.launch import ServerProcess, free_port
+from services.demo.processes import free_port
+from tests.harness.launch import ServerProcess
 
 GOAL_RATIO = 0.7
 _TOKEN = "bench-admin-token-0123456789"  # noqa: S105 - a throw-away server's token

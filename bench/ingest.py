@@ -25,7 +25,6 @@ import json
 import os
 import shutil
 import signal
-import socket
 import struct
 import subprocess
 import sys
@@ -43,6 +42,7 @@ from rich.table import Table
 from rosbags.highlevel import AnyReader
 
 from pipeline.logs import ros2
+from services.demo.processes import free_port
 
 KEY = (
     "0/robot_1/ft_sensor/wrench/geometry_msgs::msg::dds_::WrenchStamped_/RIHS01_"
@@ -56,12 +56,6 @@ BIN = Path(sys.executable).parent
 #: Parts of 8 MiB: ``pymcap-cli doctor`` checks about 6k messages/s, so by default it runs
 #: on the first and the last part only (``--doctor-all`` for every part).
 ROTATE_BYTES = 8 * 2**20
-
-
-def free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
 
 
 def zenoh_config(listen: list[str], connect: list[str]) -> zenoh.Config:

@@ -56,8 +56,8 @@ from rich.table import Table
 from pipeline import analyse
 from pipeline.logs import read_demonstration
 from schemas import PrimitiveRecord
-from services.api.launch import ChildProcess, free_port
 from services.cell_run import reproduce
+from services.demo.processes import ChildProcess, free_port
 from services.errors import RobotLinkError
 from services.executor.run import RunResult, ZenohRobot, run_zenoh
 from services.sim.scenes import build_scene

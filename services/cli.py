@@ -209,7 +209,7 @@ def learn(
     if as_json:
         print(record.model_dump_json())
     else:
-        from services.summary import print_record
+        from services.demo.summary import print_record
 
         print_record(record, console)
         if plot is not None:
@@ -236,7 +236,7 @@ def demo(
     ] = "precise",
 ) -> None:
     """Teach simulated robots over Zenoh, learn through the API, execute, report."""
-    from services.demo import LESSONS, run_demo
+    from services.demo.run import LESSONS, run_demo
 
     with one_line_errors():
         if backend not in ("zenoh", "sim"):

@@ -7,8 +7,7 @@ they fail: CI must run both databases.
 import os
 
 import pytest
-
-from services.registry.scratch import DEFAULT_SERVER_URL, reachable, scratch_database
+from harness.scratch import DEFAULT_SERVER_URL, reachable, scratch_database
 
 
 @pytest.fixture(scope="session")

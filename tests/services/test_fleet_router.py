@@ -17,8 +17,7 @@ from pathlib import Path
 import httpx
 import pytest
 import zenoh
-
-from services.api.launch import ChildProcess, ServerProcess, free_port
+from harness.launch import ChildProcess, ServerProcess, free_port
 
 CPRIM = str(Path(sys.executable).parent / "cprim")
 

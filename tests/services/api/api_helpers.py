@@ -4,8 +4,7 @@ import uuid
 from pathlib import Path
 
 import httpx
-
-from services.api.launch import ServerProcess
+from harness.launch import ServerProcess
 
 ADMIN_TOKEN = "test-admin-token-" + uuid.uuid4().hex
 ADMIN = {"Authorization": f"Bearer {ADMIN_TOKEN}"}

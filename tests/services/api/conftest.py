@@ -10,10 +10,10 @@ from pathlib import Path
 
 import httpx
 import pytest
+from harness.scratch import scratch_database
 
 from pipeline.logs import write_demonstration_mcap
 from pipeline.synthetic.sets import funnel_set, groove_set
-from services.registry.scratch import scratch_database
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # api_helpers, for the test modules
 

@@ -4,9 +4,8 @@ import subprocess
 
 import httpx
 from api_helpers import ADMIN_TOKEN, assert_error, unique, upload
+from harness.launch import CPRIM
 from helpers import assert_one_line_error
-
-from services.api.launch import CPRIM
 
 
 def token(client, *scopes):

@@ -13,8 +13,7 @@ import uuid
 import httpx
 import pytest
 from api_helpers import assert_error
-
-from services.api.launch import CPRIM, ServerProcess
+from harness.launch import CPRIM, ServerProcess
 
 
 def _secret() -> str:

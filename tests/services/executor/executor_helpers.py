@@ -10,11 +10,11 @@ from dataclasses import dataclass, field
 
 import httpx
 import numpy as np
+from harness.launch import CPRIM, ServerProcess, free_port
 from helpers import wait_until
 
 from pipeline.learn import learn
 from pipeline.logs.ros2 import serialize_pose_stamped, serialize_wrench_stamped
-from services.api.launch import CPRIM, ServerProcess, free_port
 from services.robotbus.keys import COMMAND, POSE, WRENCH, publish_key, status_key, subscribe_key
 from services.robotbus.messages import CommandMode, deserialize_command
 from services.robotbus.session import RmwPublisher, open_session

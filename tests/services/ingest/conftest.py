@@ -12,10 +12,9 @@ from pathlib import Path
 
 import pytest
 import zenoh
+from harness.launch import free_port
 from helpers import wait_until
 from mcap.reader import make_reader
-
-from services.api.launch import free_port
 
 HERE = Path(__file__).resolve().parent
 CPRIM = str(Path(sys.executable).parent / "cprim")

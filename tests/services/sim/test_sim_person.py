@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 import pytest
+from harness.launch import free_port
 from person_checks import (
     CONTACT_PAUSE_SPEED_SHARE,
     PAUSE_SPEED_SHARE,
@@ -30,7 +31,6 @@ from typer.testing import CliRunner
 from pipeline.logs import read_demonstration
 from pipeline.synthetic.person import HUMAN, PRECISE
 from schemas import Demonstration
-from services.api.launch import free_port
 from services.cli import app
 from services.errors import InvalidParameterError
 from services.sim.cell import Cell

@@ -16,11 +16,11 @@ from contextlib import contextmanager
 import numpy as np
 import pytest
 import zenoh
+from harness.launch import ChildProcess, free_port
 from helpers import wait_until
 from typer.testing import CliRunner
 
 from pipeline.logs import ros2
-from services.api.launch import ChildProcess, free_port
 from services.cli import app
 from services.robotbus import keys
 from services.robotbus.attachment import decode as decode_attachment

@@ -9,10 +9,10 @@ import time
 
 import httpx
 import pytest
+from harness.launch import ServerProcess, worker_process
 
 from pipeline.logs import write_demonstration_mcap
 from pipeline.synthetic.sets import funnel_set
-from services.api.launch import ServerProcess, worker_process
 
 TOKEN = "worker-test-admin-token-0123456789"  # noqa: S105 - a test server's
 HEADERS = {"Authorization": f"Bearer {TOKEN}"}

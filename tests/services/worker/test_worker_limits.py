@@ -12,10 +12,10 @@ from pathlib import Path
 
 import httpx
 import pytest
+from harness.launch import ServerProcess
 
 from pipeline.logs import write_demonstration_mcap
 from pipeline.synthetic.sets import funnel_set
-from services.api.launch import ServerProcess
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "api"))
 

@@ -6,10 +6,10 @@ runs the pipeline and records the ``ImplausibleForceError`` as the job's error.
 
 import httpx
 import numpy as np
+from harness.launch import ServerProcess
 
 from pipeline.logs import write_demonstration_mcap
 from pipeline.synthetic.sets import funnel_set
-from services.api.launch import ServerProcess
 
 TOKEN = "worker-sanity-admin-token-0123456789"  # noqa: S105 - a test server's
 HEADERS = {"Authorization": f"Bearer {TOKEN}"}

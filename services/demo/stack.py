@@ -1,16 +1,24 @@
 """The processes of ``cprim demo``: API, worker, ingest and simulated robots, on loopback.
 
-:class:`Stack` starts each service as its own ``cprim`` child process on the embedded
-defaults (SQLite and MCAP files under one data directory, Zenoh peers on loopback ports
-picked free), with its output in ``<out>/logs/<name>.log``, and stops them all with
-``SIGTERM`` (a clean shutdown: the ingest finishes and catalogues its files, the robots
-undeclare) when the ``with`` block ends, in the reverse order of their start.
-:class:`DemoApi` is the few REST calls the demo makes.
+:class:`Stack` starts each service as its own ``cprim`` child process
+(:class:`~services.demo.processes.ChildProcess`) on the embedded defaults (SQLite and MCAP
+files under one data directory, Zenoh peers on loopback ports reserved free), with its
+output in ``<out>/logs/<name>.log``, and stops them all with ``SIGTERM`` (a clean shutdown:
+the ingest finishes and catalogues its files, the robots undeclare) when the ``with`` block
+ends, in the reverse order of their start. :class:`DemoApi` is the few REST calls the demo
+makes.
+
+The children get the user's environment less every ``CPRIM_*`` variable
+(:func:`demo_environment`): a shell set up for a fleet holds its Zenoh credentials
+(``CPRIM_ZENOH_*``), its endpoints (``CPRIM_CONNECT``, ``CPRIM_LISTEN``, ``CPRIM_MODE``) and
+its database (``CPRIM_DATABASE_URL``), and none of them belongs in the loopback demo.
 """
 
 from __future__ import annotations
 
+import os
 import time
+from collections.abc import Callable, Mapping
 from contextlib import AbstractContextManager
 from pathlib import Path
 from types import TracebackType
@@ -18,13 +26,19 @@ from typing import Any
 
 import httpx
 
-from services.api.launch import ChildProcess, ServerProcess, free_port, worker_process
+from services.demo.processes import ChildProcess, free_port
 from services.errors import ServiceError
 from services.executor.api_client import ApiClient, api_message
 
 
 class DemoError(ServiceError):
     """A service of the demo did not start, answer or finish in time (one line)."""
+
+
+def demo_environment(admin_token: str, environ: Mapping[str, str] = os.environ) -> dict[str, str]:
+    """The environment of the demo's children: ``environ`` less ``CPRIM_*``, plus the token."""
+    kept = {name: value for name, value in environ.items() if not name.startswith("CPRIM_")}
+    return {**kept, "CPRIM_ADMIN_TOKEN": admin_token}
 
 
 class Stack(AbstractContextManager["Stack"]):
@@ -41,28 +55,24 @@ class Stack(AbstractContextManager["Stack"]):
     def __init__(self, out: Path, admin_token: str) -> None:
         self.data_dir = out / "data"
         self.logs_dir = out / "logs"
-        self.env = {"CPRIM_ADMIN_TOKEN": admin_token}
+        self.env = demo_environment(admin_token)
         self.ingest_endpoint = f"tcp/127.0.0.1:{free_port()}"
         self._children: list[tuple[str, ChildProcess]] = []
-        self.api: ServerProcess | None = None
 
     # ------------------------------------------------------------------ start
-    def start_api(self) -> str:
-        """Start ``cprim serve --no-worker`` and one ``cprim worker``; return the API's URL."""
+    def start_api(self, timeout_s: float = 60.0) -> str:
+        """Start ``cprim serve --no-worker`` and one ``cprim worker``; return the API's URL.
+
+        Returns once ``/readyz`` answers (the database is up and migrated).
+        """
         self.data_dir.mkdir(parents=True, exist_ok=True)
-        api = ServerProcess(self.data_dir, flags=["--no-worker"], env=self.env, name="serve")
-        api.log_path = self.logs_dir / "serve.log"
-        try:
-            api.start(timeout_s=60.0)
-        except RuntimeError as exc:
-            raise DemoError(f"the API did not start: {_last_line(str(exc))}") from None
-        self.api = api
-        self._children.append(("api", api))
-        worker = worker_process(self.data_dir, flags=["--poll-s", "0.2"], env=self.env)
-        worker.log_path = self.logs_dir / "worker.log"
-        worker.spawn()
-        self._children.append(("worker", worker))
-        return api.url
+        port = free_port()
+        url = f"http://127.0.0.1:{port}"
+        data = ["--data-dir", str(self.data_dir)]
+        api = self._spawn("api", ["serve", *data, "--port", str(port), "--no-worker"], "serve")
+        self._wait_for(api, lambda: _answers(url + "/readyz"), timeout_s)
+        self._spawn("worker", ["worker", *data, "--poll-s", "0.2"])
+        return url
 
     def start_ingest(self, timeout_s: float = 60.0) -> None:
         """Start ``cprim ingest`` listening on :attr:`ingest_endpoint`; wait until it records."""
@@ -75,7 +85,7 @@ class Stack(AbstractContextManager["Stack"]):
             "--rotate-on-teach-stop",
         ]
         ingest = self._spawn("ingest", args)
-        self._wait_for(ingest, "recording", timeout_s)
+        self._wait_for(ingest, lambda: "recording" in ingest.output(), timeout_s)
 
     def start_robot(
         self,
@@ -98,18 +108,19 @@ class Stack(AbstractContextManager["Stack"]):
             args += ["--teach", str(count), "--label", label, "--exit-after-teach"]
             args += ["--teacher", teacher]
         child = self._spawn(robot, args)
-        self._wait_for(child, "listening", 60.0)
+        self._wait_for(child, lambda: "listening" in child.output(), 60.0)
         return endpoint
 
-    def _spawn(self, name: str, args: list[str]) -> ChildProcess:
-        child = ChildProcess(args, self.logs_dir / f"{name}.log", self.env)
+    def _spawn(self, name: str, args: list[str], log: str | None = None) -> ChildProcess:
+        # The environment is the whole of it: nothing else is inherited (module docstring).
+        child = ChildProcess(args, self.logs_dir / f"{log or name}.log", base=self.env)
         child.spawn()
         self._children.append((name, child))
         return child
 
-    def _wait_for(self, child: ChildProcess, text: str, timeout_s: float) -> None:
+    def _wait_for(self, child: ChildProcess, ready: Callable[[], bool], timeout_s: float) -> None:
         deadline_s = time.monotonic() + timeout_s
-        while text not in child.output():
+        while not ready():
             process = child.process
             if process is not None and process.poll() is not None:
                 raise DemoError(
@@ -161,6 +172,13 @@ class Stack(AbstractContextManager["Stack"]):
         traceback: TracebackType | None,
     ) -> None:
         self.stop()
+
+
+def _answers(url: str) -> bool:
+    try:
+        return httpx.get(url, timeout=1.0).status_code == 200
+    except httpx.HTTPError:
+        return False
 
 
 def _last_line(text: str) -> str:
@@ -226,4 +244,4 @@ class DemoApi:
         self._api.close()
 
 
-__all__ = ["DemoApi", "DemoError", "Stack"]
+__all__ = ["DemoApi", "DemoError", "Stack", "demo_environment"]

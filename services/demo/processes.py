@@ -1,11 +1,16 @@
-"""Run ``cprim serve`` (or ``cprim worker``) as a child process: for tests, benchmarks, demos.
+"""``cprim`` commands as child processes of the demo, on loopback ports reserved for them.
 
->>> with ServerProcess(data_dir, env={"CPRIM_ADMIN_TOKEN": token}) as server:
-...     httpx.get(server.url + "/readyz")
+``cprim demo`` starts the API, a worker, the ingest and simulated robots as children
+(:mod:`services.demo.stack`); this is the product-side launcher it needs, and no more:
 
-The server listens on a free loopback port; :meth:`ServerProcess.start` returns once
-``/healthz`` answers (and, by default, ``/readyz`` says ready). Its output goes to
-``<data_dir>/<name>.log``, so that a test can read what it logged.
+- :func:`free_port`: a loopback TCP port that no other caller gets while this process lives
+  (the demo runs beside other ``cprim`` processes and, in ``make test``, beside parallel
+  tests that reserve ports the same way);
+- :class:`ChildProcess`: a ``cprim`` command with its output in a log file, stopped with
+  ``SIGTERM`` (a clean shutdown) or killed.
+
+The tests' harness (``tests/harness/launch.py``: a server that waits until ready, a worker)
+builds on these.
 """
 
 from __future__ import annotations
@@ -19,11 +24,8 @@ import socket
 import subprocess
 import sys
 import tempfile
-import time
+from collections.abc import Mapping
 from pathlib import Path
-from types import TracebackType
-
-import httpx
 
 #: The ``cprim`` entry point of the running interpreter's environment.
 CPRIM = [sys.executable, "-c", "from services.cli import main; main()"]
@@ -104,10 +106,13 @@ class ChildProcess:
         args: list[str],
         log_path: Path,
         env: dict[str, str] | None = None,
+        *,
+        base: Mapping[str, str] | None = None,
     ) -> None:
         self.args = args
         self.log_path = log_path
-        self.env = {**os.environ, **(env or {})}
+        # ``env`` over ``base`` (default: this process's environment).
+        self.env = {**(os.environ if base is None else base), **(env or {})}
         self.process: subprocess.Popen[bytes] | None = None
 
     @property
@@ -148,60 +153,4 @@ class ChildProcess:
         return self.process.returncode
 
 
-class ServerProcess(ChildProcess):
-    """``cprim serve --data-dir DIR --port <free>`` with extra flags."""
-
-    def __init__(
-        self,
-        data_dir: Path,
-        *,
-        flags: list[str] | None = None,
-        env: dict[str, str] | None = None,
-        name: str = "serve",
-    ) -> None:
-        self.port = free_port()
-        self.url = f"http://127.0.0.1:{self.port}"
-        args = ["serve", "--data-dir", str(data_dir), "--port", str(self.port), *(flags or [])]
-        super().__init__(args, data_dir / f"{name}.log", env)
-
-    def start(self, timeout_s: float = 30.0, ready: bool = True) -> ServerProcess:
-        """Spawn the server and wait until it answers (``ready``: and its database is up)."""
-        self.spawn()
-        deadline_s = time.monotonic() + timeout_s
-        path = "/readyz" if ready else "/healthz"
-        while time.monotonic() < deadline_s:
-            if self.process is not None and self.process.poll() is not None:
-                raise RuntimeError(f"cprim serve exited early:\n{self.output()}")
-            try:
-                if httpx.get(self.url + path, timeout=1.0).status_code == 200:
-                    return self
-            except httpx.HTTPError:
-                pass
-            time.sleep(0.05)
-        self.kill()
-        raise RuntimeError(f"cprim serve did not answer {path} in {timeout_s} s:\n{self.output()}")
-
-    def __enter__(self) -> ServerProcess:
-        return self.start()
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        traceback: TracebackType | None,
-    ) -> None:
-        self.stop()
-
-
-def worker_process(
-    data_dir: Path,
-    flags: list[str] | None = None,
-    env: dict[str, str] | None = None,
-    name: str = "worker",
-) -> ChildProcess:
-    """``cprim worker --data-dir DIR ...`` (not started: call ``spawn``)."""
-    args = ["worker", "--data-dir", str(data_dir), *(flags or [])]
-    return ChildProcess(args, data_dir / f"{name}.log", env)
-
-
-__all__ = ["CPRIM", "ChildProcess", "ServerProcess", "free_port", "worker_process"]
+__all__ = ["CPRIM", "ChildProcess", "free_port"]

@@ -1,6 +1,6 @@
 """``cprim demo``: the whole product on one machine, from teaching over Zenoh to execution.
 
-1. **Services** (:class:`~services.demo_stack.Stack`, embedded defaults): ``cprim serve``
+1. **Services** (:class:`~services.demo.stack.Stack`, embedded defaults): ``cprim serve``
    (SQLite under ``<out>/data``) with one ``cprim worker``, and ``cprim ingest`` (a Zenoh
    peer on a loopback port, rotating its file after each teach ``stop``).
 2. **Teaching**: one simulated robot per lesson (``cprim sim robot --teach 2``) connects to
@@ -34,8 +34,8 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from schemas import PrimitiveRecord
 from services.cell_run import reproduce
-from services.demo_report import LEGEND, Row, plot_executions, table, write_report
-from services.demo_stack import DemoApi, DemoError, Stack
+from services.demo.report import LEGEND, Row, plot_executions, table, write_report
+from services.demo.stack import DemoApi, DemoError, Stack
 from services.executor.run import RunResult, ZenohRobot, post_reports, pull, reports_of, run_zenoh
 from services.sim.scenes import build_scene
 

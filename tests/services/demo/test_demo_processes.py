@@ -8,10 +8,10 @@ import sys
 import tempfile
 from pathlib import Path
 
-from services.api.launch import free_port
+from services.demo.processes import free_port
 
 RESERVE_AND_WAIT = (
-    "import sys; from services.api.launch import free_port; "
+    "import sys; from services.demo.processes import free_port; "
     "print(free_port(), flush=True); sys.stdin.read()"
 )
 
