@@ -15,7 +15,7 @@ import typer
 from pydantic import ValidationError
 from rich.console import Console
 
-from pipeline.errors import InvalidParameterError, PipelineError
+from pipeline.errors import InvalidParameterError, LogTooLargeError, PipelineError
 from schemas import Demonstration, LearningParams, LearningWarning
 from schemas.params import STABILITY_WINDOWS_S
 from services.errors import ServiceError
@@ -40,6 +40,10 @@ def _one_line_errors() -> Iterator[None]:
         yield
     except (PipelineError, ServiceError, CliError) as exc:
         message = " ".join(str(exc).split())
+        if isinstance(exc, LogTooLargeError):
+            from services.limits import limit_message  # pydantic-settings on demand
+
+            message = limit_message(exc)
         print(f"cprim: error: {message}", file=sys.stderr)
         raise typer.Exit(2) from None
 

@@ -1,9 +1,11 @@
-"""The decode limits of MCAP files in the services, from ``CPRIM_*`` variables.
+"""The decode limits of logs in the services, from ``CPRIM_*`` variables.
 
 ``CPRIM_MAX_CHUNK_BYTES`` (default 64 MiB) and ``CPRIM_MAX_DECOMPRESSED_BYTES`` (default
-1 GiB) bound what one MCAP chunk and one file may decompress to (sized in
-:mod:`pipeline.logs.mcap_stream`). ``cprim serve`` (uploads, segments), ``cprim worker``
-and the embedded worker, ``cprim import`` and ``cprim learn`` read them the same way.
+1 GiB) bound what one MCAP chunk (or one message of a rosbag2 bag) and one log may
+decompress to; ``CPRIM_MAX_COMPRESSION_RATIO`` (default 1000) bounds the ratio past the
+first 64 MiB (all sized in :mod:`pipeline.logs.mcap_stream`). ``cprim serve`` (uploads,
+segments), ``cprim worker`` and the embedded worker, ``cprim import`` and ``cprim learn``
+read them the same way, for MCAP files and rosbag2 bags alike.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 from services.errors import ConfigError
 
 if TYPE_CHECKING:
+    from pipeline.errors import LogTooLargeError
     from pipeline.logs.mcap_stream import DecodeLimits
 
 _MIB = 1024 * 1024
@@ -30,7 +33,10 @@ class DecodeSettings(BaseSettings):
         64 * _MIB, ge=1024, description="Largest decompressed MCAP chunk, bytes."
     )
     max_decompressed_bytes: int = Field(
-        1024 * _MIB, ge=1024, description="Largest decompressed MCAP file, bytes."
+        1024 * _MIB, ge=1024, description="Largest decompressed MCAP file or bag, bytes."
+    )
+    max_compression_ratio: int = Field(
+        1000, ge=2, description="Largest decompressed-to-compressed ratio past 64 MiB."
     )
 
     def decode_limits(self) -> DecodeLimits:
@@ -38,7 +44,9 @@ class DecodeSettings(BaseSettings):
         from pipeline.logs.mcap_stream import DecodeLimits  # noqa: PLC0415 - numpy on demand
 
         return DecodeLimits(
-            max_chunk_bytes=self.max_chunk_bytes, max_total_bytes=self.max_decompressed_bytes
+            max_chunk_bytes=self.max_chunk_bytes,
+            max_total_bytes=self.max_decompressed_bytes,
+            max_compression_ratio=self.max_compression_ratio,
         )
 
 
@@ -62,6 +70,14 @@ def decode_limits_from_env() -> DecodeLimits:
 LIMIT_VARIABLES = {
     "max_chunk_bytes": "CPRIM_MAX_CHUNK_BYTES",
     "max_total_bytes": "CPRIM_MAX_DECOMPRESSED_BYTES",
+    "max_compression_ratio": "CPRIM_MAX_COMPRESSION_RATIO",
 }
 
-__all__ = ["LIMIT_VARIABLES", "DecodeSettings", "decode_limits_from_env"]
+
+def limit_message(exc: LogTooLargeError) -> str:
+    """The one line of a log over a limit, naming the variable that sets it (commands)."""
+    message = " ".join(str(exc).split())
+    return f"{message}; the limit is {LIMIT_VARIABLES.get(exc.limit, exc.limit)}"
+
+
+__all__ = ["LIMIT_VARIABLES", "DecodeSettings", "decode_limits_from_env", "limit_message"]

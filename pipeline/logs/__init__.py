@@ -53,8 +53,8 @@ def read_demonstration(
         ``.dat``, MCAP and rosbag2: compensate the raw streams with this tool model (for
         ``.dat`` it replaces the configuration's tool).
     limits
-        ``.mcap``: how much the file may decompress to (:class:`DecodeLimits`; default 64 MiB
-        a chunk, 1 GiB a file).
+        ``.mcap`` and rosbag2: how much the file or bag may decompress to
+        (:class:`DecodeLimits`; default 64 MiB a chunk or message, 1 GiB a file or bag).
 
     Returns
     -------
@@ -74,7 +74,7 @@ def read_demonstration(
         raise LogReadError(f"{source}: no such file")
     if source.is_dir():
         return read_demonstration_rosbag2(
-            source, wrench_topic=wrench_topic, pose_topic=pose_topic, tool=tool
+            source, wrench_topic=wrench_topic, pose_topic=pose_topic, tool=tool, limits=limits
         )
     if not source.is_file():
         raise LogReadError(f"{source}: not a file")

@@ -16,6 +16,20 @@ so 210 kB/s, 0.76 GB an hour (the ingest's default rotation is an hour). The fil
 MCAP storage); the chunk limit of 64 MiB leaves 16x that. A 26 kB zstd bomb that declares
 256 MiB is refused before one byte is decompressed; one that declares 4 MiB per chunk stops
 at the file limit.
+
+**The compression ratio.** Past the first 64 MiB of a log, what it decompresses to may be at
+most :attr:`DecodeLimits.max_compression_ratio` (1000) times the compressed bytes read so
+far: the CPU a bomb costs is then bounded by its size, not only by the file limit (a 43 kB
+file of zeros decompressed to the 1 GiB file limit took 15 s of CPU). The most compressible
+legitimate log measured here, a robot at rest for 10 minutes at 1 kHz (only the stamps
+change), is 15.7x with zstd (6.6x with lz4); recorded demonstrations are 1.8-3.4x. So 1000
+is 60x above any demonstration log, while zeros reach 10,000x and more. A log holding other
+topics (a camera's black frames, say) may exceed it: ``CPRIM_MAX_COMPRESSION_RATIO`` raises
+it. The ratio is checked on the whole log so far, before each chunk is decompressed, so
+many small chunks cannot slip under it.
+
+:class:`DecodeBudget` is the count itself; the rosbag2 reader (:mod:`pipeline.logs.bag_limits`)
+charges a bag's files, messages and SQLite rows to one budget.
 """
 
 from __future__ import annotations
@@ -42,40 +56,91 @@ _RECORD_HEAD = struct.Struct("<BQ")
 
 @dataclass(frozen=True)
 class DecodeLimits:
-    """How much an MCAP file may decompress to (module docstring for the defaults).
+    """How much a log may decompress to (module docstring for the defaults).
 
     Attributes
     ----------
     max_chunk_bytes
-        Largest declared ``uncompressed_size`` of one chunk, bytes.
+        Largest declared ``uncompressed_size`` of one chunk, and largest message outside a
+        chunk (a rosbag2 SQLite row, a message decompressed alone), bytes.
     max_total_bytes
-        Largest sum of the records of one file (chunks decompressed), bytes.
+        Largest sum of the records of one log (a file, or a rosbag2 bag), bytes.
+    max_compression_ratio
+        Past ``ratio_floor_bytes``, the largest ratio of decompressed to compressed bytes.
+    ratio_floor_bytes
+        What a log may decompress to whatever its ratio, bytes.
     """
 
     max_chunk_bytes: int = 64 * _MIB
     max_total_bytes: int = 1024 * _MIB
+    max_compression_ratio: int = 1000
+    ratio_floor_bytes: int = 64 * _MIB
 
     def __post_init__(self) -> None:
-        if self.max_chunk_bytes < 1 or self.max_total_bytes < 1:
-            raise ValueError("decode limits must be positive byte counts")
+        sizes = (self.max_chunk_bytes, self.max_total_bytes, self.ratio_floor_bytes)
+        if min(*sizes, self.max_compression_ratio) < 1:
+            raise ValueError("decode limits must be positive byte counts and ratios")
 
 
-class _Budget:
-    """Counts a file's decompressed bytes against the per-file limit."""
+class DecodeBudget:
+    """Counts one log's decompressed bytes against its :class:`DecodeLimits`.
 
-    def __init__(self, where: str, limits: DecodeLimits) -> None:
+    Parameters
+    ----------
+    where
+        The log's name, the prefix of messages.
+    limits
+        The limits (default :class:`DecodeLimits`).
+    unit
+        What one log is, in messages (``"file"``, ``"bag"``).
+    """
+
+    def __init__(self, where: str, limits: DecodeLimits | None = None, unit: str = "file") -> None:
         self.where = where
-        self.limits = limits
+        self.limits = limits or DecodeLimits()
+        self.unit = unit
         self.used_bytes = 0
+        self.compressed_bytes = 0
 
-    def take(self, size_bytes: int) -> None:
+    def take(self, size_bytes: int, compressed_bytes: int, what: str) -> None:
+        """Charge one chunk or message of ``size_bytes`` (``compressed_bytes`` as stored).
+
+        ``what`` starts the message about it (``"a chunk declares"``, ``"a message has"``).
+
+        Raises
+        ------
+        LogTooLargeError
+            Before the caller decompresses anything: the record is over ``max_chunk_bytes``,
+            the log over ``max_total_bytes`` or past the ratio allowed.
+        """
+        limits = self.limits
+        if size_bytes > limits.max_chunk_bytes:
+            raise LogTooLargeError(
+                f"{self.where}: {what} {size_bytes} bytes uncompressed, more than the limit of "
+                f"{limits.max_chunk_bytes} bytes per chunk (max_chunk_bytes)",
+                limit="max_chunk_bytes",
+                limit_bytes=limits.max_chunk_bytes,
+            )
         self.used_bytes += size_bytes
-        if self.used_bytes > self.limits.max_total_bytes:
+        self.compressed_bytes += compressed_bytes
+        if self.used_bytes > limits.max_total_bytes:
             raise LogTooLargeError(
                 f"{self.where}: decompresses to more than the limit of "
-                f"{self.limits.max_total_bytes} bytes per file (max_total_bytes)",
+                f"{limits.max_total_bytes} bytes per {self.unit} (max_total_bytes)",
                 limit="max_total_bytes",
-                limit_bytes=self.limits.max_total_bytes,
+                limit_bytes=limits.max_total_bytes,
+            )
+        allowed = max(
+            limits.ratio_floor_bytes, limits.max_compression_ratio * self.compressed_bytes
+        )
+        if self.used_bytes > allowed:
+            raise LogTooLargeError(
+                f"{self.where}: decompresses to {self.used_bytes} bytes from "
+                f"{self.compressed_bytes}, more than the limit of "
+                f"{limits.max_compression_ratio} times its compressed size "
+                "(max_compression_ratio)",
+                limit="max_compression_ratio",
+                limit_bytes=allowed,
             )
 
 
@@ -143,16 +208,8 @@ def _decompressor(chunk: Chunk, where: str) -> IO[bytes]:
     )
 
 
-def _chunk_records(chunk: Chunk, where: str, budget: _Budget) -> Iterator[Any]:
-    limits = budget.limits
-    if chunk.uncompressed_size > limits.max_chunk_bytes:
-        raise LogTooLargeError(
-            f"{where}: a chunk declares {chunk.uncompressed_size} bytes uncompressed, more "
-            f"than the limit of {limits.max_chunk_bytes} bytes per chunk (max_chunk_bytes)",
-            limit="max_chunk_bytes",
-            limit_bytes=limits.max_chunk_bytes,
-        )
-    budget.take(chunk.uncompressed_size)
+def _chunk_records(chunk: Chunk, where: str, budget: DecodeBudget) -> Iterator[Any]:
+    budget.take(chunk.uncompressed_size, len(chunk.data), "a chunk declares")
     raw = _BoundedChunkStream(chunk, where)
     left = chunk.uncompressed_size
     while left > 0:
@@ -186,7 +243,12 @@ def _parse(opcode: int, body: bytes, where: str) -> Any:
 
 
 def iter_records(
-    stream: IO[bytes], size_bytes: int, where: str, limits: DecodeLimits | None = None
+    stream: IO[bytes],
+    size_bytes: int,
+    where: str,
+    limits: DecodeLimits | None = None,
+    *,
+    budget: DecodeBudget | None = None,
 ) -> Iterator[Any]:
     """Every record of an MCAP ``stream`` in file order, chunks opened with bounded output.
 
@@ -200,19 +262,22 @@ def iter_records(
         The file's name, the prefix of messages.
     limits
         The decompression limits (default :class:`DecodeLimits`).
+    budget
+        Charge this budget instead (a log of several files); ``limits`` is then unused.
 
     Raises
     ------
     LogTooLargeError
         A chunk declares more than ``max_chunk_bytes``, or the file more than
-        ``max_total_bytes``; raised before the offending chunk is decompressed.
+        ``max_total_bytes`` or past ``max_compression_ratio``; raised before the offending
+        chunk is decompressed.
     CorruptLogError
         A chunk that does not decompress to what it declares, fails its CRC, or holds a
         bad record.
     mcap.exceptions.EndOfFile, struct.error, mcap.exceptions.RecordLengthLimitExceeded
         The file stops inside a record (a file cut short), as ``mcap``'s reader does.
     """
-    budget = _Budget(where, limits or DecodeLimits())
+    budget = budget or DecodeBudget(where, limits)
     reader = StreamReader(
         stream, emit_chunks=True, validate_crcs=True, record_size_limit=size_bytes
     )
@@ -221,8 +286,8 @@ def iter_records(
             yield from _chunk_records(record, where, budget)
             continue
         if isinstance(record, Message):
-            budget.take(len(record.data))
+            budget.take(len(record.data), len(record.data), "a message has")
         yield record
 
 
-__all__ = ["DecodeLimits", "iter_records"]
+__all__ = ["DecodeBudget", "DecodeLimits", "iter_records"]

@@ -49,7 +49,7 @@ def read_recording(
     configuration
         ``.dat`` only: a key of ``pipeline.logs.invariants.INVARIANTS_TOOLS``.
     limits
-        ``.mcap`` only: how much the file may decompress to
+        ``.mcap`` and rosbag2: how much the file or bag may decompress to
         (:class:`~pipeline.logs.mcap_stream.DecodeLimits`).
 
     Returns
@@ -74,6 +74,7 @@ def read_recording(
             pose_topic=pose_topic,
             events_topic=events_topic,
             tool=tool,
+            limits=limits,
         )
     if not source.exists():
         raise LogReadError(f"{source}: no such file or folder")

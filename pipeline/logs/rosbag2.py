@@ -9,6 +9,10 @@ project's typestore (:mod:`pipeline.logs.ros2`), whatever definitions the bag em
 Without a tool the wrench is taken as the compensated contact force in the pose's frame; with
 a :class:`~schemas.tool.ToolModel` the pose is the tracked frame in the world and the wrench
 the raw sensor reading, and both are compensated (:func:`pipeline.compensation.apply_tool`).
+
+Before rosbags opens the folder, :func:`pipeline.logs.bag_limits.check_bag` checks it against
+the decode limits (:class:`~pipeline.logs.mcap_stream.DecodeLimits`, the same as for MCAP
+files: per message or chunk, and per bag).
 """
 
 from __future__ import annotations
@@ -24,6 +28,8 @@ from pipeline.compensation import compensate_demonstration
 from pipeline.errors import CorruptLogError, LogReadError, MissingChannelError
 from pipeline.logs import ros2
 from pipeline.logs._common import LoadedDemonstration, build_demonstration
+from pipeline.logs.bag_limits import check_bag
+from pipeline.logs.mcap_stream import DecodeLimits
 from pipeline.logs.teach_events import Recording, decode_teach_events, pick_events_topic
 from schemas.segmentation import TeachEvent
 from schemas.tool import ToolModel
@@ -42,10 +48,11 @@ class _Topic:
 _WANTED = (ros2.WRENCH_STAMPED, ros2.POSE_STAMPED, ros2.TEACH_EVENT)
 
 
-def _scan(path: Path) -> list[_Topic]:
+def _scan(path: Path, limits: DecodeLimits | None) -> list[_Topic]:
     """Collect the raw messages of every wrench, pose and teach-event connection."""
     if not (path / "metadata.yaml").is_file():
         raise LogReadError(f"{path}: not a rosbag2 folder (no metadata.yaml)")
+    check_bag(path, limits)
     try:
         with AnyReader([path], default_typestore=ros2.typestore()) as reader:
             wanted = [c for c in reader.connections if c.msgtype in _WANTED]
@@ -106,6 +113,7 @@ def read_recording_rosbag2(
     events_topic: str | None = None,
     tool: ToolModel | None = None,
     with_events: bool = True,
+    limits: DecodeLimits | None = None,
 ) -> Recording:
     """Read a rosbag2 folder as a whole recording: both streams and the teach events.
 
@@ -120,11 +128,18 @@ def read_recording_rosbag2(
         are compensated with it.
     with_events
         Read the teach events (``False``: leave them out, and do not fail on them).
+    limits
+        How much the bag may decompress to (default
+        :class:`~pipeline.logs.mcap_stream.DecodeLimits`: 64 MiB a message or chunk, 1 GiB
+        the bag).
 
     Raises
     ------
     LogReadError
         If the folder cannot be read or has no ``metadata.yaml``.
+    LogTooLargeError
+        If a message, a chunk or the bag decompresses to more than ``limits`` allow; raised
+        before rosbags reads the bag.
     MissingChannelError
         If a stream is missing or ambiguous.
     CorruptLogError
@@ -133,7 +148,7 @@ def read_recording_rosbag2(
         If the streams do not make a demonstration (names the topic, field and sample).
     """
     source = Path(path)
-    topics = _scan(source)
+    topics = _scan(source, limits)
     wrench = _select(source, topics, ros2.WRENCH_STAMPED, wrench_topic)
     pose = _select(source, topics, ros2.POSE_STAMPED, pose_topic)
     warnings: list[str] = []
@@ -177,9 +192,15 @@ def read_demonstration_rosbag2(
     wrench_topic: str | None = None,
     pose_topic: str | None = None,
     tool: ToolModel | None = None,
+    limits: DecodeLimits | None = None,
 ) -> LoadedDemonstration:
     """Read a rosbag2 folder as one demonstration (see :func:`read_recording_rosbag2`)."""
     recording = read_recording_rosbag2(
-        path, wrench_topic=wrench_topic, pose_topic=pose_topic, tool=tool, with_events=False
+        path,
+        wrench_topic=wrench_topic,
+        pose_topic=pose_topic,
+        tool=tool,
+        with_events=False,
+        limits=limits,
     )
     return LoadedDemonstration(demonstration=recording.demonstration, warnings=recording.warnings)

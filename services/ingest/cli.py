@@ -151,14 +151,17 @@ def register(app: typer.Typer) -> None:
         ] = "imported",
     ) -> None:
         """Import logs recorded elsewhere; print the new log ids."""
-        from pipeline.errors import PipelineError  # noqa: PLC0415
+        from pipeline.errors import LogTooLargeError, PipelineError  # noqa: PLC0415
         from services.errors import ServiceError  # noqa: PLC0415
         from services.ingest.importer import import_logs  # noqa: PLC0415
-        from services.limits import decode_limits_from_env  # noqa: PLC0415
+        from services.limits import decode_limits_from_env, limit_message  # noqa: PLC0415
 
         try:
             limits = decode_limits_from_env()
             imported = import_logs(path, data_dir, robot=robot, tool_file=tool, limits=limits)
+        except LogTooLargeError as exc:
+            print(f"cprim: error: {limit_message(exc)}", file=sys.stderr)
+            raise typer.Exit(2) from None
         except (PipelineError, ServiceError) as exc:
             print(f"cprim: error: {' '.join(str(exc).split())}", file=sys.stderr)
             raise typer.Exit(2) from None

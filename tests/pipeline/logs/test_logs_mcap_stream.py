@@ -4,11 +4,13 @@ import resource
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pipeline.errors import CorruptLogError, LogTooLargeError
 from pipeline.logs import DecodeLimits, read_demonstration, read_recording, write_demonstration_mcap
 from pipeline.synthetic.sets import funnel_set
+from schemas import Demonstration
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -84,3 +86,47 @@ def test_every_chunk_compression_reads_the_same(tmp_path: Path, compression: str
     )
     read = read_demonstration(other, limits=DecodeLimits(max_chunk_bytes=64 * 1024))
     assert read.demonstration.force_n.tolist() == zstd.force_n.tolist()
+
+
+def test_past_the_floor_a_bomb_stops_at_the_compression_ratio(tmp_path: Path) -> None:
+    # 40 chunks of 4 MiB of zeros, a few hundred bytes each: under the chunk and file limits.
+    bomb = write_bomb(tmp_path / "many.mcap", actual_bytes=4 * _MIB, chunks=40)
+    with pytest.raises(LogTooLargeError) as caught:
+        read_demonstration(bomb)
+    assert caught.value.limit == "max_compression_ratio"
+    assert "more than the limit of 1000 times its compressed size" in str(caught.value)
+    # What it decoded before stopping: the floor, and one chunk more.
+    assert f"decompresses to {68 * _MIB} bytes from" in str(caught.value)
+
+
+def _at_rest(n: int) -> Demonstration:
+    """A robot at rest at 1 kHz: the same pose and wrench, only the stamps change."""
+    t_ns = 1_700_000_000_000_000_000 + np.arange(n, dtype=np.int64) * 1_000_000
+    return Demonstration(
+        frame_id="base",
+        pose_t_ns=t_ns,
+        position_m=np.tile([0.4, 0.0, 0.3], (n, 1)),
+        orientation_xyzw=np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)),
+        wrench_t_ns=t_ns,
+        force_n=np.zeros((n, 3)),
+        torque_nm=np.zeros((n, 3)),
+    )
+
+
+@pytest.mark.parametrize(("compression", "measured"), [("zstd", 15.7), ("lz4", 6.6)])
+def test_the_most_compressible_log_is_far_below_the_ratio_limit(
+    tmp_path: Path, compression: str, measured: float
+) -> None:
+    path = write_demonstration_mcap(
+        tmp_path / "rest.mcap", _at_rest(20_000), compression=compression
+    )
+    floor = 64 * 1024  # 4.4 MB decompressed: far past it
+    read_demonstration(path, limits=DecodeLimits(ratio_floor_bytes=floor))
+    # The module's measured ratio (600,000 samples) within 10 %: refused just below it.
+    below = DecodeLimits(ratio_floor_bytes=floor, max_compression_ratio=int(measured * 0.9))
+    with pytest.raises(LogTooLargeError, match="max_compression_ratio"):
+        read_demonstration(path, limits=below)
+    read_demonstration(
+        path,
+        limits=DecodeLimits(ratio_floor_bytes=floor, max_compression_ratio=int(measured * 1.1) + 1),
+    )

@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from helpers import shared_data
+from helpers import assert_one_line_error, shared_data
 
 from pipeline.logs import read_demonstration, write_demonstration_csv
 from pipeline.synthetic.sets import funnel_set
@@ -106,3 +106,36 @@ def test_a_bomb_is_refused_by_the_configured_limit(tmp_path):
     assert result.returncode == 2
     assert result.stderr.count("\n") == 1
     assert f"limit of {4 << 20} bytes per chunk (max_chunk_bytes)" in result.stderr
+
+
+#: A bag in each storage over the bag limit, or with one 2 MiB message (the pipeline's tests
+#: read the same bags within the default limits).
+BAG_LIMITS = {
+    "sqlite3-total": ("sqlite3", "none", "CPRIM_MAX_DECOMPRESSED_BYTES", 10_000, "bytes per bag"),
+    "sqlite3-message": ("sqlite3", "message", "CPRIM_MAX_CHUNK_BYTES", 1 << 20, "bytes per chunk"),
+    "mcap-chunk": ("mcap", "storage", "CPRIM_MAX_CHUNK_BYTES", 1 << 20, "bytes per chunk"),
+}
+
+
+@pytest.mark.parametrize("case", BAG_LIMITS.values(), ids=BAG_LIMITS)
+def test_a_bag_over_a_limit_is_one_line_and_leaves_nothing(tmp_path, case):
+    storage, mode, variable, value, expected = case
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "pipeline" / "logs"))
+    from bag_bombs import write_bag  # noqa: PLC0415 - the tests' bag maker
+
+    big = (2 << 20) if variable == "CPRIM_MAX_CHUNK_BYTES" else 0  # one 2 MiB message
+    bag = write_bag(tmp_path / "bag", storage=storage, mode=mode, big_bytes=big)
+    data_dir = tmp_path / "data"
+    result = subprocess.run(
+        [CPRIM, "import", str(bag), "--data-dir", str(data_dir), "--robot", "r1"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+        env={**os.environ, variable: str(value)},
+    )
+    line = assert_one_line_error(result, str(bag), f"limit of {value} {expected}")
+    assert line.endswith(f"the limit is {variable}")
+    with Catalog.for_data_dir(data_dir) as catalog:
+        assert catalog.list() == []
+    assert not list(data_dir.rglob("*.mcap*"))
