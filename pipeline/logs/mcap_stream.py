@@ -278,16 +278,40 @@ def iter_records(
         The file stops inside a record (a file cut short), as ``mcap``'s reader does.
     """
     budget = budget or DecodeBudget(where, limits)
+    for record in _top_records(stream, size_bytes, budget):
+        if isinstance(record, Chunk):
+            yield from _chunk_records(record, where, budget)
+        else:
+            yield record
+
+
+def iter_record_groups(
+    stream: IO[bytes], size_bytes: int, where: str, limits: DecodeLimits | None = None
+) -> Iterator[list[Any]]:
+    """The records of :func:`iter_records`, each chunk's together once the chunk is checked.
+
+    A chunk's records come as one list only after the whole chunk decompressed to what it
+    declares and passed its CRC, so a bad chunk gives none of them (what a crash recovery
+    copies); a record outside chunks is a list of one. At most one chunk's records are
+    held: at most ``max_chunk_bytes``. Raises as :func:`iter_records`.
+    """
+    budget = DecodeBudget(where, limits)
+    for record in _top_records(stream, size_bytes, budget):
+        if isinstance(record, Chunk):
+            yield list(_chunk_records(record, where, budget))
+        else:
+            yield [record]
+
+
+def _top_records(stream: IO[bytes], size_bytes: int, budget: DecodeBudget) -> Iterator[Any]:
+    """The file's records, chunks unopened; a message outside a chunk charged."""
     reader = StreamReader(
         stream, emit_chunks=True, validate_crcs=True, record_size_limit=size_bytes
     )
     for record in reader.records:
-        if isinstance(record, Chunk):
-            yield from _chunk_records(record, where, budget)
-            continue
         if isinstance(record, Message):
             budget.take(len(record.data), len(record.data), "a message has")
         yield record
 
 
-__all__ = ["DecodeBudget", "DecodeLimits", "iter_records"]
+__all__ = ["DecodeBudget", "DecodeLimits", "iter_record_groups", "iter_records"]

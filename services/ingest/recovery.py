@@ -1,14 +1,20 @@
 """Recovery of files left unfinished by a crash (no summary, no footer, maybe a torn chunk).
 
 On start the ingest looks at every ``.mcap`` under its data directory. A file that does
-not end with the MCAP magic is read front to back (``mcap.stream_reader.StreamReader``,
-CRCs checked) up to the last complete record; every complete message, with its schema,
-channel and times, and every metadata record are rewritten into a new file that gets a
-summary, plus a ``cprim_recovery`` metadata record saying what happened. The new file
+not end with the MCAP magic is read front to back up to the last complete record, with the
+bounded reader (:func:`pipeline.logs.mcap_stream.iter_record_groups`: the decode limits
+``CPRIM_MAX_CHUNK_BYTES`` / ``CPRIM_MAX_DECOMPRESSED_BYTES`` / ``CPRIM_MAX_COMPRESSION_RATIO``,
+CRCs checked, a chunk copied only once all of it checked out). Every complete message, with
+its schema, channel and times, and every metadata record are rewritten into a new file that
+gets a summary, plus a ``cprim_recovery`` metadata record saying what happened. The new file
 replaces the original atomically (``os.replace`` after fsync), and the catalog row becomes
-``recovered`` with the recovered counts, span and teach events. Catalog rows still
-``recording`` whose file is complete (a crash between the footer and the catalog update)
-are closed from the file's summary.
+``recovered`` with the recovered counts, span and teach events. A file past a decode limit
+is not rewritten (what follows the limit would be lost): it is kept as it is and its row
+marked ``failed``, with a log line naming the limit. A teach event that does not decode
+stays in the file but not in the catalog; recovery counts them (``bad_teach_events``, in the
+log line, the ``cprim_recovery`` record and the ingest's ``bad_teach_event`` problems), as
+the recorder does. Catalog rows still ``recording`` whose file is complete (a crash between
+the footer and the catalog update) are closed from the file's summary.
 """
 
 from __future__ import annotations
@@ -26,17 +32,21 @@ from typing import Any
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Channel, Header, Message, Metadata, Schema
-from mcap.stream_reader import CRCValidationError, StreamReader
+from mcap.stream_reader import CRCValidationError
 from mcap.writer import IndexType, Writer
 
-from pipeline.logs import ros2
+from pipeline.errors import CorruptLogError, LogTooLargeError
+from pipeline.logs import DecodeLimits, ros2
+from pipeline.logs.mcap_stream import iter_record_groups
 from services.errors import CatalogError, RecoveryError
 from services.ingest.logfile import COMPRESSION, INDEX_TYPES, METADATA_NAME, RECORDER_NAME
 from services.ingest.recorder import data_files, teach_event
+from services.limits import limit_message
 from services.registry.catalog import Catalog, TeachEvent
 
 _MAGIC = b"\x89MCAP0\r\n"
-_OUT_OF_DATA = (McapError, struct.error, CRCValidationError, EOFError)
+#: The crash point: a record cut short, a chunk torn (it fails to decompress or its CRC).
+_OUT_OF_DATA = (McapError, struct.error, CRCValidationError, EOFError, CorruptLogError)
 #: Name of the metadata record a recovered file carries.
 RECOVERY_METADATA = "cprim_recovery"
 
@@ -58,6 +68,7 @@ class Recovered:
     teach_events: tuple[TeachEvent, ...]
     sha256: str
     size_bytes: int
+    bad_teach_events: int = 0
 
 
 def is_complete(path: Path) -> bool:
@@ -101,6 +112,7 @@ class _Rewriter:
         self.start_ns: int | None = None
         self.end_ns: int | None = None
         self.teach: list[TeachEvent] = []
+        self.bad_teach = 0
 
     def copy(self, record: object) -> bool:
         """Copy one record; return ``False`` if the file does not start with a header."""
@@ -151,7 +163,9 @@ class _Rewriter:
             self.end_ns = record.log_time
         if self.msgtype(channel) == ros2.TEACH_EVENT:
             event = teach_event(record.data, record.log_time)
-            if event is not None:
+            if event is None:
+                self.bad_teach += 1
+            else:
                 self.teach.append(event)
 
     def robot(self) -> str:
@@ -162,11 +176,18 @@ class _Rewriter:
         return ""
 
 
-def _rewrite(source: Path, out_path: Path, compression: str, *, empty: bool) -> _Rewriter:
+def _rewrite(
+    source: Path, out_path: Path, compression: str, limits: DecodeLimits | None, *, empty: bool
+) -> _Rewriter:
     """Copy ``source`` into ``out_path``; ``empty``: for a file with no message left.
 
     Without messages the chunk index, schema and channel groups of the summary would be
     empty, which ``pymcap-cli doctor`` rejects; an empty file is written without them.
+
+    Raises
+    ------
+    RecoveryError
+        Not an MCAP file, or past a decode limit (naming it).
     """
     original_bytes = source.stat().st_size
     with source.open("rb") as stream, out_path.open("wb") as out:
@@ -180,11 +201,12 @@ def _rewrite(source: Path, out_path: Path, compression: str, *, empty: bool) -> 
                 enable_data_crcs=True,
             )
         )
-        reader = StreamReader(stream, validate_crcs=True, record_size_limit=original_bytes)
         try:
-            for record in reader.records:
-                if not rewriter.copy(record):
+            for group in iter_record_groups(stream, original_bytes, str(source), limits):
+                if not all(rewriter.copy(record) for record in group):
                     break
+        except LogTooLargeError as exc:
+            raise RecoveryError(f"cannot recover: {limit_message(exc)}") from None
         except _OUT_OF_DATA:
             pass  # the crash point: everything before it is in the new file
         if rewriter.header is None:
@@ -196,6 +218,7 @@ def _rewrite(source: Path, out_path: Path, compression: str, *, empty: bool) -> 
                 "recovered_by": RECORDER_NAME,
                 "original_bytes": str(original_bytes),
                 "messages": str(sum(rewriter.counts.values())),
+                "bad_teach_events": str(rewriter.bad_teach),
             },
         )
         rewriter.writer.finish()  # type: ignore[no-untyped-call]
@@ -204,20 +227,25 @@ def _rewrite(source: Path, out_path: Path, compression: str, *, empty: bool) -> 
     return rewriter
 
 
-def recover_file(path: Path, *, compression: str = "zstd") -> Recovered:
+def recover_file(
+    path: Path, *, compression: str = "zstd", limits: DecodeLimits | None = None
+) -> Recovered:
     """Rewrite the complete messages of an unfinished file; replace it atomically.
+
+    ``limits``: the decode limits (default :class:`~pipeline.logs.DecodeLimits`).
 
     Raises
     ------
     RecoveryError
-        If the file is not MCAP at all or cannot be rewritten (the original is kept).
+        If the file is not MCAP at all, passes a decode limit, or cannot be rewritten (the
+        original is kept).
     """
     tmp = path.with_name(path.name + ".recovering")
     try:
         original_bytes = path.stat().st_size
-        rewriter = _rewrite(path, tmp, compression, empty=False)
+        rewriter = _rewrite(path, tmp, compression, limits, empty=False)
         if not rewriter.counts:
-            rewriter = _rewrite(path, tmp, compression, empty=True)
+            rewriter = _rewrite(path, tmp, compression, limits, empty=True)
     except (RecoveryError, OSError) as exc:
         tmp.unlink(missing_ok=True)
         if isinstance(exc, RecoveryError):
@@ -242,6 +270,7 @@ def recover_file(path: Path, *, compression: str = "zstd") -> Recovered:
         teach_events=tuple(sorted(rewriter.teach, key=lambda event: event.t_ns)),
         sha256=_sha256(path),
         size_bytes=path.stat().st_size,
+        bad_teach_events=rewriter.bad_teach,
     )
 
 
@@ -267,12 +296,16 @@ def _summary(path: Path) -> tuple[dict[str, str], dict[str, int], int | None, in
 
 
 def recover_unfinished(
-    data_dir: Path, catalog: Catalog, *, compression: str = "zstd"
+    data_dir: Path,
+    catalog: Catalog,
+    *,
+    compression: str = "zstd",
+    limits: DecodeLimits | None = None,
 ) -> list[Recovered]:
     """Recover every unfinished file under ``data_dir`` and bring the catalog up to date.
 
     Files that cannot be recovered are logged and marked ``failed``; the rest of the
-    start-up goes on.
+    start-up goes on. Each returned :class:`Recovered` counts its undecodable teach events.
     """
     for leftover in data_dir.glob("*/*.mcap.recovering"):
         leftover.unlink()
@@ -284,7 +317,7 @@ def recover_unfinished(
                 _register_complete(catalog, path)
             continue
         try:
-            result = recover_file(path, compression=compression)
+            result = recover_file(path, compression=compression, limits=limits)
         except RecoveryError as exc:
             logger.error("%s", exc)
             if row is not None:
@@ -304,10 +337,14 @@ def recover_unfinished(
         catalog.update(row.id, **fields)
         catalog.set_teach_events(row.id, result.teach_events)
         logger.warning(
-            "recovered %s: %d messages (%d bytes before the crash)",
+            "recovered %s: %d messages (%d bytes before the crash)%s",
             path,
             result.messages,
             result.original_bytes,
+            f"; {result.bad_teach_events} teach events do not decode (kept in the file, "
+            "not catalogued)"
+            if result.bad_teach_events
+            else "",
         )
         recovered.append(result)
     _close_stale_rows(catalog)

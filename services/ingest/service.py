@@ -120,9 +120,17 @@ class Ingest:
             self.catalog = Catalog(settings.catalog_url)
         try:
             self.recovered = recover_unfinished(
-                settings.data_dir, self.catalog, compression=settings.compression
+                settings.data_dir,
+                self.catalog,
+                compression=settings.compression,
+                limits=settings.decode_limits(),
             )
             self.recorder = recorder = Recorder(settings, self.catalog, opener=self._opener)
+            for result in self.recovered:  # the recorder's count of the same problem
+                if result.bad_teach_events:
+                    recorder.problems.count(
+                        "bad_teach_event", str(result.path), "in recovery", result.bad_teach_events
+                    )
             self._session = open_session(settings)
         except (ConfigError, CatalogError):
             self._close_catalog()

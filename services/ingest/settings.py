@@ -30,6 +30,7 @@ from pydantic_settings import (
 
 from services.errors import ConfigError
 from services.ingest.keys import DEFAULT_KEYS, DEFAULT_TOPIC_TYPES
+from services.limits import DecodeSettings
 from services.robotbus.security import BusSecurity, security_error
 
 _MIB = 1024 * 1024
@@ -41,8 +42,12 @@ _FILE_VALUES: contextvars.ContextVar[dict[str, Any] | None] = contextvars.Contex
 )
 
 
-class IngestSettings(BaseSettings):
-    """Everything ``cprim ingest`` can be told (see DESIGN.md "Contracts")."""
+class IngestSettings(DecodeSettings, BaseSettings):
+    """Everything ``cprim ingest`` can be told (see DESIGN.md "Contracts").
+
+    The decode limits (``max_chunk_bytes``, ``max_decompressed_bytes``,
+    ``max_compression_ratio``: :mod:`services.limits`) bound the crash recovery's reading.
+    """
 
     model_config = SettingsConfigDict(env_prefix="CPRIM_", extra="forbid", frozen=True)
 

@@ -1,16 +1,22 @@
-"""Recovery of files cut short at any byte: every complete chunk comes back, atomically."""
+"""Recovery of files cut short at any byte: every complete chunk comes back, atomically,
+with bounded decoding, and the teach events it cannot decode counted."""
 
 from __future__ import annotations
 
+import logging
+import resource
 import shutil
+import sys
+from pathlib import Path
 
 import pytest
 from mcap.reader import make_reader
 
-from pipeline.logs import ros2
+from pipeline.logs import DecodeLimits, ros2
 from services.errors import RecoveryError
 from services.ingest.recorder import Recorder
 from services.ingest.recovery import is_complete, recover_file, recover_unfinished
+from services.ingest.service import Ingest
 from services.ingest.settings import load_settings
 from services.registry import Catalog, TeachEvent
 
@@ -140,3 +146,73 @@ def test_start_up_brings_the_catalog_up_to_date(finished, tmp_path):
         assert catalog.find_by_path(unknown).status == "closed"
         assert not (data_dir / "robot_4" / "left.mcap.recovering").exists()
         assert recover_unfinished(data_dir, catalog) == []  # idempotent
+
+
+def _crashed_with_a_bad_teach_event(data_dir):
+    """An unfinished file of the recorder: a good and an undecodable teach event, wrenches."""
+    data_dir.mkdir()
+    settings = load_settings(data_dir=data_dir, listen=[])
+    with Catalog(settings.catalog_url) as catalog:
+        recorder = Recorder(settings, catalog)
+        recorder.record(TEACH, teach_payload("start", 5_000), None, 1)
+        recorder.record(TEACH, teach_payload("celebrate", 6_000), None, 2)  # names no event
+        for k in range(300):
+            payload = ros2.serialize_wrench_stamped(10_000 + k, "base", [k, 0, 0], [0, 0, 0])
+            recorder.record(KEY, payload, None, 10 + k)
+        recorder.flush_pass()
+        (path,) = data_dir.glob("robot_4/*.mcap")
+        cut = path.read_bytes()  # what a crash leaves: the flushed chunk, no summary
+    recorder.close()
+    path.write_bytes(cut)
+    assert not is_complete(path)
+    return path
+
+
+def test_recovery_counts_the_teach_events_it_cannot_decode(tmp_path, caplog, endpoint):
+    data_dir = tmp_path / "data"
+    path = _crashed_with_a_bad_teach_event(data_dir)
+    with (
+        caplog.at_level(logging.WARNING, logger="cprim.ingest"),
+        Ingest(load_settings(data_dir=data_dir, listen=[endpoint])) as ingest,
+    ):
+        (result,) = ingest.recovered
+        stats = ingest.stats()
+    assert result.bad_teach_events == 1
+    assert result.teach_events == (TeachEvent(5_000, "start", "groove"),)
+    assert result.message_counts["/robot_4/teach/events"] == 2  # both kept in the file
+    assert stats.problems["bad_teach_event"] == 1  # the recorder's own problem kind
+    (line,) = [r.getMessage() for r in caplog.records if r.getMessage().startswith("recovered")]
+    assert "1 teach events do not decode" in line
+    with path.open("rb") as stream:
+        meta = {m.name: m.metadata for m in make_reader(stream).iter_metadata()}
+    assert meta["cprim_recovery"]["bad_teach_events"] == "1"
+
+
+def test_a_file_past_a_decode_limit_is_kept_and_failed_with_the_limit_named(tmp_path, caplog):
+    data_dir = tmp_path / "data"
+    path = _crashed_with_a_bad_teach_event(data_dir)
+    before = path.read_bytes()
+    tight = DecodeLimits(max_total_bytes=4096)
+    with pytest.raises(RecoveryError, match="the limit is CPRIM_MAX_DECOMPRESSED_BYTES"):
+        recover_file(path, limits=tight)
+    assert path.read_bytes() == before  # not cut at the limit: nothing is lost
+    with Catalog(f"sqlite:///{data_dir / 'catalog.sqlite'}") as catalog:
+        row = catalog.find_by_path(path)
+        with caplog.at_level(logging.ERROR, logger="cprim.ingest"):
+            assert recover_unfinished(data_dir, catalog, limits=tight) == []
+        assert catalog.get(row.id).status == "failed"
+    assert any("bytes per file (max_total_bytes)" in r.getMessage() for r in caplog.records)
+    assert not list(data_dir.rglob("*.recovering"))
+
+
+def test_a_bomb_left_in_the_data_directory_is_refused_before_it_expands(tmp_path):
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "pipeline" / "logs"))
+    from mcap_bombs import write_bomb  # noqa: PLC0415 - the tests' bomb maker
+
+    (tmp_path / "robot_4").mkdir()
+    bomb = write_bomb(tmp_path / "robot_4" / "bomb.mcap", actual_bytes=256 << 20)
+    bomb.write_bytes(bomb.read_bytes()[:-8])  # no closing magic: an unfinished file
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    with pytest.raises(RecoveryError, match="268435456 bytes uncompressed"):
+        recover_file(bomb)
+    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 - before < 64 << 20
