@@ -8,8 +8,9 @@
   publisher that attaches what rmw_zenoh attaches.
 - :mod:`~services.robotbus.security`: the credentials a session presents to a secured
   router (user/password, TLS, mutual TLS); :mod:`~services.robotbus.cli_options` their
-  flags; :mod:`~services.robotbus.provision` writes a fleet's users, passwords and
-  certificates for ``deploy/zenohd/router.json5``.
+  flags; :mod:`~services.robotbus.provision` writes a fleet's users, passwords,
+  certificates and router config, whose per-robot access control :mod:`~services.robotbus.acl`
+  generates from ``deploy/zenohd/router.json5``.
 
 The contract, robot side: publish ``ft_sensor/wrench`` and ``tcp_pose`` (base frame, header
 stamps on the robot's clock) at the sensor rate; subscribe to ``impedance/command`` and apply

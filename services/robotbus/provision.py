@@ -1,18 +1,29 @@
-"""Credentials for a secured fleet: the router's user dictionary, passwords and TLS files.
+"""Credentials for a secured fleet: the router's users and config, passwords, TLS files.
 
-``python -m services.robotbus.provision DIR [--router-host NAME ...] [--days N] [--mtls]``
-writes, every file readable by its owner only (the directories too, when it makes them):
+``python -m services.robotbus.provision DIR --robot NAME ... [--executor NAME=ROBOT,...]
+[--router-host NAME ...] [--days N] [--mtls]`` writes, every file readable by its owner
+only (the directories too, when it makes them):
 
-- ``DIR/users.txt``: zenohd's ``dictionary_file`` (``user:password`` lines) for the roles of
-  ``deploy/zenohd/router.json5``: ``executor``, ``robot``, ``ingest``;
-- ``DIR/<role>.password``: each role's password (``--zenoh-password-file``,
+- ``DIR/users.txt``: zenohd's ``dictionary_file`` (``user:password`` lines): one user per
+  robot (its name), per executor (``executor`` unless ``--executor`` names them), and
+  ``ingest``;
+- ``DIR/<user>.password``: each user's password (``--zenoh-password-file``,
   ``CPRIM_ZENOH_PASSWORD_FILE``);
+- ``DIR/router.json5``: the router's config, ``deploy/zenohd/router.json5`` with per-robot
+  access control (:mod:`services.robotbus.acl`): robot ``R`` publishes only ``R``'s state and
+  receives only ``R``'s commands; an executor commands only its robots (``--executor
+  cell_1=robot_a1,robot_a2``; the default ``executor`` commands every ``--robot``);
 - ``DIR/tls/ca.pem`` and ``ca.key``: the fleet's CA (keep ``ca.key`` off the fleet);
 - ``DIR/tls/router.pem`` and ``router.key``: the router's certificate, valid for the host
   names and addresses sessions use to reach it (``--router-host``, default ``zenohd``,
   ``localhost`` and ``127.0.0.1``);
-- with ``--mtls``, ``DIR/tls/<role>.pem`` and ``<role>.key``: a client certificate per role
-  (common name = the role), for routers that require mutual TLS.
+- with ``--mtls``, ``DIR/tls/<user>.pem`` and ``<user>.key``: a client certificate per user
+  (common name = the user), for routers that require mutual TLS.
+
+Without ``--robot`` it writes the per-role form, deprecated (a warning says so): users
+``executor``, ``robot`` and ``ingest`` for ``deploy/zenohd/router.json5`` as it is (written
+as ``DIR/router.json5``), where any robot's credential may publish any robot's state.
+Routers already configured that way keep working.
 
 Keys are ECDSA P-256, made by the ``openssl`` command (no Python crypto dependency). It never
 overwrites: a file that exists is an error, one line, exit status 2. Passwords are 32
@@ -33,9 +44,20 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from services.errors import ConfigError
+from services.robotbus.acl import (
+    DEFAULT_EXECUTOR,
+    INGEST,
+    ROUTER_TEMPLATE,
+    access_control,
+    router_config,
+)
 
-#: The roles the router's access control knows (their user names and certificate CNs).
+#: The roles of the per-role router file (their user names and certificate CNs).
 ROLES = ("executor", "robot", "ingest")
+PER_ROLE_WARNING = (
+    "warning: provision without --robot writes per-role identities, deprecated: any robot's "
+    "credential may publish any robot's state; give --robot NAME for each robot"
+)
 DEFAULT_ROUTER_HOSTS = ("zenohd", "localhost", "127.0.0.1")
 _KEY_ARGS = ["-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1", "-nodes"]
 
@@ -131,30 +153,62 @@ def issue(tls_dir: Path, name: str, common_name: str, hosts: Sequence[str], days
     (tls_dir / "ca.srl").unlink(missing_ok=True)
 
 
-def write_users(out: Path) -> dict[str, str]:
-    """Write ``users.txt`` and one ``<role>.password`` per role; return the passwords."""
-    passwords = {role: secrets.token_urlsafe(24) for role in ROLES}
-    _write_secret(out / "users.txt", "".join(f"{r}:{p}\n" for r, p in passwords.items()))
-    for role, password in passwords.items():
-        _write_secret(out / f"{role}.password", f"{password}\n")
+def write_users(out: Path, users: Sequence[str] = ROLES) -> dict[str, str]:
+    """Write ``users.txt`` and one ``<user>.password`` per user; return the passwords."""
+    passwords = {user: secrets.token_urlsafe(24) for user in users}
+    _write_secret(out / "users.txt", "".join(f"{u}:{p}\n" for u, p in passwords.items()))
+    for user, password in passwords.items():
+        _write_secret(out / f"{user}.password", f"{password}\n")
     return passwords
 
 
-def provision(out: Path, router_hosts: Sequence[str], days: int, mtls: bool) -> list[Path]:
+def _router_file(
+    robots: Sequence[str], executors: dict[str, list[str]], template: Path, command: str
+) -> tuple[list[str], str]:
+    """The users and the router config of the identities (per role without robots)."""
+    try:
+        text = template.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(
+            f"provision: --router-template {template}: cannot read ({exc.strerror or exc})"
+        ) from None
+    if not robots and not executors:
+        return list(ROLES), text
+    executors = executors or {DEFAULT_EXECUTOR: list(robots)}
+    acl = access_control(robots, executors)
+    return [*robots, *executors, INGEST], router_config(text, acl, command)
+
+
+def provision(
+    out: Path,
+    router_hosts: Sequence[str],
+    days: int,
+    mtls: bool,
+    *,
+    robots: Sequence[str] = (),
+    executors: dict[str, list[str]] | None = None,
+    template: Path = ROUTER_TEMPLATE,
+    command: str = "python -m services.robotbus.provision",
+) -> list[Path]:
     """Write every file of the module docstring into ``out``; return their paths.
+
+    ``robots`` and ``executors`` (user -> robots it commands) make the per-robot form;
+    neither, the per-role one.
 
     Raises
     ------
     ConfigError
-        If a file exists already, ``days`` is not positive, or openssl fails or is missing.
+        If a file exists already, ``days`` is not positive, a name is not valid or given
+        twice, or openssl fails or is missing.
     """
     if days < 1:
         raise ConfigError(f"provision: --days {days}: must be at least 1")
     if shutil.which("openssl") is None:
         raise ConfigError("provision: the openssl command is not installed (needed for TLS)")
+    users, config = _router_file(robots, executors or {}, template, command)
     tls_dir = out / "tls"
-    names = ["users.txt", *(f"{role}.password" for role in ROLES)]
-    certs = ["ca", "router", *(ROLES if mtls else ())]
+    names = ["users.txt", "router.json5", *(f"{user}.password" for user in users)]
+    certs = ["ca", "router", *(users if mtls else ())]
     paths = [out / n for n in names] + [tls_dir / f"{c}.{e}" for c in certs for e in ("pem", "key")]
     for path in paths:
         if path.exists():
@@ -162,14 +216,22 @@ def provision(out: Path, router_hosts: Sequence[str], days: int, mtls: bool) -> 
     previous = os.umask(0o077)  # every file, keys included, private from its creation
     try:
         tls_dir.mkdir(parents=True, exist_ok=True)
-        write_users(out)
+        write_users(out, users)
+        _write_secret(out / "router.json5", config)
         make_ca(tls_dir, days)
         issue(tls_dir, "router", "zenohd", router_hosts, days)
-        for role in ROLES if mtls else ():
-            issue(tls_dir, role, role, (), days)
+        for user in users if mtls else ():
+            issue(tls_dir, user, user, (), days)
     finally:
         os.umask(previous)
     return paths
+
+
+def _executor(value: str) -> tuple[str, list[str]]:
+    name, sep, robots = value.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"{value!r}: expected NAME=ROBOT[,ROBOT...]")
+    return name, [robot for robot in robots.split(",") if robot]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -187,10 +249,44 @@ def main(argv: Sequence[str] | None = None) -> int:
         + ")",
     )
     parser.add_argument("--days", type=int, default=365, help="certificate validity, days")
-    parser.add_argument("--mtls", action="store_true", help="also a client certificate per role")
+    parser.add_argument("--mtls", action="store_true", help="also a client certificate per user")
+    parser.add_argument(
+        "--robot", action="append", default=[], help="a robot's name (repeatable): its own user"
+    )
+    parser.add_argument(
+        "--executor",
+        action="append",
+        type=_executor,
+        default=[],
+        metavar="NAME=ROBOT[,ROBOT...]",
+        help=f"an executor and the robots it commands (repeatable; default {DEFAULT_EXECUTOR}: "
+        "every --robot)",
+    )
+    parser.add_argument(
+        "--router-template",
+        type=Path,
+        default=ROUTER_TEMPLATE,
+        help="the router file whose settings router.json5 keeps (deploy/zenohd/router.json5)",
+    )
     args = parser.parse_args(argv)
+    executors = dict(args.executor)
+    if len(executors) < len(args.executor):
+        print("error: provision: an --executor is given twice", file=sys.stderr)
+        return 2
+    if not args.robot and not executors:
+        print(PER_ROLE_WARNING, file=sys.stderr)
+    command = " ".join(["python -m services.robotbus.provision", *map(str, argv or sys.argv[1:])])
     try:
-        paths = provision(args.out, args.router_host or DEFAULT_ROUTER_HOSTS, args.days, args.mtls)
+        paths = provision(
+            args.out,
+            args.router_host or DEFAULT_ROUTER_HOSTS,
+            args.days,
+            args.mtls,
+            robots=args.robot,
+            executors=executors,
+            template=args.router_template,
+            command=command,
+        )
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

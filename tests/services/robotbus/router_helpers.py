@@ -71,9 +71,12 @@ def _listening_endpoint(session: zenoh.Session) -> str:
     return str(json.loads(replies[0].ok.payload.to_bytes())["locators"][0])
 
 
-def start_router(secrets: FleetSecrets, *, tls: bool, mtls: bool = False) -> Router:
-    """The fleet's router on loopback (module docstring)."""
-    config = zenoh.Config.from_file(str(ROUTER_CONFIG))
+def start_router(
+    secrets: FleetSecrets, *, tls: bool, mtls: bool = False, config_file: Path = ROUTER_CONFIG
+) -> Router:
+    """The fleet's router on loopback (module docstring), from ``config_file``: the per-role
+    deploy/zenohd/router.json5, or a per-robot file that ``provision --robot`` wrote."""
+    config = zenoh.Config.from_file(str(config_file))
     listen = "tls/127.0.0.1:0" if tls else "tcp/127.0.0.1:0"
     config.insert_json5("listen/endpoints", json.dumps([listen]))
     config.insert_json5("adminspace/enabled", "true")

@@ -6,10 +6,12 @@ import json
 import shutil
 
 import pytest
+import zenoh
 
 from services.errors import ConfigError
 from services.ingest.settings import load_settings
-from services.robotbus.provision import ROLES, main
+from services.robotbus.acl import ROUTER_TEMPLATE
+from services.robotbus.provision import PER_ROLE_WARNING, ROLES, main
 from services.robotbus.security import BusSecurity, load_security
 from services.robotbus.session import open_session, zenoh_config
 
@@ -107,13 +109,21 @@ def test_a_session_refused_by_zenoh_names_what_it_presented(no_zenoh_env):
 @pytest.mark.skipif(shutil.which("openssl") is None, reason="no openssl command")
 def test_provision_writes_private_files_and_never_overwrites(tmp_path, capsys):
     out = tmp_path / "fleet"
-    assert main([str(out), "--days", "2", "--router-host", "router.example"]) == 0
-    assert len(capsys.readouterr().out.splitlines()) == 8
+    args = [str(out), "--days", "2", "--router-host", "router.example", "--robot", "robot_a1"]
+    assert main([*args, "--robot", "robot_b1"]) == 0
+    written = capsys.readouterr()
+    assert written.err == ""  # the per-robot form: no deprecation
+    assert len(written.out.splitlines()) == 10  # users, router, 4 passwords, 4 TLS files
     users = (out / "users.txt").read_text().splitlines()
-    assert [line.split(":", 1)[0] for line in users] == list(ROLES)
+    assert [line.split(":", 1)[0] for line in users] == [
+        "robot_a1",
+        "robot_b1",
+        "executor",
+        "ingest",
+    ]
     for line in users:
-        role, password = line.split(":", 1)
-        assert (out / f"{role}.password").read_text() == f"{password}\n"
+        user, password = line.split(":", 1)
+        assert (out / f"{user}.password").read_text() == f"{password}\n"
         assert len(password) >= 32
     for path in [*out.iterdir(), *(out / "tls").iterdir()]:
         assert path.stat().st_mode & 0o077 == 0, path
@@ -123,6 +133,48 @@ def test_provision_writes_private_files_and_never_overwrites(tmp_path, capsys):
         "router.pem",
         "router.key",
     }
-    assert main([str(out)]) == 2
+    router = zenoh.Config.from_file(str(out / "router.json5"))
+    assert {s["id"] for s in json.loads(router.get_json("access_control/subjects"))} == {
+        "robot_a1",
+        "robot_b1",
+        "executor",
+        "ingest",
+    }
+    assert main([str(out), "--robot", "robot_a1"]) == 2
     assert "exists: refusing to overwrite" in capsys.readouterr().err
     assert (out / "users.txt").read_text().splitlines() == users
+
+
+@pytest.mark.skipif(shutil.which("openssl") is None, reason="no openssl command")
+def test_provision_without_robots_is_the_deprecated_per_role_form(tmp_path, capsys):
+    out = tmp_path / "fleet"
+    assert main([str(out), "--days", "2"]) == 0
+    assert capsys.readouterr().err.strip() == PER_ROLE_WARNING
+    users = (out / "users.txt").read_text().splitlines()
+    assert [line.split(":", 1)[0] for line in users] == list(ROLES)
+    assert (out / "router.json5").read_text() == ROUTER_TEMPLATE.read_text()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--robot", "robot 7"], "--robot: invalid robot name 'robot 7'"),
+        (["--robot", "fleet/r1"], "--robot: invalid robot name 'fleet/r1'"),
+        (["--robot", "r1", "--robot", "r1"], "the user name 'r1' is given twice"),
+        (["--robot", "ingest"], "the user name 'ingest' is given twice"),
+        (["--robot", "r1", "--executor", "r1=r1"], "the user name 'r1' is given twice"),
+        (["--robot", "r1", "--executor", "cell=r2"], "--executor cell: r2 is not a --robot"),
+        (["--robot", "r1", "--executor", "cell="], "--executor cell: name its robots"),
+        (["--executor", "cell=r1"], "--executor needs the robots"),
+        (["--robot", "r1", "--executor", "a=r1", "--executor", "a=r1"], "given twice"),
+    ],
+)
+def test_provision_refuses_bad_identities_in_one_line_writing_nothing(
+    tmp_path, capsys, args, message
+):
+    out = tmp_path / "fleet"
+    assert main([str(out), *args]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert message in err
+    assert not out.exists()
