@@ -1,19 +1,26 @@
 # The fleet shape: a zenohd router, PostgreSQL, two ingest processes partitioned by key
 # expression, the API and two learning workers sharing one log volume.
 #
-#   POSTGRES_PASSWORD=... CPRIM_ADMIN_TOKEN=... docker compose up --build
+#   CPRIM_FLEET_SECRETS=... POSTGRES_PASSWORD=... CPRIM_ADMIN_TOKEN=... docker compose up --build
 #
-# Robots (rmw_zenoh, or zenoh-bridge-ros2dds) connect to the router on port 7447. Robots
+# Robots (rmw_zenoh, or zenoh-bridge-ros2dds) connect to the router on port 7447, the only
+# port published on every interface: TLS only, and every session authenticated. Robots
 # whose namespace starts with "robot_a" are recorded by ingest-a, "robot_b" by ingest-b
 # (zenoh's `$*` matches within one key chunk). Both catalogue into PostgreSQL; the workers
 # read the files from the shared volume at the same paths. `--profile sim` adds two
 # simulated robots (below).
 #
-# The router is secured (deploy/zenohd/router.json5): TLS only, every session authenticated
-# by user and password, and access control by role: only `executor` may command robots,
-# only `robot` may publish state, `ingest` may record it. The credentials come from a
-# directory that `python -m services.robotbus.provision DIR` writes, given as
-# CPRIM_FLEET_SECRETS=DIR and mounted as Docker secrets (README "The fleet shape").
+# The router's config and credentials come from a directory that
+# `python -m services.robotbus.provision DIR --robot NAME ...` writes, given as
+# CPRIM_FLEET_SECRETS=DIR and mounted as Docker secrets (README "The fleet shape"): its
+# router.json5 grants per robot (robot R publishes only R's state and receives only R's
+# commands; only an executor commands robots, only the robots it is provisioned for;
+# `ingest` records the state). A directory of the older per-role form (no router.json5) runs
+# with CPRIM_ZENOH_ROUTER_CONFIG=./deploy/zenohd/router.json5. `--profile sim` needs the
+# users robot_a1 and robot_b1 (provision --robot robot_a1 --robot robot_b1 ...).
+#
+# The API is published on 127.0.0.1:8000 only: give it to other machines through a reverse
+# proxy that terminates TLS (its tokens travel in a header), not by publishing the port.
 
 x-cprim: &cprim
   build: .
@@ -29,20 +36,14 @@ x-zenoh-ingest: &zenoh-ingest
   CPRIM_ZENOH_USER: ingest
   CPRIM_ZENOH_PASSWORD_FILE: /run/secrets/zenoh_ingest_password
   CPRIM_ZENOH_TLS_ROOT_CA: /run/secrets/zenoh_ca
-x-zenoh-robot: &zenoh-robot
-  CPRIM_ZENOH_USER: robot
-  CPRIM_ZENOH_PASSWORD_FILE: /run/secrets/zenoh_robot_password
-  CPRIM_ZENOH_TLS_ROOT_CA: /run/secrets/zenoh_ca
 
 services:
   zenohd:
     image: eclipse/zenoh:1.10.2
     restart: unless-stopped
     # No REST plugin: its HTTP port would reach every key without credentials.
-    command: ["-c", "/etc/zenoh/router.json5"]
-    volumes:
-      - ./deploy/zenohd/router.json5:/etc/zenoh/router.json5:ro
-    secrets: [zenoh_users, zenoh_ca, zenoh_router_cert, zenoh_router_key]
+    command: ["-c", "/run/secrets/zenoh_router_config"]
+    secrets: [zenoh_router_config, zenoh_users, zenoh_ca, zenoh_router_cert, zenoh_router_key]
     ports:
       - "7447:7447"
     healthcheck:
@@ -111,7 +112,7 @@ services:
       CPRIM_DATABASE_URL: postgresql+psycopg://cprim:${POSTGRES_PASSWORD:?set POSTGRES_PASSWORD}@postgres:5432/cprim
       CPRIM_ADMIN_TOKEN: ${CPRIM_ADMIN_TOKEN:?set CPRIM_ADMIN_TOKEN}
     ports:
-      - "8000:8000"
+      - "127.0.0.1:8000:8000"  # this host only (a reverse proxy for others: see the top)
     healthcheck:
       test: ["CMD", "python", "-c", "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8000/readyz', timeout=3)"]
       interval: 5s
@@ -143,8 +144,11 @@ services:
     <<: *cprim
     profiles: ["sim"]
     restart: "no"
-    environment: *zenoh-robot
-    secrets: [zenoh_robot_password, zenoh_ca]
+    environment:
+      CPRIM_ZENOH_USER: robot_a1
+      CPRIM_ZENOH_PASSWORD_FILE: /run/secrets/zenoh_robot_a1_password
+      CPRIM_ZENOH_TLS_ROOT_CA: /run/secrets/zenoh_ca
+    secrets: [zenoh_robot_a1_password, zenoh_ca]
     command: ["sim", "robot", "--scene=funnel", "--robot=robot_a1", "--mode=client",
               "--connect=tls/zenohd:7447", "--teach=2", "--label=funnel", "--exit-after-teach"]
     depends_on:
@@ -154,8 +158,11 @@ services:
   robot-b1:
     <<: *cprim
     profiles: ["sim"]
-    environment: *zenoh-robot
-    secrets: [zenoh_robot_password, zenoh_ca]
+    environment:
+      CPRIM_ZENOH_USER: robot_b1
+      CPRIM_ZENOH_PASSWORD_FILE: /run/secrets/zenoh_robot_b1_password
+      CPRIM_ZENOH_TLS_ROOT_CA: /run/secrets/zenoh_ca
+    secrets: [zenoh_robot_b1_password, zenoh_ca]
     command: ["sim", "robot", "--scene=funnel-shifted", "--robot=robot_b1", "--mode=client",
               "--connect=tls/zenohd:7447"]
     depends_on:
@@ -165,8 +172,10 @@ volumes:
   logs:
   pgdata:
 
-# Written by `python -m services.robotbus.provision DIR` (README "The fleet shape").
+# Written by `python -m services.robotbus.provision DIR --robot ...` (README "The fleet shape").
 secrets:
+  zenoh_router_config:
+    file: ${CPRIM_ZENOH_ROUTER_CONFIG:-${CPRIM_FLEET_SECRETS:?set CPRIM_FLEET_SECRETS}/router.json5}
   zenoh_users:
     file: ${CPRIM_FLEET_SECRETS:?set CPRIM_FLEET_SECRETS (python -m services.robotbus.provision DIR)}/users.txt
   zenoh_ca:
@@ -177,5 +186,7 @@ secrets:
     file: ${CPRIM_FLEET_SECRETS:?set CPRIM_FLEET_SECRETS}/tls/router.key
   zenoh_ingest_password:
     file: ${CPRIM_FLEET_SECRETS:?set CPRIM_FLEET_SECRETS}/ingest.password
-  zenoh_robot_password:
-    file: ${CPRIM_FLEET_SECRETS:?set CPRIM_FLEET_SECRETS}/robot.password
+  zenoh_robot_a1_password:
+    file: ${CPRIM_FLEET_SECRETS:?set CPRIM_FLEET_SECRETS}/robot_a1.password
+  zenoh_robot_b1_password:
+    file: ${CPRIM_FLEET_SECRETS:?set CPRIM_FLEET_SECRETS}/robot_b1.password

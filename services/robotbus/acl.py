@@ -198,8 +198,8 @@ def router_config(template: str, acl: dict[str, Any], command: str) -> str:
     settings = "\n".join(line for line in head.splitlines() if not line.startswith("//"))
     return (
         f"// The fleet's zenohd router, per-robot identities: written by `{command}`.\n"
-        "// Regenerate it (provision, into a new directory) rather than editing it; the\n"
-        "// README's fleet section says how. Settings as deploy/zenohd/router.json5.\n"
+        "// Settings as deploy/zenohd/router.json5 (enable_mtls may be set here); for other\n"
+        "// users, provision into a new directory (the README's fleet section).\n"
         f"{settings.strip()}\n  access_control: {_block(acl)},\n}}\n"
     )
 

@@ -1,8 +1,11 @@
 """Credentials of a robot-bus session: Zenoh user/password and TLS (server or mutual).
 
-A fleet's router (``deploy/zenohd/router.json5``) authenticates every session by user and
-password (``transport/auth/usrpwd``) and grants by user name: ``executor`` may command
-robots, ``robot`` may publish state, ``ingest`` may record it. Over TLS the session checks
+A fleet's router (the ``router.json5`` that :mod:`services.robotbus.provision` writes)
+authenticates every session by user and password (``transport/auth/usrpwd``) and grants by
+user name: a robot's own user publishes its state and receives its commands, an executor
+commands the robots it is provisioned for, ``ingest`` records the state
+(:mod:`services.robotbus.acl`; the deprecated per-role ``deploy/zenohd/router.json5``:
+``executor``, ``robot``, ``ingest``). Over TLS the session checks
 the router's certificate against ``tls_root_ca`` (its name must match the endpoint's host);
 with ``tls_cert`` and ``tls_key`` it also presents its own certificate (mutual TLS).
 
