@@ -24,7 +24,7 @@ from contextlib import contextmanager
 import numpy as np
 import typer
 
-from pipeline.errors import PipelineError
+from pipeline.errors import LogTooLargeError, PipelineError
 from schemas.arrays import FloatArray
 from services.errors import InvalidParameterError, ServiceError
 
@@ -39,7 +39,12 @@ def one_line_errors() -> Iterator[None]:
     try:
         yield
     except (PipelineError, ServiceError, CliError) as exc:
-        print(f"cprim: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        message = " ".join(str(exc).split())
+        if isinstance(exc, LogTooLargeError):
+            from services.limits import limit_message  # noqa: PLC0415 - pydantic-settings
+
+            message = limit_message(exc)  # names the variable that sets the limit
+        print(f"cprim: error: {message}", file=sys.stderr)
         raise typer.Exit(2) from None
 
 
