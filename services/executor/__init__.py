@@ -6,7 +6,9 @@
   progress past it, hard cap), ``backend`` (the in-process loop), ``records``.
 - Backends: ``mujoco_backend`` and ``reproduce`` (the simulated cell), ``zenoh_backend`` with
   ``robot_state`` (a robot over the robot bus).
-- The registry's side: ``refs``, ``cache``, ``api_client``, ``pull`` (versions with ETags
-  and a disk cache), ``reports`` (execution reports and their outbox).
+- The registry's side, through the typed client :mod:`services.client`: ``refs``, ``cache``,
+  ``pull`` (versions with ETags and a disk cache), ``reports`` (execution reports and their
+  outbox), ``api_errors`` (their failures in one line); ``api_client`` is the demo's raw
+  HTTP client.
 - ``run`` (the Python API), ``settings``, ``command`` and ``cli`` (``cprim execute``).
 """

@@ -1,15 +1,10 @@
-"""The executor's HTTP client of the REST API: bearer token, timeouts, one-line failures.
+"""A raw HTTP client of the REST API, kept for ``cprim demo`` (``services/demo_stack.py``).
 
-:class:`ApiClient` sends ``Authorization: Bearer <token>`` and turns what can go wrong into
-the services' errors:
-
-- the API cannot be reached (connection refused, a timeout, a broken connection) or answers
-  5xx: :class:`~services.errors.ApiUnreachableError` whose message says why
-  (``cannot reach the API at http://...: connection refused``); callers fall back to the
-  cache or the outbox;
-- 401/403: :class:`~services.errors.ApiRefusedError` about the token (never showing it);
-- other 4xx (404 an unknown primitive, version or alias): ``ApiRefusedError`` with the API's
-  own message, which names what is unknown.
+The executor pulls and reports through the typed client, :mod:`services.client`.
+:class:`ApiClient` sends ``Authorization: Bearer <token>``; the API unreachable (connection
+refused, a timeout, a broken connection) or answering 5xx is an
+:class:`~services.errors.ApiUnreachableError` whose message says why (``cannot reach the
+API at http://...: connection refused``); other answers are returned as they are.
 """
 
 from __future__ import annotations
@@ -20,10 +15,9 @@ from typing import Any
 
 import httpx
 
-from services.errors import ApiRefusedError, ApiUnreachableError
+from services.errors import ApiUnreachableError
+from services.executor.api_errors import DEFAULT_TIMEOUT_S
 
-#: Default timeout of one request, seconds.
-DEFAULT_TIMEOUT_S = 5.0
 _ERRNO = re.compile(r"^\[Errno -?\d+\]\s*")
 
 
@@ -60,7 +54,6 @@ class ApiClient:
         self, url: str, token: str | None = None, *, timeout_s: float = DEFAULT_TIMEOUT_S
     ) -> None:
         self.url = url.rstrip("/")
-        self.has_token = bool(token)
         self.timeout_s = timeout_s
         headers = {"Authorization": f"Bearer {token}"} if token else {}
         self._client = httpx.Client(base_url=self.url, headers=headers, timeout=timeout_s)
@@ -100,29 +93,6 @@ class ApiClient:
                 f"{api_message(response)})"
             )
         return response
-
-    def refusal(self, response: httpx.Response, what: str) -> ApiRefusedError:
-        """The error for a 4xx ``response`` to a request about ``what`` (module docstring)."""
-        status = response.status_code
-        message = api_message(response)
-        if status == 401 and not self.has_token:
-            text = (
-                f"the API at {self.url} needs a token to {what} (HTTP 401: {message}): "
-                "give one with --token or CPRIM_TOKEN"
-            )
-        elif status == 401:
-            text = (
-                f"the API at {self.url} refused the token to {what} (HTTP 401: {message}): "
-                "check --token or CPRIM_TOKEN"
-            )
-        elif status == 403:
-            text = (
-                f"the token may not {what} (HTTP 403: {message}): robots need a token with "
-                "the scope primitives:read"
-            )
-        else:
-            text = f"cannot {what}: {message} (HTTP {status})"
-        return ApiRefusedError(text, status)
 
 
 __all__ = ["DEFAULT_TIMEOUT_S", "ApiClient", "api_message"]

@@ -1,6 +1,8 @@
 """Pull a primitive version from the API, with ETags and the disk cache (:mod:`.cache`).
 
-:func:`pull` resolves a reference (:mod:`.refs`):
+It asks through the typed client (:meth:`services.client.primitives.Primitives.fetch`);
+the failures are put in the executor's words by :mod:`.api_errors`. :func:`pull` resolves
+a reference (:mod:`.refs`):
 
 - a numbered version (``funnel/3``) already in the cache is used without a request: it
   never changes;
@@ -28,11 +30,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-from pydantic import ValidationError
-
 from schemas import PrimitiveRecord
+from services.client import Client
+from services.client.errors import ApiError, InvalidResponseError, ServerError, UnreachableError
+from services.client.primitives import NotModified
 from services.errors import ApiUnreachableError, InvalidRecordError
-from services.executor.api_client import DEFAULT_TIMEOUT_S, ApiClient
+from services.executor.api_errors import DEFAULT_TIMEOUT_S, refused, unreachable
 from services.executor.cache import CacheEntry, PrimitiveCache, default_cache_dir
 from services.executor.records import load_record
 from services.executor.refs import PrimitiveRef, parse_ref
@@ -130,52 +133,41 @@ def pull(
     cached = cache.load(ref)
     if cached is not None and ref.immutable:
         return _from_entry(ref, cached, "cached")
-    headers = {"If-None-Match": cached.etag} if cached is not None else {}
-    with ApiClient(api_url, token, timeout_s=timeout_s) as client:
+    etag = cached.etag if cached is not None else None
+    with Client(api_url, token, timeout_s=timeout_s) as client:
         try:
-            response = client.request("GET", ref.url_path, headers=headers)
-        except ApiUnreachableError as exc:
+            answer = client.primitives.fetch(
+                ref.name, alias=ref.alias, version=ref.version, etag=etag
+            )
+        except (UnreachableError, ServerError) as exc:
+            error = unreachable(exc, client.url)
             if cached is None:
                 raise ApiUnreachableError(
-                    f"{exc}, and no cached copy of {ref} in {cache.root}"
+                    f"{error}, and no cached copy of {ref} in {cache.root}"
                 ) from None
             warn(
-                f"{exc}: running the cached copy of {ref} (version {cached.version}, pulled "
+                f"{error}: running the cached copy of {ref} (version {cached.version}, pulled "
                 f"{cached.fetched_at}) from {cached.path}"
             )
             return _from_entry(ref, cached, "offline")
-        if response.status_code == 304 and cached is not None:
-            number = response.headers.get("cprim-version", "")
-            if number.isdigit() and int(number) != cached.version:  # same body, alias moved
-                cached = cache.store(
-                    ref,
-                    name=cached.name,
-                    version=int(number),
-                    etag=cached.etag,
-                    record=cached.record,
-                )
-            return _from_entry(ref, cached, "revalidated")
-        if response.status_code != 200:
-            raise client.refusal(response, f"pull {ref}")
-    where = f"the API's answer for {ref} ({api_url})"
-    try:
-        record = PrimitiveRecord.model_validate_json(response.content)
-    except ValidationError as exc:
-        error = exc.errors()[0]
-        field = ".".join(str(part) for part in error["loc"]) or "record"
-        message = str(error["msg"]).removeprefix("Value error, ")
-        raise InvalidRecordError(
-            f"{where} is not a valid primitive record: {field}: {message}"
-        ) from None
-    number = response.headers.get("cprim-version", "")
-    etag = response.headers.get("etag", "")
-    if not number.isdigit() or not etag:
-        raise InvalidRecordError(f"{where} has no Cprim-Version or ETag header: is it cprim?")
-    name = response.headers.get("cprim-primitive", ref.name)
-    entry = cache.store(ref, name=name, version=int(number), etag=etag, record=record)
+        except InvalidResponseError as exc:
+            raise InvalidRecordError(
+                f"the API's answer for {ref} ({api_url}) {exc.detail}"
+            ) from None
+        except ApiError as exc:
+            raise refused(exc, f"pull {ref}", url=client.url, has_token=bool(token)) from None
+    if isinstance(answer, NotModified):
+        assert cached is not None  # a 304 answers the cached copy's ETag
+        if answer.number is not None and answer.number != cached.version:  # alias moved
+            cached = cache.store(
+                ref, name=cached.name, version=answer.number, etag=cached.etag, record=cached.record
+            )
+        return _from_entry(ref, cached, "revalidated")
+    name, number, record = answer.name, answer.number, answer.record
+    entry = cache.store(ref, name=name, version=number, etag=answer.etag, record=record)
     if not ref.immutable:
         cache.store(
-            ref.numbered(int(number)), name=name, version=int(number), etag=etag, record=record
+            ref.numbered(number), name=name, version=number, etag=answer.etag, record=record
         )
     return _from_entry(ref, entry, "pulled")
 

@@ -24,13 +24,14 @@ from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
-from urllib.parse import quote
 
 from pydantic import ValidationError
 
 from schemas.api import ExecutionReport
+from services.client import Client
+from services.client.errors import ApiError, ServerError, UnreachableError
 from services.errors import ApiRefusedError, ApiUnreachableError
-from services.executor.api_client import DEFAULT_TIMEOUT_S, ApiClient
+from services.executor.api_errors import DEFAULT_TIMEOUT_S, refused, unreachable
 from services.executor.cache import PrimitiveCache, default_cache_dir, write_json_atomic
 from services.executor.pull import Warn, warn_on_stderr
 
@@ -71,15 +72,16 @@ class Delivery:
         return ", ".join(parts)
 
 
-def _executions_path(name: str, version: int) -> str:
-    return f"/primitives/{quote(name)}/versions/{version}/executions"
-
-
-def _post(client: ApiClient, name: str, version: int, report: dict[str, Any]) -> str:
-    response = client.request("POST", _executions_path(name, version), json=report)
-    if response.status_code in (200, 201):
-        return str(response.json().get("id", ""))
-    raise client.refusal(response, f"report a run of {name}/{version}")
+def _post(client: Client, name: str, version: int, report: dict[str, Any]) -> str:
+    """Post one report; its id (the errors of :mod:`.api_errors`)."""
+    try:
+        stored = client.executions.report(name, version, ExecutionReport.model_validate(report))
+    except (UnreachableError, ServerError) as exc:
+        raise unreachable(exc, client.url) from None
+    except ApiError as exc:
+        what = f"report a run of {name}/{version}"
+        raise refused(exc, what, url=client.url, has_token=client.has_token) from None
+    return stored.id
 
 
 def _write(folder: Path, name: str, version: int, report: dict[str, Any], reason: str) -> Path:
@@ -102,7 +104,7 @@ def _reject(cache: PrimitiveCache, source: Path, entry: dict[str, Any], reason: 
     return target
 
 
-def _flush(client: ApiClient, cache: PrimitiveCache, delivery: Delivery, warn: Warn) -> str | None:
+def _flush(client: Client, cache: PrimitiveCache, delivery: Delivery, warn: Warn) -> str | None:
     """Deliver the outbox, oldest first; why it stopped if the API stopped answering."""
     for path in sorted(cache.outbox.glob("*.json")):
         try:
@@ -166,7 +168,7 @@ def post_reports(
     cache = PrimitiveCache(cache_dir if cache_dir is not None else default_cache_dir())
     delivery = Delivery()
     pending = [report.model_dump(mode="json") for report in reports]
-    with ApiClient(api_url, token, timeout_s=timeout_s) as client:
+    with Client(api_url, token, timeout_s=timeout_s) as client:
         reason = _flush(client, cache, delivery, warn)
         for index, report in enumerate(pending):
             if reason is None:
