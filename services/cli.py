@@ -281,6 +281,7 @@ def _exit_on_signal(signum: int, _frame: object) -> None:
 
 def _register_services() -> None:
     from services.api.cli import register as register_api
+    from services.client.cli import register as register_client
     from services.executor.cli import register as register_executor
     from services.ingest.cli import register as register_ingest
     from services.sim.cli import register as register_sim
@@ -291,6 +292,7 @@ def _register_services() -> None:
     register_api(app)
     register_worker(app)
     register_executor(app)
+    register_client(app)
 
 
 _register_services()
