@@ -35,18 +35,14 @@ def failures() -> Iterator[None]:
 
     An API error names its request, status, code and field; a 401 says how to give a token.
     """
-    from pydantic import ValidationError
-
     from services.cli import CliError, _one_line_errors
-    from services.client.errors import UnauthorizedError, validation_problem
+    from services.client.errors import UnauthorizedError
 
     with _one_line_errors():
         try:
             yield
         except UnauthorizedError as exc:
             raise CliError(f"{exc}: give a token with --token or CPRIM_TOKEN") from None
-        except ValidationError as exc:
-            raise CliError(validation_problem(exc)) from None
         except OSError as exc:
             raise CliError(f"{exc.filename or 'file'}: {exc.strerror or exc}") from None
 

@@ -75,19 +75,33 @@ def _taught(
     if since_ns is not None and until_ns is not None and until_ns <= since_ns:
         raise InvalidParameterError(f"--until {until!r} is not after --since {since!r}")
     found = client.logs.taught_segments(robot, since_ns=since_ns, until_ns=until_ns, label=label)
-    span = (
-        f"from {stamp(since_ns) if since else 'the first'} to {stamp(until_ns) if until else 'now'}"
-    )
+    start = f" from {stamp(since_ns)}" if since_ns is not None else ""
+    end = f" until {stamp(until_ns)}" if until_ns is not None else ""
+    where = f"closed logs{start}{end}"
     if not found:
         recording = len(client.logs.list(robot=robot, status="recording").logs)
-        still = f"; {recording} log(s) of {robot} still recording" if recording else ""
+        still = f"; {recording} of its logs still recording" if recording else ""
         labelled = f" labelled {label!r}" if label else ""
         raise InvalidParameterError(
-            f"no demonstrations{labelled} marked by teach events in the closed logs of robot "
-            f"{robot!r} ({span}){still}: see `cprim logs list --robot {robot}`"
+            f"robot {robot!r} has no demonstrations{labelled} marked by teach events in its "
+            f"{where}{still}: see `cprim logs list --robot {robot}`"
         )
-    note(f"{len(found)} demonstration(s) of {robot} marked by teach events ({span})")
+    note(f"{len(found)} demonstration(s) marked by teach events in {robot}'s {where}")
     return found
+
+
+def _by_id(flag: str, key: str, ids: list[str]) -> list[Demonstration]:
+    from pydantic import ValidationError
+
+    from schemas.api import DemonstrationRef
+
+    refs: list[Demonstration] = []
+    for given in ids:
+        try:
+            refs.append(DemonstrationRef.model_validate({key: given}))
+        except ValidationError as exc:
+            raise InvalidParameterError(f"{flag} {given!r}: {exc.errors()[0]['msg']}") from None
+    return refs
 
 
 @primitives_app.command("learn")
@@ -127,7 +141,6 @@ def learn(
 
     --since/--until: ISO 8601 (local unless zoned) or ago (90s, 30m, 2h, 1d), on log times.
     """
-    from schemas.api import DemonstrationRef
     from services.cli import learning_params
     from services.client.tables import jobs_table
     from services.summary import print_record
@@ -144,8 +157,8 @@ def learn(
             demonstrations: list[Demonstration] = []
             if robot is not None:
                 demonstrations += _taught(client, robot, since, until, label)
-            demonstrations += [DemonstrationRef(segment_id=s) for s in segment or []]
-            demonstrations += [DemonstrationRef(log_id=i) for i in log or []]
+            demonstrations += _by_id("--segment", "segment_id", segment or [])
+            demonstrations += _by_id("--log", "log_id", log or [])
             if not wait:
                 job = client.primitives.submit(name, demonstrations, params=params)
             else:

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from datetime import UTC, datetime
 
+from rich.console import Group
 from rich.table import Table
+from rich.text import Text
 
 from schemas.api import (
     JobList,
@@ -18,21 +20,29 @@ from schemas.api import (
 
 #: Stamps past this are nanoseconds since the epoch (2001 on); below, a clock from zero.
 _EPOCH_NS = 10**18
+#: Columns of numbers (right-aligned), and columns never wrapped (ids and times).
+_NUMBERS = frozenset({"messages", "duration", "#", "latest", "versions", "version"})
+_WHOLE = frozenset({"id", "from", "start", "created", "updated", "last run"})
 
 
 def when(value: datetime | None) -> str:
-    """A time in the local zone, to the second (``-`` for none)."""
-    return "-" if value is None else value.astimezone().strftime("%Y-%m-%d %H:%M:%S")
+    """A time in the local zone, to the minute (``-`` for none)."""
+    return "-" if value is None else value.astimezone().strftime("%Y-%m-%d %H:%M")
 
 
-def stamp(t_ns: int | None) -> str:
-    """A log or header time: local date and time if since the epoch, else seconds."""
+def stamp(t_ns: int | None, *, precise: bool = False) -> str:
+    """A log or header time: the local time if since the epoch, else seconds from zero.
+
+    To the minute, or ``precise``: to the millisecond.
+    """
     if t_ns is None:
         return "-"
-    if t_ns >= _EPOCH_NS:
-        moment = datetime.fromtimestamp(t_ns / 1e9, tz=UTC).astimezone()
+    if t_ns < _EPOCH_NS:
+        return f"{t_ns / 1e9:.3f} s"
+    moment = datetime.fromtimestamp(t_ns / 1e9, tz=UTC).astimezone()
+    if precise:
         return moment.strftime("%Y-%m-%d %H:%M:%S.%f")[:-3]
-    return f"{t_ns / 1e9:.3f} s"
+    return moment.strftime("%Y-%m-%d %H:%M")
 
 
 def _duration(start_ns: int | None, end_ns: int | None) -> str:
@@ -52,16 +62,24 @@ def _size(size_bytes: int | None) -> str:
 
 
 def _table(title: str | None, *columns: str) -> Table:
-    table = Table(title=title, title_justify="left", box=None, padding=(0, 2), header_style="bold")
+    table = Table(
+        title=title,
+        title_justify="left",
+        box=None,
+        padding=(0, 1),
+        pad_edge=False,
+        collapse_padding=True,
+        header_style="bold",
+    )
     for column in columns:
-        right = column in ("messages", "size", "duration", "#", "latest")
-        table.add_column(column, justify="right" if right else "left", no_wrap=column == "id")
+        right = column in _NUMBERS
+        table.add_column(column, justify="right" if right else "left", no_wrap=column in _WHOLE)
     return table
 
 
 def logs_table(body: LogList) -> Table:
-    """One row per log: id, robot, state, first message, duration, messages, size."""
-    table = _table(None, "id", "robot", "status", "from", "duration", "messages", "size")
+    """One row per log: id, robot, state, first message, duration."""
+    table = _table(None, "id", "robot", "status", "from", "duration")
     for log in body.logs:
         table.add_row(
             log.id,
@@ -69,35 +87,40 @@ def logs_table(body: LogList) -> Table:
             log.status,
             stamp(log.start_ns),
             _duration(log.start_ns, log.end_ns),
-            str(sum(log.message_counts.values())),
-            _size(log.size_bytes),
         )
     return table
 
 
-def log_table(log: LogView) -> Table:
+def log_table(log: LogView) -> Group:
     """A log's fields, then its topics with their types and message counts."""
-    table = _table(f"log {log.id}", "topic", "type", "messages")
-    table.caption = (
-        f"robot {log.robot}, {log.status}, catalogued {when(log.created_at)}; "
-        f"{stamp(log.start_ns)} for {_duration(log.start_ns, log.end_ns)}, "
-        f"{_size(log.size_bytes)}, sha256 {log.sha256 or '-'}"
-    )
-    table.caption_justify = "left"
+    fields = Table.grid(padding=(0, 2))
+    fields.add_column(style="bold")
+    fields.add_column(overflow="fold")
+    fields.add_row("log", log.id)
+    fields.add_row("robot", log.robot)
+    fields.add_row("status", f"{log.status}, catalogued {when(log.created_at)}")
+    first, last = stamp(log.start_ns, precise=True), stamp(log.end_ns, precise=True)
+    fields.add_row("messages", f"{first} to {last} ({_duration(log.start_ns, log.end_ns)})")
+    fields.add_row("size", f"{_size(log.size_bytes)}, sha256 {log.sha256 or '-'}")
+    topics = _table(None, "topic", "type", "messages")
     for topic, kind in sorted(log.topics.items()):
-        table.add_row(topic, kind, str(log.message_counts.get(topic, 0)))
-    return table
+        topics.add_row(topic, kind, str(log.message_counts.get(topic, 0)))
+    return Group(fields, topics)
 
 
 def segments_table(body: SegmentList) -> Table:
-    """The demonstrations of a log: ordinal, id, start, duration, label, how cut."""
-    table = _table(f"segments of log {body.log_id}", "#", "id", "start", "duration", "label")
-    table.add_column("found by")
+    """The demonstrations of a log: ordinal, id, start (time of day), duration, label, how."""
+    first = body.segments[0].start_ns if body.segments else None
+    day = f" ({stamp(first)[:10]})" if first is not None and first >= _EPOCH_NS else ""
+    table = _table(f"segments of log {body.log_id}{day}", "#", "id", "start", "duration")
+    table.add_column("label")
+    table.add_column("found by", no_wrap=True)
     for segment in body.segments:
+        start = stamp(segment.start_ns, precise=True)
         table.add_row(
             str(segment.ordinal),
             segment.id,
-            stamp(segment.start_ns),
+            start[11:] if day else start,
             f"{segment.duration_s:.1f} s",
             segment.label or "-",
             segment.reason,
@@ -113,11 +136,11 @@ def primitives_table(body: PrimitiveList) -> Table:
     return table
 
 
-def versions_table(body: PrimitiveView) -> Table:
-    """A primitive's versions: number, when, axes, aliases, runs reported, job."""
+def versions_table(body: PrimitiveView) -> Group:
+    """A primitive's versions: number, when, axes, aliases, runs reported."""
     aliases = ", ".join(f"{alias} -> {n}" for alias, n in sorted(body.aliases.items()))
-    title = f"{body.name}: {len(body.versions)} version(s); {aliases or 'no aliases'}"
-    table = _table(title, "#", "created", "axes", "aliases", "runs", "last run", "job")
+    title = Text(f"{body.name}: {len(body.versions)} version(s); {aliases or 'no aliases'}")
+    table = _table(None, "#", "created", "axes", "aliases", "runs", "last run")
     for version in body.versions:
         table.add_row(
             str(version.number),
@@ -126,28 +149,21 @@ def versions_table(body: PrimitiveView) -> Table:
             ", ".join(version.aliases) or "-",
             f"{version.successes}/{version.runs} ok" if version.runs else "-",
             when(version.last_run_at),
-            version.job_id or "-",
         )
-    return table
+    return Group(title, table)
 
 
-def jobs_table(body: JobList | JobView) -> Table:
-    """One row per job: id, primitive, state, version made, times, the failure."""
+def jobs_table(body: JobList | JobView) -> Group:
+    """One row per job: id, primitive, state, version made, when; then why jobs failed."""
     jobs = body.jobs if isinstance(body, JobList) else [body]
-    table = _table(None, "id", "primitive", "state", "version", "created", "finished")
-    table.add_column("error")
+    table = _table(None, "id", "primitive", "state", "version", "created")
+    failures = []
     for job in jobs:
-        error = f"{job.error.code}: {job.error.message}" if job.error else ""
-        table.add_row(
-            job.id,
-            job.name,
-            job.state,
-            "-" if job.version is None else str(job.version),
-            when(job.created_at),
-            when(job.finished_at),
-            error,
-        )
-    return table
+        version = "-" if job.version is None else str(job.version)
+        table.add_row(job.id, job.name, job.state, version, when(job.created_at))
+        if job.error is not None:
+            failures.append(Text(f"job {job.id}: {job.error.code}: {job.error.message}"))
+    return Group(table, *failures)
 
 
 __all__ = [

@@ -74,7 +74,7 @@ def test_from_upload_to_a_learned_primitive(tmp_path, taught, env, http):
         tmp_path, "primitives", "learn", name, "--robot", robot, "--wait", "--json", env=env
     )
     record = ok(learned)
-    assert "2 demonstration(s) of" in learned.stderr
+    assert f"2 demonstration(s) marked by teach events in {robot}'s closed logs" in learned.stderr
     assert record.encode() == http.get(f"/primitives/{name}/versions/1").content + b"\n"
     assert len(json.loads(record)["compliant_axes"]) == 2
 
@@ -145,7 +145,7 @@ def test_failures_are_one_line(tmp_path, taught, sqlite_server, env):
     early = ("--until", "2025-01-01T00:00:00+00:00")
     assert_one_line_error(
         cprim(tmp_path, "primitives", "learn", "funnel", "--robot", robot, *early, env=env),
-        f"no demonstrations marked by teach events in the closed logs of robot {robot!r}",
+        f"robot {robot!r} has no demonstrations marked by teach events in its closed logs until",
     )
     assert_one_line_error(
         cprim(tmp_path, "primitives", "show", "Funnel", env=env),
