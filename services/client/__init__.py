@@ -25,7 +25,7 @@ from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from services.client.client import Client
+    from services.client.client import Client, ClientSettings
     from services.client.errors import (
         ApiError,
         ClientError,
@@ -40,11 +40,10 @@ if TYPE_CHECKING:
         UnreachableError,
     )
     from services.client.primitives import NotModified, VersionRecord
-    from services.client.settings import ClientSettings
 
 _WHERE = {
     "Client": "services.client.client",
-    "ClientSettings": "services.client.settings",
+    "ClientSettings": "services.client.client",
     "NotModified": "services.client.primitives",
     "VersionRecord": "services.client.primitives",
     **dict.fromkeys(

@@ -1,18 +1,72 @@
-"""The :class:`Client`: one connection pool to the API, its routes grouped by resource."""
+"""The :class:`Client`: one connection pool to the API, its routes grouped by resource.
+
+Where it finds the API: arguments, or for what :meth:`Client.from_env` is not given the
+``CPRIM_*`` environment variables (:class:`ClientSettings`, read when called, not at
+import): ``CPRIM_API_URL`` (default ``http://127.0.0.1:8000``, where ``cprim serve``
+listens), ``CPRIM_TOKEN`` (a bearer token; never printed), ``CPRIM_API_TIMEOUT_S`` (one
+request, default 30 s).
+"""
 
 from __future__ import annotations
 
 from types import TracebackType
+from typing import Any
+
+from pydantic import Field, SecretStr, ValidationError, field_validator
+from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from services.client.logs import Logs
 from services.client.primitives import Primitives
 from services.client.runs import Executions, Jobs
-from services.client.settings import ClientSettings
 from services.client.tokens import Tokens
 from services.client.transport import Transport
+from services.errors import ConfigError
 
 #: Timeout of one request when none is given, seconds.
 DEFAULT_TIMEOUT_S = 30.0
+#: Where ``cprim serve`` listens by default.
+DEFAULT_URL = "http://127.0.0.1:8000"
+
+
+class ClientSettings(BaseSettings):
+    """The API's URL, the token and the timeout (the module docstring)."""
+
+    model_config = SettingsConfigDict(env_prefix="CPRIM_", extra="ignore", frozen=True)
+
+    api_url: str = Field(DEFAULT_URL, description="The REST API's base URL.")
+    token: SecretStr | None = Field(None, description="Bearer token.")
+    api_timeout_s: float = Field(
+        DEFAULT_TIMEOUT_S, gt=0.0, le=3600.0, description="One request, seconds."
+    )
+
+    @field_validator("api_url")
+    @classmethod
+    def _http(cls, value: str) -> str:
+        if not value.startswith(("http://", "https://")):
+            raise ValueError(f"{value!r} is not an http:// or https:// URL")
+        return value.rstrip("/")
+
+    @property
+    def token_value(self) -> str | None:
+        """The token itself (``None`` if not given)."""
+        return self.token.get_secret_value() if self.token is not None else None
+
+    @classmethod
+    def load(cls, **overrides: Any) -> ClientSettings:
+        """The environment's settings with the non-``None`` ``overrides`` on top.
+
+        Raises
+        ------
+        ConfigError
+            Naming the first invalid setting and its variable (never the token's value).
+        """
+        try:
+            return cls(**{k: v for k, v in overrides.items() if v is not None})
+        except ValidationError as exc:
+            error = exc.errors()[0]
+            where = ".".join(str(part) for part in error["loc"]) or "settings"
+            message = str(error["msg"]).removeprefix("Value error, ")
+            raise ConfigError(f"setting {where} (CPRIM_{where.upper()}): {message}") from None
 
 
 class Client:
@@ -68,7 +122,7 @@ class Client:
         """A client; what is not given comes from the environment.
 
         ``CPRIM_API_URL``, ``CPRIM_TOKEN``, ``CPRIM_API_TIMEOUT_S``
-        (:class:`~services.client.settings.ClientSettings`).
+        (:class:`ClientSettings`).
 
         Raises
         ------
@@ -94,4 +148,4 @@ class Client:
         self.close()
 
 
-__all__ = ["DEFAULT_TIMEOUT_S", "Client"]
+__all__ = ["DEFAULT_TIMEOUT_S", "DEFAULT_URL", "Client", "ClientSettings"]
