@@ -328,6 +328,7 @@ def _sim_reproduce(
 
 def _register_services() -> None:
     from services.api.cli import register as register_api
+    from services.client.cli import register as register_client
     from services.executor.cli import register as register_executor
     from services.ingest.cli import register as register_ingest
     from services.sim.cli import register as register_sim
@@ -341,6 +342,7 @@ def _register_services() -> None:
     register_api(app)
     register_worker(app)
     register_executor(app, open_cell=_open_cell)
+    register_client(app)
 
 
 _register_services()

@@ -9,7 +9,9 @@
   cell implements the ``backend`` protocols on its side (``services.sim.backend``) and
   :mod:`services.cell_run` puts the two together. Nothing here imports MuJoCo or
   ``services.sim`` (``tests/test_layering.py``).
-- The registry's side: ``refs``, ``cache``, ``api_client``, ``pull`` (versions with ETags
-  and a disk cache), ``reports`` (execution reports and their outbox).
+- The registry's side, through the typed client :mod:`services.client`: ``refs``, ``cache``,
+  ``pull`` (versions with ETags and a disk cache), ``reports`` (execution reports and their
+  outbox), ``api_errors`` (their failures in one line); ``api_client`` is the demo's raw
+  HTTP client.
 - ``run`` (the Python API), ``settings``, ``command`` and ``cli`` (``cprim execute``).
 """
