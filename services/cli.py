@@ -172,7 +172,6 @@ def learn(
     MCAP decoding is bounded by ``CPRIM_MAX_CHUNK_BYTES`` and ``CPRIM_MAX_DECOMPRESSED_BYTES``
     (:mod:`services.limits`).
     """
-    from pipeline import analyse
     from pipeline.logs import read_demonstration
     from services.limits import decode_limits_from_env
 
@@ -198,6 +197,8 @@ def learn(
             chosen = own if own is not None else span  # a file's own span wins over --span
             demo = item.demonstration
             demonstrations.append(demo if chosen is None else cut_seconds(demo, chosen, str(path)))
+        from pipeline import analyse  # the learning stack: only once the inputs are read
+
         result = analyse(demonstrations, params)
         record = result.record
         read_warnings = [

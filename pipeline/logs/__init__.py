@@ -10,20 +10,49 @@ demonstration), with a one-line message that names the file.
 
 from __future__ import annotations
 
+from importlib import import_module
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-from pipeline.compensation import compensate_demonstration
 from pipeline.errors import LogReadError
-from pipeline.logs._common import LoadedDemonstration
-from pipeline.logs.csv_io import read_demonstration_csv, write_demonstration_csv
-from pipeline.logs.invariants import read_demonstration_invariants
-from pipeline.logs.mcap_reader import read_demonstration_mcap
-from pipeline.logs.mcap_stream import DecodeLimits
-from pipeline.logs.mcap_writer import write_demonstration_mcap
-from pipeline.logs.recording import read_recording
-from pipeline.logs.rosbag2 import read_demonstration_rosbag2
-from pipeline.logs.teach_events import Recording
-from schemas.tool import ToolModel
+
+if TYPE_CHECKING:  # the names load on first use: see __getattr__
+    from pipeline.logs._common import LoadedDemonstration
+    from pipeline.logs.csv_io import read_demonstration_csv, write_demonstration_csv
+    from pipeline.logs.invariants import read_demonstration_invariants
+    from pipeline.logs.mcap_reader import read_demonstration_mcap
+    from pipeline.logs.mcap_stream import DecodeLimits
+    from pipeline.logs.mcap_writer import write_demonstration_mcap
+    from pipeline.logs.recording import read_recording
+    from pipeline.logs.rosbag2 import read_demonstration_rosbag2
+    from pipeline.logs.teach_events import Recording
+    from schemas.tool import ToolModel
+
+#: Where each public name is defined. A name loads its module on first use, so that a light
+#: submodule (``pipeline.logs.mcap_stream``, which the API imports at start-up) does not pay
+#: for the readers' rosbags and the compensation's scipy.
+_SUBMODULES = {
+    "DecodeLimits": "mcap_stream",
+    "LoadedDemonstration": "_common",
+    "Recording": "teach_events",
+    "read_demonstration_csv": "csv_io",
+    "read_demonstration_invariants": "invariants",
+    "read_demonstration_mcap": "mcap_reader",
+    "read_demonstration_rosbag2": "rosbag2",
+    "read_recording": "recording",
+    "write_demonstration_csv": "csv_io",
+    "write_demonstration_mcap": "mcap_writer",
+}
+
+
+def __getattr__(name: str) -> Any:
+    submodule = _SUBMODULES.get(name)
+    if submodule is None:
+        raise AttributeError(f"module 'pipeline.logs' has no attribute {name!r}")
+    value = getattr(import_module(f"pipeline.logs.{submodule}"), name)
+    globals()[name] = value
+    return value
+
 
 #: File suffixes :func:`read_demonstration` accepts (compared case-insensitively); a folder
 #: is read as a rosbag2 bag.
@@ -69,10 +98,13 @@ def read_demonstration(
     InvalidDemonstrationError
         If the file's data do not make a valid demonstration.
     """
+    # Each reader (and the compensation's scipy) is imported by the branch that needs it.
     source = Path(path)
     if not source.exists():
         raise LogReadError(f"{source}: no such file")
     if source.is_dir():
+        from pipeline.logs.rosbag2 import read_demonstration_rosbag2  # noqa: PLC0415
+
         return read_demonstration_rosbag2(
             source, wrench_topic=wrench_topic, pose_topic=pose_topic, tool=tool
         )
@@ -80,12 +112,18 @@ def read_demonstration(
         raise LogReadError(f"{source}: not a file")
     suffix = source.suffix.lower()
     if suffix == ".dat":
+        from pipeline.logs.invariants import read_demonstration_invariants  # noqa: PLC0415
+
         return read_demonstration_invariants(source, tool=tool)
     if suffix == ".mcap":
+        from pipeline.logs.mcap_reader import read_demonstration_mcap  # noqa: PLC0415
+
         loaded = read_demonstration_mcap(
             source, wrench_topic=wrench_topic, pose_topic=pose_topic, limits=limits
         )
     elif suffix == ".csv":
+        from pipeline.logs.csv_io import read_demonstration_csv  # noqa: PLC0415
+
         loaded = read_demonstration_csv(source)
     else:
         raise LogReadError(
@@ -94,6 +132,9 @@ def read_demonstration(
         )
     if tool is None:
         return loaded
+    from pipeline.compensation import compensate_demonstration  # noqa: PLC0415
+    from pipeline.logs._common import LoadedDemonstration  # noqa: PLC0415
+
     return LoadedDemonstration(
         compensate_demonstration(loaded.demonstration, tool), loaded.warnings
     )

@@ -1,0 +1,45 @@
+"""What a process imports before it needs it: the API's start-up and a refused ``cprim learn``.
+
+Every ``cprim serve`` (and every test that starts one) pays for what ``services.api.app``
+imports, and a ``cprim learn`` that refuses its input pays for everything it imported first.
+The learning stack (scipy, shapely) and the readers' rosbags load when first used.
+"""
+
+import json
+import subprocess
+import sys
+
+HEAVY = ("scipy", "shapely", "rosbags", "matplotlib", "mujoco")
+
+
+def loaded_after(code: str) -> list[str]:
+    """The heavy top-level packages in ``sys.modules`` once ``code`` has run in a fresh process."""
+    probe = (
+        f"{code}\nimport json, sys\n"
+        f"print(json.dumps(sorted({{m.split('.')[0] for m in sys.modules}} & {set(HEAVY)!r})))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=False
+    )
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def test_the_api_app_imports_no_learning_stack():
+    assert loaded_after("import services.api.app") == []
+
+
+def test_pipeline_logs_loads_a_reader_on_first_use():
+    assert loaded_after("from pipeline.logs import DecodeLimits") == []
+    assert "rosbags" in loaded_after("from pipeline.logs import read_demonstration_mcap")
+
+
+def test_a_refused_learn_stops_before_the_learning_stack(tmp_path):
+    missing = tmp_path / "missing.csv"
+    code = (
+        "import sys\n"
+        f"sys.argv = ['cprim', 'learn', {str(missing)!r}]\n"
+        "from services.cli import main\n"
+        "try:\n    main()\nexcept SystemExit as exit:\n    assert exit.code == 2, exit.code\n"
+    )
+    assert loaded_after(code) == []
