@@ -36,9 +36,6 @@ def _fail(message: str) -> typer.Exit:
 
 
 def _serve(overrides: dict[str, object]) -> None:
-    import uvicorn  # noqa: PLC0415 - keep `cprim --help` fast
-
-    from services.api.app import create_app  # noqa: PLC0415
     from services.api.settings import load_settings, uvicorn_options  # noqa: PLC0415
     from services.errors import ServiceError  # noqa: PLC0415
 
@@ -49,6 +46,11 @@ def _serve(overrides: dict[str, object]) -> None:
             stream=sys.stderr,
             format="%(asctime)s %(levelname)s %(name)s %(message)s",
         )
+        # The application (fastapi, alembic: seconds) once the settings are known to be good.
+        import uvicorn  # noqa: PLC0415
+
+        from services.api.app import create_app  # noqa: PLC0415
+
         app = create_app(settings)
     except ServiceError as exc:
         raise _fail(str(exc)) from None

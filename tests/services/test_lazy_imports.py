@@ -1,8 +1,9 @@
-"""What a process imports before it needs it: the API's start-up and a refused ``cprim learn``.
+"""What a process imports before it needs it: the API's start-up, a refused command.
 
 Every ``cprim serve`` (and every test that starts one) pays for what ``services.api.app``
-imports, and a ``cprim learn`` that refuses its input pays for everything it imported first.
-The learning stack (scipy, shapely) and the readers' rosbags load when first used.
+imports, and a command that refuses its input pays for everything it imported first. The
+learning stack (scipy, shapely) and the readers' rosbags load when first used; ``cprim
+serve`` loads the application (fastapi, alembic) once its settings are good.
 """
 
 import json
@@ -10,13 +11,14 @@ import subprocess
 import sys
 
 HEAVY = ("scipy", "shapely", "rosbags", "matplotlib", "mujoco")
+APPLICATION = ("fastapi", "uvicorn", "alembic")
 
 
-def loaded_after(code: str) -> list[str]:
-    """The heavy top-level packages in ``sys.modules`` once ``code`` has run in a fresh process."""
+def loaded_after(code: str, heavy: tuple[str, ...] = HEAVY) -> list[str]:
+    """The ``heavy`` top-level packages in ``sys.modules`` once ``code`` ran in a new process."""
     probe = (
         f"{code}\nimport json, sys\n"
-        f"print(json.dumps(sorted({{m.split('.')[0] for m in sys.modules}} & {set(HEAVY)!r})))"
+        f"print(json.dumps(sorted({{m.split('.')[0] for m in sys.modules}} & {set(heavy)!r})))"
     )
     done = subprocess.run(
         [sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=False
@@ -34,12 +36,20 @@ def test_pipeline_logs_loads_a_reader_on_first_use():
     assert "rosbags" in loaded_after("from pipeline.logs import read_demonstration_mcap")
 
 
-def test_a_refused_learn_stops_before_the_learning_stack(tmp_path):
-    missing = tmp_path / "missing.csv"
-    code = (
+def refused(*argv: str) -> str:
+    """Code that runs ``cprim *argv`` in the process and checks that it exits 2."""
+    return (
         "import sys\n"
-        f"sys.argv = ['cprim', 'learn', {str(missing)!r}]\n"
+        f"sys.argv = ['cprim', *{list(argv)!r}]\n"
         "from services.cli import main\n"
         "try:\n    main()\nexcept SystemExit as exit:\n    assert exit.code == 2, exit.code\n"
     )
-    assert loaded_after(code) == []
+
+
+def test_a_refused_learn_stops_before_the_learning_stack(tmp_path):
+    assert loaded_after(refused("learn", str(tmp_path / "missing.csv"))) == []
+
+
+def test_a_refused_serve_stops_before_the_application(tmp_path):
+    code = refused("serve", "--data-dir", str(tmp_path), "--port", "-5")
+    assert loaded_after(code, APPLICATION) == []
