@@ -1,6 +1,8 @@
 """Helpers every test tree shares (imported as ``helpers``: tests/conftest.py puts it on the path).
 
 - :func:`wait_until` polls observable state until it holds, instead of sleeping;
+- :data:`STARTUP_TIMEOUT_S` bounds the wait for a child process (``cprim serve``, an
+  ingest, a robot) to start;
 - :func:`assert_one_line_error` checks the CLI's bad-input contract (one line, exit 2);
 - :func:`shared_data` finds ``../shared/data`` next to the repository, and skips the test
   when it is missing, except under ``CI=true``, where it fails (CI must run those tests).
@@ -20,6 +22,11 @@ if TYPE_CHECKING:
 
 ROOT = Path(__file__).resolve().parents[1]
 T = TypeVar("T")
+
+#: A ``cprim`` child imports for seconds of CPU before it answers; on a loaded machine (a
+#: CPU hog on the same core, other test runs) that is minutes. A child that fails exits,
+#: and the waits notice that at once: only a hung child waits this long.
+STARTUP_TIMEOUT_S = 300.0
 
 
 def wait_until(predicate: Callable[[], T], timeout_s: float = 60.0, what: str = "condition") -> T:

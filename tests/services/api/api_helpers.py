@@ -4,6 +4,7 @@ import uuid
 from pathlib import Path
 
 import httpx
+from helpers import STARTUP_TIMEOUT_S
 
 from services.api.launch import ServerProcess
 
@@ -16,7 +17,7 @@ def start_server(data_dir, *, flags=(), env=None, ready=True) -> ServerProcess:
     server = ServerProcess(
         data_dir, flags=list(flags), env={"CPRIM_ADMIN_TOKEN": ADMIN_TOKEN, **(env or {})}
     )
-    return server.start(ready=ready)
+    return server.start(timeout_s=STARTUP_TIMEOUT_S, ready=ready)
 
 
 _UPLOADED: dict[tuple[str, str], str] = {}

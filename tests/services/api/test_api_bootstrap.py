@@ -1,20 +1,26 @@
 """Start-up that cannot brick: CPRIM_ADMIN_TOKEN revoked, rotated, empty or weak (live servers).
 
 On SQLite and PostgreSQL (the revoked token's row is what made the unique constraint fire).
+A database "as an earlier server left it" is made in the test's process with the two functions
+a server's start-up runs (``upgrade``, ``bootstrap_token``); the server under test is always a
+live one.
 """
 
 import hashlib
 import os
 import sqlite3
 import subprocess
-import time
 import uuid
 
 import httpx
 import pytest
 from api_helpers import assert_error
+from helpers import STARTUP_TIMEOUT_S, wait_until
 
 from services.api.launch import CPRIM, ServerProcess
+from services.registry.database import Database
+from services.registry.migrate import upgrade
+from services.registry.tokens import bootstrap_token
 
 
 def _secret() -> str:
@@ -35,7 +41,17 @@ def _serve(data_dir, flags, secret, name):
         env={"CPRIM_ADMIN_TOKEN": secret, "CPRIM_TOKEN_CACHE_S": "0"},
         name=name,
     )
-    return server.start()
+    return server.start(timeout_s=STARTUP_TIMEOUT_S)
+
+
+def _started_with(data_dir, flags, secret):
+    """The database of ``data_dir`` (or ``--database-url``) as a server with ``secret`` left it."""
+    database = Database.for_data_dir(data_dir, flags[1] if flags else None)
+    try:
+        upgrade(database)
+        assert bootstrap_token(database, secret).outcome == "created"
+    finally:
+        database.close()
 
 
 def _as(server, secret):
@@ -76,8 +92,7 @@ def test_a_revoked_bootstrap_token_stays_revoked_across_restarts(tmp_path, datab
 
 def test_a_new_value_replaces_the_old_one(tmp_path, database_flags):
     old, new = _secret(), _secret()
-    server = _serve(tmp_path, database_flags, old, "serve-old")
-    server.stop()
+    _started_with(tmp_path, database_flags, old)
     server = _serve(tmp_path, database_flags, new, "serve-new")
     try:
         step = httpx.get(server.url + "/readyz", timeout=10).json()["steps"]["admin_token"]
@@ -127,33 +142,26 @@ def test_an_empty_or_weak_value_refuses_to_start_in_one_line(tmp_path, value, re
         assert value not in lines[0]
 
 
-def test_the_token_label_of_the_bootstrap_is_reserved(tmp_path):
-    secret = _secret()
-    server = _serve(tmp_path, [], secret, "serve")
-    try:
-        with _as(server, secret) as admin:
-            answer = admin.post("/tokens", json={"scopes": ["admin"], "label": "CPRIM_ADMIN_TOKEN"})
-            assert_error(answer, 422, "invalid_request", "label")
-    finally:
-        server.stop()
+def test_the_token_label_of_the_bootstrap_is_reserved(client):
+    answer = client.post("/tokens", json={"scopes": ["admin"], "label": "CPRIM_ADMIN_TOKEN"})
+    assert_error(answer, 422, "invalid_request", "label")
 
 
 def test_readyz_names_a_failed_start_up_step(tmp_path):
     secret = _secret()
-    server = _serve(tmp_path, [], secret, "serve")
-    server.stop()
+    _started_with(tmp_path, [], secret)
     database = tmp_path / "catalog.sqlite"
     with sqlite3.connect(database) as connection:  # as if a newer release had migrated it
         connection.execute("UPDATE alembic_version SET version_num = '9999_future'")
     server = ServerProcess(tmp_path, env={"CPRIM_ADMIN_TOKEN": secret}, name="serve-future")
-    server.start(ready=False)
+    server.start(timeout_s=STARTUP_TIMEOUT_S, ready=False)
     try:
-        deadline_s = time.monotonic() + 60
-        while True:
+
+        def failed():
             answer = httpx.get(server.url + "/readyz", timeout=10)
-            if "failed" in answer.text or time.monotonic() > deadline_s:
-                break
-            time.sleep(0.05)
+            return answer if "failed" in answer.text else None
+
+        answer = wait_until(failed, what="/readyz to name the failed step")
         error = assert_error(answer, 503, "not_ready", "migrate")
         assert error["message"].startswith("start-up step 'migrate' failed: ")
         assert "9999_future" in error["message"]
