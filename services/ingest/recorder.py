@@ -59,6 +59,9 @@ class Recorder:
         disk).
     session
         The session id in file names and metadata (random if not given).
+    clock
+        Monotonic seconds, by which files rotate by age and after a teach ``stop`` (tests
+        pass one they advance).
     """
 
     def __init__(
@@ -68,8 +71,10 @@ class Recorder:
         *,
         opener: Opener = OsFile,
         session: str | None = None,
+        clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self._settings = settings
+        self._clock = clock
         self._catalog = catalog
         self._opener = opener
         self.session = session or uuid.uuid4().hex[:8]
@@ -160,7 +165,7 @@ class Recorder:
         if log is None or event is None:
             return
         if event.event == "stop" and log.rotate_at_mono_s is None:
-            log.rotate_at_mono_s = time.monotonic() + self._rotate_delay_s
+            log.rotate_at_mono_s = self._clock() + self._rotate_delay_s
         elif event.event == "start" and log.rotate_at_mono_s is not None:
             robot.file = None
             self._detached.append(log)
@@ -218,14 +223,14 @@ class Recorder:
             on_error=lambda exc: self.problems.count(
                 error_kind(exc), str(path), exc.strerror or str(exc)
             ),
-            opened_mono_s=time.monotonic(),
+            opened_mono_s=self._clock(),
         )
         return robot.file
 
     # ---------------------------------------------------------------- flusher
     def flush_pass(self) -> None:
         """Close open chunks, rotate, fsync, and update the catalog (the flusher's work)."""
-        now = time.monotonic()
+        now = self._clock()
         open_files: list[LogFile] = []
         with self._lock:
             detached, self._detached = self._detached, []

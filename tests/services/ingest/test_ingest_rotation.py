@@ -17,6 +17,19 @@ KEY = "0/robot_3/ft_sensor/wrench/geometry_msgs::msg::dds_::WrenchStamped_/RIHS0
 POSE_KEY = "0/robot_3/tcp_pose/geometry_msgs::msg::dds_::PoseStamped_/RIHS01_x"
 
 
+class Clock:
+    """Monotonic seconds that pass only when the test advances them (whole seconds: no ties)."""
+
+    def __init__(self) -> None:
+        self.now_s = 0.0
+
+    def __call__(self) -> float:
+        return self.now_s
+
+    def advance(self, seconds: float) -> None:
+        self.now_s += seconds
+
+
 def payload(k: int) -> bytes:
     return ros2.serialize_wrench_stamped(k + 1, "base", [k, 0, 0], [0, 0, 0])
 
@@ -30,10 +43,11 @@ def messages(path):
 def test_rotation_splits_the_session_into_finished_parts(tmp_path, by, tools):
     data_dir = tmp_path / "data"
     data_dir.mkdir()
-    limits = {"rotate_bytes": 40_000} if by == "size" else {"rotate_s": 0.15}
+    limits = {"rotate_bytes": 40_000} if by == "size" else {"rotate_s": 3.0}
     settings = load_settings(data_dir=data_dir, listen=[], chunk_bytes=4096, **limits)
+    clock = Clock()
     with Catalog(settings.catalog_url) as catalog:
-        recorder = Recorder(settings, catalog)
+        recorder = Recorder(settings, catalog, clock=clock)
         pose = ros2.serialize_pose_stamped(1, "base", [0, 0, 0], [0, 0, 0, 1])
         for k in range(3000):
             assert recorder.record(KEY, payload(k), None, time.time_ns())
@@ -42,7 +56,7 @@ def test_rotation_splits_the_session_into_finished_parts(tmp_path, by, tools):
             if k % 200 == 0:
                 recorder.flush_pass()
                 if by == "duration":
-                    time.sleep(0.05)
+                    clock.advance(1.0)
         recorder.close()
         logs = catalog.list()
     files = sorted(data_dir.glob("robot_3/*.mcap"))
@@ -86,11 +100,13 @@ def teach(event: str, t_ns: int) -> bytes:
 def test_rotation_after_each_teach_stop_closes_every_demonstration(tmp_path, rotate):
     data_dir = tmp_path / "data"
     data_dir.mkdir()
+    # A rotation waits half a flush interval (1 s) after a stop.
     settings = load_settings(
-        data_dir=data_dir, listen=[], flush_interval_s=0.1, rotate_on_teach_stop=rotate
+        data_dir=data_dir, listen=[], flush_interval_s=2.0, rotate_on_teach_stop=rotate
     )
+    clock = Clock()
     with Catalog(settings.catalog_url) as catalog:
-        recorder = Recorder(settings, catalog)
+        recorder = Recorder(settings, catalog, clock=clock)
         for demo in range(3):
             assert recorder.record(TEACH_KEY, teach("start", 10**9 * (demo + 1)), None, 1)
             for k in range(20):
@@ -99,7 +115,7 @@ def test_rotation_after_each_teach_stop_closes_every_demonstration(tmp_path, rot
             assert recorder.record(KEY, payload(99), None, time.time_ns())  # in flight
             recorder.flush_pass()  # too early: the in-flight sample stays with its demonstration
             if demo != 1:  # after demonstration 1 the next start comes at once
-                time.sleep(0.06)
+                clock.advance(2.0)
                 recorder.flush_pass()
         closed_before_stop = [log for log in catalog.list() if log.status == "closed"]
         recorder.close()
