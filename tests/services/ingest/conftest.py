@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -12,7 +13,7 @@ from pathlib import Path
 
 import pytest
 import zenoh
-from helpers import wait_until
+from helpers import STARTUP_TIMEOUT_S, wait_until
 from mcap.reader import make_reader
 
 from services.api.launch import free_port
@@ -27,21 +28,40 @@ def endpoint():
     return f"tcp/127.0.0.1:{free_port()}"
 
 
-def run_publisher(spec: dict, tmp_path: Path, *, wait: bool = True):
-    """Start tests/services/ingest/rmw_publisher.py with ``spec``; wait for it unless told."""
-    spec_path = tmp_path / f"spec-{time.monotonic_ns()}.json"
-    spec_path.write_text(json.dumps(spec))
-    process = subprocess.Popen(
-        [sys.executable, str(HERE / "rmw_publisher.py"), str(spec_path)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+class Publisher:
+    """tests/services/ingest/rmw_publisher.py running: it stays connected until :meth:`finish`."""
+
+    def __init__(self, spec: dict, tmp_path: Path):
+        spec_path = tmp_path / f"spec-{time.monotonic_ns()}.json"
+        spec_path.write_text(json.dumps(spec))
+        self.process = subprocess.Popen(
+            [sys.executable, str(HERE / "rmw_publisher.py"), str(spec_path)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+
+    def wait_published(self) -> None:
+        """Until it has published everything (it prints ``published``; a failure exits)."""
+        assert self.process.stdout is not None
+        line = self.process.stdout.readline()  # a line, or "" when it exits
+        if line.strip() != "published":
+            _out, err = self.process.communicate(timeout=STARTUP_TIMEOUT_S)
+            raise AssertionError(f"the publisher exited {self.process.returncode}: {err}")
+
+    def finish(self) -> None:
+        """Let it close its session and exit; it must exit 0."""
+        _out, err = self.process.communicate(timeout=STARTUP_TIMEOUT_S)
+        assert self.process.returncode == 0, err
+
+
+def run_publisher(spec: dict, tmp_path: Path, *, wait: bool = True) -> Publisher:
+    """Start the publisher with ``spec``; unless told, return once it has published all."""
+    publisher = Publisher(spec, tmp_path)
     if wait:
-        out, err = process.communicate(timeout=60)
-        assert process.returncode == 0, err
-        assert "published" in out
-    return process
+        publisher.wait_published()
+    return publisher
 
 
 def published(path: Path) -> list[dict]:
@@ -49,7 +69,11 @@ def published(path: Path) -> list[dict]:
 
 
 class IngestProcess:
-    """`cprim ingest` as a real process; stderr goes to a file that the test can read."""
+    """`cprim ingest` as a real process; stderr goes to a file that the test can read.
+
+    Its status line (messages recorded per robot) is logged every 0.1 s, for
+    :meth:`wait_recorded`.
+    """
 
     def __init__(self, tmp_path: Path, *args: str, env: dict | None = None):
         self.log = tmp_path / f"ingest-{time.monotonic_ns()}.log"
@@ -58,19 +82,34 @@ class IngestProcess:
             [CPRIM, "ingest", *args],
             stdout=subprocess.DEVNULL,
             stderr=self._stderr,
-            env={**os.environ, **(env or {})},
+            env={**os.environ, "CPRIM_STATUS_INTERVAL_S": "0.1", **(env or {})},
         )
 
-    def wait_ready(self, timeout_s: float = 120) -> None:  # a loaded machine starts slowly
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            if "recording" in self.log.read_text():
-                return
+    def wait_ready(self, timeout_s: float = STARTUP_TIMEOUT_S) -> None:
+        def recording() -> bool:
             assert self.process.poll() is None, self.log.read_text()
-            time.sleep(0.05)
-        self.process.kill()  # a test that fails here leaves no ingest running
-        self.process.wait(timeout=60)
-        raise AssertionError(f"ingest not ready in {timeout_s} s: {self.log.read_text()}")
+            return "recording" in self.log.read_text()
+
+        try:
+            wait_until(recording, timeout_s, "the ingest to log 'recording'")
+        except AssertionError:
+            self.process.kill()  # a test that fails here leaves no ingest running
+            self.process.wait(timeout=60)
+            raise AssertionError(f"ingest not ready: {self.log.read_text()}") from None
+
+    def wait_recorded(self, counts: dict[str, int]) -> None:
+        """Until its status line says it has recorded ``counts`` (messages per robot)."""
+        patterns = [
+            re.compile(rf"(?<![\w/]){re.escape(robot)} \d+ msg/s \({count}\)")
+            for robot, count in counts.items()
+        ]
+
+        def recorded() -> bool:
+            assert self.process.poll() is None, self.log.read_text()
+            lines = self.log.read_text().splitlines()
+            return any(all(p.search(line) for p in patterns) for line in lines)
+
+        wait_until(recorded, what=f"the ingest to log {counts} recorded")
 
     def stop(self, sig: int = signal.SIGTERM) -> int:
         self.process.send_signal(sig)
@@ -140,9 +179,7 @@ class LocalPublisher:
             publisher = self.session.declare_publisher(
                 key, congestion_control=zenoh.CongestionControl.BLOCK
             )
-            deadline = time.monotonic() + 10
-            while not publisher.matching_status.matching and time.monotonic() < deadline:
-                time.sleep(0.01)
+            wait_until(lambda: publisher.matching_status.matching, what=f"a subscriber of {key}")
             self._publishers[key] = publisher
         if attachment is None:
             publisher.put(payload)

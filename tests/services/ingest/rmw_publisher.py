@@ -13,6 +13,10 @@ that publishes its wrench on the bridge layout, without attachment), ``teach`` (
 start and a stop event around the messages), ``wait_subscribers`` (subscribers to wait
 for before publishing), ``stop_file`` (publish until this file exists, checked every ten
 messages per stream, then stop as at ``count``).
+
+Once everything is published it prints ``published`` and stays connected until its stdin
+ends: a session closed at once could drop what it has not sent yet, and the test knows when
+the ingest has it all (it watches the ingest), the publisher does not.
 """
 
 from __future__ import annotations
@@ -158,9 +162,9 @@ def main() -> None:
         if spec.get("teach", True):
             for robot in robots:
                 robot.publish("teach/events", out, event="stop", label="funnel")
-    time.sleep(0.3)
-    session.close()
     print("published", flush=True)
+    sys.stdin.read()
+    session.close()
 
 
 if __name__ == "__main__":

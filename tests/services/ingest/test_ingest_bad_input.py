@@ -151,8 +151,10 @@ def test_a_flooding_robot_costs_the_others_nothing(tools, tmp_path, endpoint, lo
         flooder = threading.Thread(target=flood)
         flooder.start()
         for seq in range(1, 40):
+            # Spread the calm robot over the flood: each sample once the ingest has taken
+            # another 150 of the flood's 6000.
+            tools.wait_until(lambda seq=seq: ingest.stats().messages.get("robot_9", 0) >= 150 * seq)
             local_publisher.put(calm_key, wrench(seq), attachment(seq, time.time_ns()))
-            time.sleep(0.005)  # pacing: spread the calm robot over the flood (waits on nothing)
         flooder.join()
         tools.wait_until(lambda: ingest.stats().total == 6001 + 40)
         stats = ingest.stats()

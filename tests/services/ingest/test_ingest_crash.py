@@ -57,8 +57,8 @@ def test_kill_9_then_restart_recovers_within_the_flush_bound(tools, tmp_path, en
     ingest.process.send_signal(signal.SIGKILL)
     ingest.process.wait(timeout=10)
     stop_file.touch()
-    publisher.communicate(timeout=60)
-    assert publisher.returncode == 0
+    publisher.wait_published()
+    publisher.finish()
 
     (path,) = data_dir.glob("robot_1/*.mcap")
     crashed_bytes = path.stat().st_size

@@ -27,7 +27,7 @@ def test_a_full_queue_blocks_the_producer_until_the_writer_takes():
     thread.start()
     assert not done.wait(0.2)  # blocked: the queue is full
     assert [item[3] for item in handoff.take(0.1)] == [0, 1, 2, 3]
-    assert done.wait(2)
+    assert done.wait(60)  # the take unblocks it (60 s: a loaded machine is slow, not wrong)
     thread.join()
     assert [item[3] for item in handoff.take(0.1)] == [4]
     assert handoff.dropped == 0
@@ -55,7 +55,7 @@ def test_the_writer_records_everything_then_stops():
     for k in range(1000):
         assert handoff.put("k", b"x", None, k)
     handoff.close()
-    writer.join(timeout=5)
+    writer.join(timeout=60)
     assert recorded == list(range(1000))
 
 

@@ -10,10 +10,12 @@ def test_an_ingest_records_only_the_robots_its_keys_select(tools, tmp_path, endp
     ingest = tools.ingest(*args)
     ingest.wait_ready()
     out = tmp_path / "published.jsonl"
-    tools.publish(
+    publisher = tools.publish(
         {"connect": endpoint, "robots": ["robot_a1", "robot_b1"], "count": 50, "out": str(out)}
     )
+    ingest.wait_recorded({"robot_a1": 100})
     assert ingest.stop() == 0, ingest.text()
+    publisher.finish()
     sent = tools.published(out)
     assert {m["key"].split("/")[1] for m in sent} == {"robot_a1", "robot_b1"}
     assert sorted(p.name for p in data_dir.iterdir() if p.is_dir()) == ["robot_a1"]

@@ -42,7 +42,7 @@ def test_ingest_records_rmw_zenoh_and_bridge_publishers(tools, tmp_path, endpoin
     ingest = tools.ingest("--config", str(config), "--listen", endpoint)
     ingest.wait_ready()
     out = tmp_path / "published.jsonl"
-    tools.publish(
+    publisher = tools.publish(
         {
             "connect": endpoint,
             "robots": ["robot_1", "robot_2"],
@@ -52,7 +52,9 @@ def test_ingest_records_rmw_zenoh_and_bridge_publishers(tools, tmp_path, endpoin
             "bridge_robot": "robot_2",
         }
     )
+    ingest.wait_recorded({"robot_1": 2 * 400 + 2, "robot_2": 2 * 400 + 2})
     assert ingest.stop() == 0, ingest.text()
+    publisher.finish()
     sent = tools.published(out)
     assert len(sent) == 2 * (2 * 400 + 2)
 
@@ -170,7 +172,7 @@ def test_connect_mode_records_from_a_listening_peer_and_stops_on_sigint(tools, t
         publisher.put(data, attachment=attachment)
         sent.append((seq, stamp, data))
     received = re.compile(r"robot_5 \d+ msg/s \(50\)")  # the status line: 50 in
-    tools.wait_until(lambda: received.search(ingest.text()), timeout_s=30)
+    tools.wait_until(lambda: received.search(ingest.text()))
     assert ingest.stop(signal.SIGINT) == 0, ingest.text()
     session.close()
     (path,) = data_dir.glob("robot_5/*.mcap")
