@@ -9,7 +9,6 @@ that the server still answers.
 import concurrent.futures
 import json
 import socket
-import time
 
 import httpx
 import pytest
@@ -23,6 +22,7 @@ from api_helpers import (
     unique,
     upload,
 )
+from helpers import wait_until
 
 _MIB = 1 << 20
 BODY_LIMIT = _MIB  # CPRIM_MAX_BODY_BYTES's default
@@ -167,22 +167,23 @@ def test_made_up_methods_fold_into_one_label(server):
 
 
 def test_long_polls_hold_no_worker_thread(tmp_path, mcap_files):
-    # No worker: every job stays queued, so every ?wait= waits its full 60 s.
+    # No worker: every job stays queued, so every ?wait= waits its full 300 s (the longest
+    # honoured), far longer than queueing them takes even on a loaded machine.
     server = start_server(tmp_path / "data", flags=["--no-worker"])
     try:
-        with httpx.Client(base_url=server.url, headers=ADMIN, timeout=120) as client:
+        with httpx.Client(base_url=server.url, headers=ADMIN, timeout=400) as client:
             log_id = upload(client, mcap_files["funnel-0"])
             name = unique("waiting")
             body = {"name": name, "demonstrations": [{"log_id": log_id}]}
             with concurrent.futures.ThreadPoolExecutor(45) as pool:
                 waits = [
-                    pool.submit(client.post, "/primitives", params={"wait": 60}, json=body)
+                    pool.submit(client.post, "/primitives", params={"wait": 300}, json=body)
                     for _ in range(45)
                 ]
-                deadline_s = time.monotonic() + 60
-                while len(client.get("/jobs", params={"name": name}).json()["jobs"]) < 45:
-                    assert time.monotonic() < deadline_s, "the 45 jobs were not all queued"
-                    time.sleep(0.05)
+                wait_until(
+                    lambda: len(client.get("/jobs", params={"name": name}).json()["jobs"]) >= 45,
+                    what="the 45 jobs to be queued",
+                )
                 # 45 requests wait (the thread pool has 40 threads); the API still answers.
                 listed = client.get("/logs", timeout=30)
                 assert listed.status_code == 200

@@ -1,8 +1,7 @@
 """POST /primitives to versions that robots pull, against live servers (SQLite, PostgreSQL)."""
 
-import time
-
 from api_helpers import assert_error, unique
+from helpers import wait_until
 
 from schemas import PrimitiveRecord
 
@@ -123,10 +122,12 @@ def test_job_without_wait_then_poll(client, logs):
     job = answer.json()
     assert job["state"] in ("queued", "running", "done")
     assert answer.headers["location"] == f"/jobs/{job['id']}"
-    deadline = time.monotonic() + 60
-    while job["state"] in ("queued", "running") and time.monotonic() < deadline:
-        time.sleep(0.1)
-        job = client.get(f"/jobs/{job['id']}").json()
+
+    def finished():
+        polled = client.get(f"/jobs/{job['id']}").json()
+        return polled if polled["state"] not in ("queued", "running") else None
+
+    job = wait_until(finished, what=f"job {job['id']} to finish")
     assert job["state"] == "done", job
     assert job["version"] == 1
     assert job["links"]["version"] == f"/primitives/{name}/versions/1"

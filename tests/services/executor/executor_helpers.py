@@ -90,7 +90,7 @@ class RunningRobot:
         """The robot's ``sim/status``, asked over Zenoh."""
         session = open_session("peer", [], [self.endpoint])
         try:
-            wait_until(session.info.peers_zid, 5, "a connection to the robot")
+            wait_until(session.info.peers_zid, what="a connection to the robot")
             replies = list(session.get(status_key(ROBOT), timeout=5.0))
             assert replies, "no reply to sim/status"
             assert replies[0].ok is not None, replies[0].err.payload.to_bytes()
@@ -142,14 +142,11 @@ class Observer:
         with self._lock:
             return list(self.commands), list(self.arrivals)
 
-    def wait_for(self, count: int, mode=CommandMode.IMPEDANCE, timeout_s: float = 30.0):
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            commands, _ = self.seen()
-            if sum(c.mode is mode for c in commands) >= count:
-                return
-            time.sleep(0.005)
-        raise AssertionError(f"fewer than {count} {mode.name} commands in {timeout_s} s")
+    def wait_for(self, count: int, mode=CommandMode.IMPEDANCE):
+        wait_until(
+            lambda: sum(c.mode is mode for c in self.seen()[0]) >= count,
+            what=f"{count} {mode.name} commands",
+        )
 
     def close(self):
         self.subscriber.undeclare()

@@ -11,12 +11,11 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import psutil
 import pytest
+from helpers import wait_until
 
 from services.errors import ConfigError
 from services.robotbus import keys
@@ -36,13 +35,6 @@ REFUSED_ROUNDS = 30
 FORGED = 20_000
 #: Growth of the router's RSS allowed over the whole attack (measured: about 3 MB).
 RSS_GROWTH_BOUND_MB = 32.0
-
-
-def wait_until(predicate: Callable[[], object], what: str, timeout_s: float = 30.0) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        assert time.monotonic() < deadline, f"timed out waiting for {what}"
-        time.sleep(0.005)
 
 
 def command(execution_id: str) -> bytes:
@@ -109,18 +101,18 @@ def test_refused_sessions_and_forged_commands_leave_the_router_bounded_and_servi
         )
         forged = RmwPublisher(attacker, keys.publish_key(ROBOT, keys.COMMAND), os.urandom(16))
         marker = RmwPublisher(attacker, keys.publish_key(OTHER, keys.TEACH), os.urandom(16))
-        wait_until(lambda: forged.matched and marker.matched, "the attacker's subscribers")
+        wait_until(lambda: forged.matched and marker.matched, what="the attacker's subscribers")
         payload = command("forged")
         for index in range(FORGED):
             forged.put(payload)
             if index % 2000 == 0:
                 peak_mb = max(peak_mb, rss_mb())
         marker.put(b"\x00\x01\x00\x00")  # after every forgery on the same link
-        wait_until(lambda: markers, "the attacker's marker at the observer")
+        wait_until(lambda: markers, what="the attacker's marker at the observer")
         legitimate = RmwPublisher(executor, keys.publish_key(ROBOT, keys.COMMAND), os.urandom(16))
-        wait_until(lambda: legitimate.matched, "the executor to see the robot")
+        wait_until(lambda: legitimate.matched, what="the executor to see the robot")
         legitimate.put(command("executor-1"))
-        wait_until(lambda: received, "the executor's command at the robot")
+        wait_until(lambda: received, what="the executor's command at the robot")
         peak_mb = max(peak_mb, rss_mb())
     finally:
         for session in sessions:

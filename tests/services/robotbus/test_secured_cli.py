@@ -9,9 +9,9 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
+from helpers import STARTUP_TIMEOUT_S, wait_until
 from mcap.reader import make_reader
 
 from schemas import PrimitiveRecord
@@ -39,11 +39,12 @@ def start(tmp_path: Path, name: str, args: list[str], env: dict[str, str]) -> su
 
 def wait_for_line(tmp_path: Path, name: str, process: subprocess.Popen, text: str) -> str:
     log = tmp_path / f"{name}.log"
-    deadline = time.monotonic() + 60.0
-    while text not in log.read_text():
+
+    def logged() -> bool:
         assert process.poll() is None, log.read_text()
-        assert time.monotonic() < deadline, log.read_text()
-        time.sleep(0.05)
+        return text in log.read_text()
+
+    wait_until(logged, STARTUP_TIMEOUT_S, f"{name} to log {text!r}")
     return log.read_text()
 
 

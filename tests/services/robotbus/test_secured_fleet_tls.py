@@ -5,10 +5,9 @@ ingest, each presenting its role's credentials as ``cprim`` would take them."""
 from __future__ import annotations
 
 import re
-import time
-from collections.abc import Callable
 
 import pytest
+from helpers import wait_until
 from mcap.reader import make_reader
 
 from services.errors import ConfigError
@@ -22,13 +21,6 @@ from services.sim.params import RobotParams
 from services.sim.robot import SimRobot
 
 ROBOT = "robot_b1"
-
-
-def wait_until(predicate: Callable[[], object], what: str, timeout_s: float = 30.0) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        assert time.monotonic() < deadline, f"timed out waiting for {what}"
-        time.sleep(0.01)
 
 
 def test_sessions_without_tls_or_the_fleets_ca_are_refused(tls_router, fleet_secrets):
@@ -101,9 +93,11 @@ def test_robot_executor_and_ingest_work_through_the_secured_router(
             link.hold(state.frame_id, state.stamp_ns, state.position_m, "over-tls")
             wait_until(
                 lambda: (link.status() or {}).get("commands", 0) >= 3,
-                "the robot to accept the executor's commands",
+                what="the robot to accept the executor's commands",
             )
-        wait_until(lambda: ingest.stats().total >= 20, "the ingest to record the robot's state")
+        wait_until(
+            lambda: ingest.stats().total >= 20, what="the ingest to record the robot's state"
+        )
     finally:
         robot.close()
         ingest.stop()

@@ -13,11 +13,11 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Callable
 
 import numpy as np
 import pytest
 import zenoh
+from helpers import wait_until
 from mcap.reader import make_reader
 
 from pipeline.logs import ros2
@@ -37,13 +37,6 @@ from services.robotbus.session import RmwPublisher, open_session
 
 ROBOT = "robot_7"
 OTHER = "robot_8"
-
-
-def wait_until(predicate: Callable[[], object], what: str, timeout_s: float = 20.0) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        assert time.monotonic() < deadline, f"timed out waiting for {what}"
-        time.sleep(0.005)
 
 
 def command(execution_id: str) -> bytes:
@@ -107,16 +100,16 @@ def test_only_the_executors_identity_commands_a_robot(router, fleet_secrets):
         )
         forged = publisher(attacker, ROBOT, keys.COMMAND)
         marker = publisher(attacker, OTHER, keys.WRENCH)
-        wait_until(lambda: forged.matched, "the attacker to see the robot's subscriber")
-        wait_until(lambda: marker.matched, "the attacker to see the witness")
+        wait_until(lambda: forged.matched, what="the attacker to see the robot's subscriber")
+        wait_until(lambda: marker.matched, what="the attacker to see the witness")
         for _ in range(5):
             forged.put(command("forged"))
         marker.put(wrench("marker", 1.0))
-        wait_until(lambda: router.seen, "the router to route the attacker's marker")
+        wait_until(lambda: router.seen, what="the router to route the attacker's marker")
         legitimate = publisher(executor, ROBOT, keys.COMMAND)
-        wait_until(lambda: legitimate.matched, "the executor to see the robot's subscriber")
+        wait_until(lambda: legitimate.matched, what="the executor to see the robot's subscriber")
         legitimate.put(command("executor-1"))
-        wait_until(lambda: received, "the executor's command at the robot")
+        wait_until(lambda: received, what="the executor's command at the robot")
         assert received == ["executor-1"]
     finally:
         for session in (target, attacker, executor):
@@ -152,17 +145,17 @@ def test_only_robots_publish_the_state_the_ingest_records(router, fleet_secrets,
     try:
         forged = publisher(executor, ROBOT, keys.WRENCH)
         marker = publisher(executor, OTHER, keys.COMMAND)
-        wait_until(lambda: forged.matched, "the executor to see the ingest's subscriber")
-        wait_until(lambda: marker.matched, "the executor to see the witness")
+        wait_until(lambda: forged.matched, what="the executor to see the ingest's subscriber")
+        wait_until(lambda: marker.matched, what="the executor to see the witness")
         for _ in range(5):
             forged.put(wrench("forged", 99.0))
         marker.put(command("marker"))
-        wait_until(lambda: router.seen, "the router to route the executor's marker")
+        wait_until(lambda: router.seen, what="the router to route the executor's marker")
         state = publisher(robot, ROBOT, keys.WRENCH)
-        wait_until(lambda: state.matched, "the robot to see the ingest's subscriber")
+        wait_until(lambda: state.matched, what="the robot to see the ingest's subscriber")
         for index in range(3):
             state.put(wrench("base", float(index)))
-        wait_until(lambda: ingest.stats().total >= 3, "the ingest to record the robot's state")
+        wait_until(lambda: ingest.stats().total >= 3, what="the ingest to record the robot's state")
     finally:
         for session in (robot, executor):
             session.close()

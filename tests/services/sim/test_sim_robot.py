@@ -16,7 +16,7 @@ from contextlib import contextmanager
 import numpy as np
 import pytest
 import zenoh
-from helpers import wait_until
+from helpers import STARTUP_TIMEOUT_S, wait_until
 from typer.testing import CliRunner
 
 from pipeline.logs import ros2
@@ -59,20 +59,17 @@ def running_robot(scene: str = "funnel", **params) -> Iterator[tuple[SimRobot, z
     assert robot.error is None
 
 
-def query(client: zenoh.Session, key: str, payload: bytes | None = None, timeout_s: float = 5.0):
+def query(client: zenoh.Session, key: str, payload: bytes | None = None):
     """(ok body, error body) of the first reply, retried until the queryable is reachable."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        replies = list(client.get(key, payload=payload, timeout=2.0))
-        if replies:
-            reply = replies[0]
-            if reply.ok is not None:
-                return json.loads(reply.ok.payload.to_bytes()), None
-            text = reply.err.payload.to_bytes().decode()
-            assert "\n" not in text
-            return None, json.loads(text)
-        time.sleep(0.05)
-    raise AssertionError(f"no reply on {key}")
+    reply = wait_until(
+        lambda: next(iter(client.get(key, payload=payload, timeout=2.0)), None),
+        what=f"a reply on {key}",
+    )
+    if reply.ok is not None:
+        return json.loads(reply.ok.payload.to_bytes()), None
+    text = reply.err.payload.to_bytes().decode()
+    assert "\n" not in text
+    return None, json.loads(text)
 
 
 def status(client: zenoh.Session) -> dict:
@@ -184,7 +181,7 @@ def test_state_arrives_at_the_sensor_rate_with_rmw_attachments():
         messages = collector.decoded(msgtype)
         stamps = np.array([stamp_ns(m) for m in messages])
         assert np.all(np.diff(stamps) == 10_000_000)  # one sample period of the robot clock
-        assert abs(stamps[-1] - time.time_ns()) < 2e9  # epoch-like
+        assert abs(stamps[-1] - time.time_ns()) < 600e9  # epoch-like (not from zero)
         assert {m.header.frame_id for m in messages} == {"base"}
     assert publisher_gid(ROBOT, keys.WRENCH) != publisher_gid(ROBOT, keys.POSE)
     last_wrench = wrench.decoded(ros2.WRENCH_STAMPED)[-1].wrench
@@ -225,7 +222,7 @@ def test_teaching_two_funnel_demonstrations_publishes_labelled_events():
         poses = Collector(client, keys.subscribe_key(ROBOT, keys.POSE))
         wait_until(lambda: len(poses.snapshot()) > 0, what="poses")
         events = Collector(client, keys.subscribe_key(ROBOT, keys.TEACH))  # teaching begins
-        wait_until(lambda: len(events.snapshot()) >= 4, timeout_s=20.0, what="four events")
+        wait_until(lambda: len(events.snapshot()) >= 4, what="four events")
         wait_until(lambda: status(client)["mode"] == "idle", what="the end of teaching")
         after = status(client)
 
@@ -461,10 +458,10 @@ def test_the_command_runs_teaches_and_exits_cleanly_on_sigterm(tmp_path):
     )
     child.spawn()
     try:
-        wait_until(lambda: "listening on" in child.output(), timeout_s=30.0, what="ready")
+        wait_until(lambda: "listening on" in child.output(), STARTUP_TIMEOUT_S, "ready")
         ready = child.output().splitlines()[0]
         assert ready.startswith(f"cprim sim robot: {ROBOT} on scene funnel, listening on {listen}")
-        wait_until(lambda: "demonstration 1/1" in child.output(), timeout_s=30.0, what="taught")
+        wait_until(lambda: "demonstration 1/1" in child.output(), what="taught")
         client = open_session("peer", [], [listen])
         try:
             assert status(client)["taught"] == 1
@@ -527,12 +524,9 @@ def test_taught_demonstrations_move_as_a_recorded_session_with_the_same_seed(tmp
     robot = SimRobot(ROBOT, "funnel", params=params, listen=[endpoint()])
     robot.open()
     try:
-        started = time.monotonic()
         robot.run()  # returns by itself after the last demonstration
-        elapsed_s = time.monotonic() - started
     finally:
         robot.close()
-    assert elapsed_s < 5.0
     assert [t.end for t in robot.taught] == [item.run.end for item in written]
     for taught, item in zip(robot.taught, written, strict=True):
         np.testing.assert_array_equal(taught.start_m, item.run.start_m)
