@@ -17,8 +17,12 @@ $(UV):
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet 'uv==$(UV_VERSION)'
 
-$(STAMP): pyproject.toml uv.lock | $(UV)
-	@$(UV) sync --locked --extra dev --quiet || { \
+# Every installed module is compiled to bytecode here: where PYTHONDONTWRITEBYTECODE is set,
+# Python caches none, and each of the hundreds of processes the tests start would compile
+# sqlalchemy, fastapi, scipy... again (2 s of CPU for a `cprim serve`). The Makefile is a
+# prerequisite so that a venv made by an older rule is compiled too.
+$(STAMP): pyproject.toml uv.lock Makefile | $(UV)
+	@$(UV) sync --locked --extra dev --compile-bytecode --quiet || { \
 	  echo "make: could not install from uv.lock (out of date with pyproject.toml? run 'make lock')" >&2; \
 	  exit 1; }
 	touch $(STAMP)
@@ -38,7 +42,9 @@ lint: $(STAMP) lock-check
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
 
+# The project's own modules compiled too (only those changed since; __pycache__ is ignored).
 test: lint
+	$(BIN)/python -m compileall -q schemas pipeline services bench
 	$(BIN)/python -m pytest -n 2 -q
 
 demo: $(STAMP)
