@@ -1,6 +1,8 @@
 """Helpers every test tree shares (imported as ``helpers``: tests/conftest.py puts it on the path).
 
 - :func:`wait_until` polls observable state until it holds, instead of sleeping;
+- :data:`STARTUP_TIMEOUT_S` bounds the wait for a child process (``cprim serve``, an
+  ingest, a robot) to start;
 - :func:`assert_one_line_error` checks the CLI's bad-input contract (one line, exit 2);
 - :func:`shared_data` finds ``../shared/data`` next to the repository, and skips the test
   when it is missing, except under ``CI=true``, where it fails (CI must run those tests).
@@ -14,6 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Protocol, TypeVar
 
 import pytest
+from harness.launch import STARTUP_TIMEOUT_S  # noqa: F401 - re-exported: one value
 
 if TYPE_CHECKING:
     from collections.abc import Callable

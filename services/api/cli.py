@@ -33,9 +33,6 @@ DatabaseUrlOption = Annotated[
 
 
 def _serve(overrides: dict[str, object]) -> None:
-    import uvicorn  # noqa: PLC0415 - keep `cprim --help` fast
-
-    from services.api.app import create_app  # noqa: PLC0415
     from services.api.settings import load_settings, uvicorn_options  # noqa: PLC0415
 
     with one_line_errors():
@@ -45,6 +42,11 @@ def _serve(overrides: dict[str, object]) -> None:
             stream=sys.stderr,
             format="%(asctime)s %(levelname)s %(name)s %(message)s",
         )
+        # The application (fastapi, alembic: seconds) once the settings are known to be good.
+        import uvicorn  # noqa: PLC0415
+
+        from services.api.app import create_app  # noqa: PLC0415
+
         app = create_app(settings)
     # Once shut down gracefully, uvicorn re-raises the signal that stopped it: SIGTERM is
     # then a clean exit (status 0), not a death by signal.

@@ -20,6 +20,11 @@ import httpx
 
 from services.demo.processes import CPRIM, ChildProcess, free_port
 
+#: A ``cprim`` child imports for seconds of CPU before it answers; on a loaded machine (a
+#: CPU hog on the same core, other test runs) that is minutes. A child that fails exits,
+#: and the waits notice that at once: only a hung child waits this long.
+STARTUP_TIMEOUT_S = 300.0
+
 
 class ServerProcess(ChildProcess):
     """``cprim serve --data-dir DIR --port <free>`` with extra flags."""
@@ -37,8 +42,12 @@ class ServerProcess(ChildProcess):
         args = ["serve", "--data-dir", str(data_dir), "--port", str(self.port), *(flags or [])]
         super().__init__(args, data_dir / f"{name}.log", env)
 
-    def start(self, timeout_s: float = 30.0, ready: bool = True) -> ServerProcess:
-        """Spawn the server and wait until it answers (``ready``: and its database is up)."""
+    def start(self, timeout_s: float = STARTUP_TIMEOUT_S, ready: bool = True) -> ServerProcess:
+        """Spawn the server and wait until it answers (``ready``: and its database is up).
+
+        The timeout is a deadline on observable state, not a pace: a loaded machine may take
+        minutes to import and start a server (:data:`STARTUP_TIMEOUT_S`).
+        """
         self.spawn()
         deadline_s = time.monotonic() + timeout_s
         path = "/readyz" if ready else "/healthz"

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import httpx
 from harness.launch import ServerProcess
+from helpers import STARTUP_TIMEOUT_S
 
 ADMIN_TOKEN = "test-admin-token-" + uuid.uuid4().hex
 ADMIN = {"Authorization": f"Bearer {ADMIN_TOKEN}"}
@@ -15,7 +16,7 @@ def start_server(data_dir, *, flags=(), env=None, ready=True) -> ServerProcess:
     server = ServerProcess(
         data_dir, flags=list(flags), env={"CPRIM_ADMIN_TOKEN": ADMIN_TOKEN, **(env or {})}
     )
-    return server.start(ready=ready)
+    return server.start(timeout_s=STARTUP_TIMEOUT_S, ready=ready)
 
 
 _UPLOADED: dict[tuple[str, str], str] = {}
