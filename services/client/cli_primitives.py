@@ -143,7 +143,7 @@ def learn(
     """
     from services.cli import learning_params
     from services.client.tables import jobs_table
-    from services.summary import print_record
+    from services.demo.summary import print_record
 
     with failures():
         if robot is None and (since or until or label):
@@ -213,8 +213,8 @@ def show(
 ) -> None:
     """Show a primitive (its aliases and its latest record), or a version's record."""
     from services.client.tables import when
+    from services.demo.summary import print_record
     from services.executor.refs import parse_ref
-    from services.summary import print_record
 
     primitive: PrimitiveView | None = None
     version: VersionRecord | None = None
