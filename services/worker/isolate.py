@@ -8,7 +8,9 @@ wrong stays in the child:
 
 - the job needs more memory than the cap: the child's ``MemoryError`` comes back as
   :class:`~services.errors.LearningLimitError` (``memory_limit``), and the job fails once,
-  deterministically, naming the limit (no retry: a retry would hit the same limit);
+  deterministically, naming the limit (no retry: a retry would hit the same limit). The
+  child keeps a few MiB of address space in reserve and frees it on ``MemoryError``, so
+  that it can still send the error back instead of dying of it;
 - the child dies (the kernel's OOM killer, a crash in native code): the job fails once
   with ``learning_process_died``, and the next job gets a fresh child.
 
@@ -18,6 +20,7 @@ The child stays up between jobs, so the learning stack is imported once.
 from __future__ import annotations
 
 import ctypes
+import mmap
 import multiprocessing
 import os
 import resource
@@ -40,12 +43,18 @@ _THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS
 
 #: What the dynamic loader says when the address-space cap stops it mapping a library.
 _NO_MAPPING = "failed to map segment from shared object"
+#: Address space the child holds (mapped, never touched) and frees when it runs out: room
+#: to pickle the MemoryError and send it back. Without it, how far the imports get before
+#: the cap stops them decides whether the child reports or dies.
+_RESERVE_BYTES = 16 * 1024 * 1024
+_reserve: list[mmap.mmap] = []
 
 
 def _start_child(memory_bytes: int) -> None:
     for variable in _THREAD_VARIABLES:
         os.environ.setdefault(variable, "1")
     resource.setrlimit(resource.RLIMIT_AS, (memory_bytes, memory_bytes))
+    _reserve.append(mmap.mmap(-1, _RESERVE_BYTES))
     if sys.platform == "linux":  # die with the parent (a worker killed with SIGKILL)
         ctypes.CDLL(None).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
 
@@ -55,11 +64,17 @@ def _learn_in_child(
 ) -> NewVersion:
     # Arguments are plain values: unpickling them imports nothing, so that a MemoryError of
     # the (capped) imports below is raised here, and comes back to the parent as such.
-    from pipeline.logs import DecodeLimits  # noqa: PLC0415 - imported in the child
-    from services.worker.run import learn_version  # noqa: PLC0415
+    try:
+        from pipeline.logs import DecodeLimits  # noqa: PLC0415 - imported in the child
+        from services.worker.run import learn_version  # noqa: PLC0415
 
-    decode = DecodeLimits(max_chunk_bytes=decode_bytes[0], max_total_bytes=decode_bytes[1])
-    return learn_version(paths, request, figures, decode)
+        decode = DecodeLimits(max_chunk_bytes=decode_bytes[0], max_total_bytes=decode_bytes[1])
+        return learn_version(paths, request, figures, decode)
+    except (MemoryError, ImportError) as exc:
+        if isinstance(exc, MemoryError) or _NO_MAPPING in str(exc):  # the cap (see learn)
+            while _reserve:  # room to send the error back (the parent then ends this child)
+                _reserve.pop().close()
+        raise
 
 
 class Learner:
