@@ -11,12 +11,12 @@ import signal
 import sqlite3
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import psutil
 import pytest
+from helpers import STARTUP_TIMEOUT_S, wait_until
 from mcap.reader import make_reader
 
 CPRIM = str(Path(sys.executable).parent / "cprim")
@@ -115,16 +115,17 @@ def test_sigterm_stops_the_demo_and_every_service_it_started(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    deadline_s = time.monotonic() + 60
     teacher_log = out / "logs" / "teacher_groove.log"
-    while not (teacher_log.exists() and "teaching" in teacher_log.read_text()):
+
+    def teaching() -> bool:
         assert demo.poll() is None, demo.stderr.read()
-        assert time.monotonic() < deadline_s
-        time.sleep(0.1)
+        return teacher_log.exists() and "teaching" in teacher_log.read_text()
+
+    wait_until(teaching, STARTUP_TIMEOUT_S, "the teaching robot to start teaching")
     children = demo.children(recursive=True)
     assert len(children) >= 4  # API, worker, ingest, teaching robot
     demo.send_signal(signal.SIGTERM)
-    assert demo.wait(30) == 128 + signal.SIGTERM
+    assert demo.wait(STARTUP_TIMEOUT_S) == 128 + signal.SIGTERM  # it stops each service first
     _gone, alive = psutil.wait_procs(children, timeout=10)
     assert alive == []
     assert "ingest: stopped" in (out / "logs" / "ingest.log").read_text()

@@ -11,12 +11,12 @@ import json
 import secrets
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import httpx
 import pytest
 import zenoh
+from helpers import STARTUP_TIMEOUT_S, wait_until
 
 from services.api.launch import ChildProcess, ServerProcess, free_port
 
@@ -35,13 +35,15 @@ def router():
     session.close()
 
 
-def wait_for(child: ChildProcess, text: str, timeout_s: float = 60.0) -> None:
-    deadline_s = time.monotonic() + timeout_s
-    while text not in child.output():
+def wait_for(child: ChildProcess, text: str) -> None:
+    """Until ``child`` has logged ``text``; fails at once if it exits first."""
+
+    def logged() -> bool:
         assert child.process is not None
         assert child.process.poll() is None, child.output()
-        assert time.monotonic() < deadline_s, child.output()
-        time.sleep(0.05)
+        return text in child.output()
+
+    wait_until(logged, STARTUP_TIMEOUT_S, f"{child.args[0]} to log {text!r}")
 
 
 def test_teach_learn_and_execute_through_a_router(tmp_path, router, postgres_url):
@@ -49,22 +51,22 @@ def test_teach_learn_and_execute_through_a_router(tmp_path, router, postgres_url
     env = {"CPRIM_ADMIN_TOKEN": token, "CPRIM_DATABASE_URL": postgres_url}
     children: list[ChildProcess] = []
 
-    def start(name: str, args: list[str], ready: str) -> ChildProcess:
+    def spawn(name: str, args: list[str]) -> ChildProcess:
         child = ChildProcess(args, tmp_path / f"{name}.log", env)
         child.spawn()
         children.append(child)
-        wait_for(child, ready)
         return child
 
     api = ServerProcess(tmp_path / "api", env=env)
     try:
-        api.start(timeout_s=60.0)
+        # The children start side by side; each is waited for before it is needed.
+        ingests = []
         for part in ("a", "b"):
             keys = [
                 f"--key=*/robot_{part}$*/{topic}/**"
                 for topic in ("ft_sensor/wrench", "tcp_pose", "teach/events")
             ]
-            start(
+            ingest = spawn(
                 f"ingest-{part}",
                 [
                     "ingest",
@@ -77,10 +79,13 @@ def test_teach_learn_and_execute_through_a_router(tmp_path, router, postgres_url
                     "--rotate-on-teach-stop",
                     *keys,
                 ],
-                "recording",
             )
+            ingests.append(ingest)
+        api.start(timeout_s=STARTUP_TIMEOUT_S)
+        for ingest in ingests:
+            wait_for(ingest, "recording")
         client = ["--mode", "client", "--connect", router]
-        teacher = start(
+        teacher = spawn(
             "robot_a1",
             [
                 "sim",
@@ -98,30 +103,31 @@ def test_teach_learn_and_execute_through_a_router(tmp_path, router, postgres_url
                 "--real-time-factor",
                 "2",
             ],
-            "cprim sim robot:",
         )
-        assert teacher.process is not None
-        assert teacher.process.wait(60) == 0, teacher.output()
-        start(
+        executor_robot = spawn(
             "robot_b1",
             ["sim", "robot", "--scene", "funnel-shifted", "--robot", "robot_b1", *client],
-            "cprim sim robot:",
         )
+        assert teacher.process is not None
+        assert teacher.process.wait(STARTUP_TIMEOUT_S) == 0, teacher.output()
+        assert "cprim sim robot:" in teacher.output()
+        wait_for(executor_robot, "cprim sim robot:")
 
         http = httpx.Client(
             base_url=api.url, headers={"Authorization": f"Bearer {token}"}, timeout=60.0
         )
-        deadline_s = time.monotonic() + 30.0
-        segments: list[str] = []
-        while len(segments) < 2 and time.monotonic() < deadline_s:
+
+        def funnel_segments() -> list[str]:
             logs = http.get("/logs", params={"robot": "robot_a1", "status": "closed"}).json()
-            segments = [
+            found = [
                 segment["id"]
                 for log in logs["logs"]
                 for segment in http.get(f"/logs/{log['id']}/segments").json()["segments"]
                 if segment["label"] == "funnel"
             ]
-            time.sleep(0.2)
+            return found if len(found) >= 2 else []
+
+        segments = wait_until(funnel_segments, what="two closed funnel demonstrations")
         assert len(segments) == 2
         body = {"name": "funnel", "demonstrations": [{"segment_id": s} for s in segments]}
         learned = http.post("/primitives", params={"wait": 60}, json=body)

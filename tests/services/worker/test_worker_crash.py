@@ -5,10 +5,9 @@ processes run it: the first is killed with SIGKILL while the job is ``running``,
 takes the job over once the lease has run out.
 """
 
-import time
-
 import httpx
 import pytest
+from helpers import STARTUP_TIMEOUT_S, wait_until
 
 from pipeline.logs import write_demonstration_mcap
 from pipeline.synthetic.sets import funnel_set
@@ -19,14 +18,14 @@ HEADERS = {"Authorization": f"Bearer {TOKEN}"}
 LEASE_S = 2.0
 
 
-def wait_for(client, job_id, states, timeout_s=60.0, poll_s=0.02):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
+def wait_for(client, job_id, states):
+    """The job once it is in one of ``states`` (the wait includes a worker's start-up)."""
+
+    def reached():
         job = client.get(f"/jobs/{job_id}").json()
-        if job["state"] in states:
-            return job
-        time.sleep(poll_s)
-    raise AssertionError(f"job {job_id} never reached {states}: {job}")
+        return job if job["state"] in states else None
+
+    return wait_until(reached, STARTUP_TIMEOUT_S, f"job {job_id} to reach {states}")
 
 
 @pytest.fixture(params=["sqlite", "postgresql"])
@@ -38,8 +37,10 @@ def database_flags(request):
 
 def test_a_killed_worker_leaves_exactly_one_version(tmp_path, database_flags):
     env = {"CPRIM_ADMIN_TOKEN": TOKEN}
-    server = ServerProcess(tmp_path, flags=["--no-worker", *database_flags], env=env).start()
-    flags = [*database_flags, "--lease-s", str(LEASE_S), "--poll-s", "0.05"]
+    server = ServerProcess(tmp_path, flags=["--no-worker", *database_flags], env=env)
+    server.start(timeout_s=STARTUP_TIMEOUT_S)
+    # No figures: this test is about the claim, and matplotlib is seconds of CPU a worker.
+    flags = [*database_flags, "--lease-s", str(LEASE_S), "--poll-s", "0.05", "--no-figures"]
     doomed = worker_process(tmp_path, flags, name="worker-doomed")
     rescuer = worker_process(tmp_path, flags, name="worker-rescuer")
     try:
@@ -56,13 +57,13 @@ def test_a_killed_worker_leaves_exactly_one_version(tmp_path, database_flags):
             assert job["state"] == "queued"
             doomed.spawn()
             running = wait_for(client, job["id"], ("running", "done", "failed"))
-            doomed.kill()
+            doomed.kill()  # SIGKILL, and reaped: it writes nothing more
             assert running["state"] == "running", "the worker finished before it could be killed"
             assert running["attempts"] == 1
-            time.sleep(0.2)
-            assert client.get(f"/jobs/{job['id']}").json()["state"] == "running"  # orphaned
+            orphaned = client.get(f"/jobs/{job['id']}").json()  # no worker is left to change it
+            assert (orphaned["state"], orphaned["attempts"]) == ("running", 1)
             rescuer.spawn()
-            done = wait_for(client, job["id"], ("done", "failed"), poll_s=0.1)
+            done = wait_for(client, job["id"], ("done", "failed"))
             assert done["state"] == "done", done
             assert done["attempts"] == 2
             versions = client.get("/primitives/funnel").json()["versions"]

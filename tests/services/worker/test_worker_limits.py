@@ -12,6 +12,7 @@ from pathlib import Path
 
 import httpx
 import pytest
+from helpers import STARTUP_TIMEOUT_S
 
 from pipeline.logs import write_demonstration_mcap
 from pipeline.synthetic.sets import funnel_set
@@ -30,7 +31,7 @@ CAP_BYTES = 256 * 1024 * 1024
 def capped(tmp_path_factory):
     data_dir = tmp_path_factory.mktemp("capped")
     env = {"CPRIM_ADMIN_TOKEN": TOKEN, "CPRIM_LEARN_MEMORY_BYTES": str(CAP_BYTES)}
-    server = ServerProcess(data_dir, env=env).start()
+    server = ServerProcess(data_dir, env=env).start(timeout_s=STARTUP_TIMEOUT_S)
     log = write_demonstration_mcap(data_dir / "funnel.mcap", funnel_set([0.0])[0])
     with httpx.Client(base_url=server.url, headers=HEADERS, timeout=180) as client:
         answer = client.post("/logs", files={"file": (log.name, log.read_bytes())})

@@ -6,6 +6,7 @@ runs the pipeline and records the ``ImplausibleForceError`` as the job's error.
 
 import httpx
 import numpy as np
+from helpers import STARTUP_TIMEOUT_S
 
 from pipeline.logs import write_demonstration_mcap
 from pipeline.synthetic.sets import funnel_set
@@ -16,7 +17,8 @@ HEADERS = {"Authorization": f"Bearer {TOKEN}"}
 
 
 def test_a_negated_force_fails_the_job_with_the_message(tmp_path):
-    server = ServerProcess(tmp_path, env={"CPRIM_ADMIN_TOKEN": TOKEN}).start()
+    server = ServerProcess(tmp_path, env={"CPRIM_ADMIN_TOKEN": TOKEN})
+    server.start(timeout_s=STARTUP_TIMEOUT_S)
     try:
         with httpx.Client(base_url=server.url, headers=HEADERS, timeout=60.0) as client:
             ids = []
