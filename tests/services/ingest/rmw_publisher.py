@@ -10,9 +10,10 @@ SPEC: ``connect`` (endpoint), ``robots`` (namespaces), ``count`` (wrench and pos
 per robot; 0 = until ``duration_s``), ``rate_hz`` (per stream), ``out`` (a JSON-lines file
 of every message published: key, topic, seq, ts, payload hex), ``bridge_robot`` (a robot
 that publishes its wrench on the bridge layout, without attachment), ``teach`` (publish a
-start and a stop event around the messages), ``wait_subscribers`` (subscribers to wait
-for before publishing), ``stop_file`` (publish until this file exists, checked every ten
-messages per stream, then stop as at ``count``).
+start and a stop event around the messages), ``wait_subscribers`` (the streams,
+``robot/topic``, that have a subscriber to wait for before publishing: by default every
+stream; it exits 1 if one has none within two minutes), ``stop_file`` (publish until this
+file exists, checked every ten messages per stream, then stop as at ``count``).
 
 Once everything is published it prints ``published`` and stays connected until its stdin
 ends: a session closed at once could drop what it has not sent yet, and the test knows when
@@ -126,6 +127,19 @@ class Robot:
         )
 
 
+def wait_for_subscribers(robots: list[Robot], streams: list[str], timeout_s: float = 120) -> None:
+    """Until each stream (``robot/topic``) has a subscriber; exit 1 after ``timeout_s``."""
+    deadline = time.monotonic() + timeout_s
+    for robot in robots:
+        for topic, (_key, publisher) in robot.publishers.items():
+            if f"{robot.robot}/{topic}" not in streams:
+                continue
+            while not publisher.matching_status.matching:
+                if time.monotonic() > deadline:
+                    sys.exit(f"no subscriber of {robot.robot}/{topic} in {timeout_s} s")
+                time.sleep(0.01)  # polls the matching status
+
+
 def main() -> None:
     spec = json.loads(Path(sys.argv[1]).read_text())
     store = typestore()
@@ -134,11 +148,8 @@ def main() -> None:
         Robot(session, store, name, bridge=name == spec.get("bridge_robot"))
         for name in spec["robots"]
     ]
-    deadline = time.monotonic() + 20
-    for robot in robots:
-        for _key, publisher in robot.publishers.values():
-            while not publisher.matching_status.matching and time.monotonic() < deadline:
-                time.sleep(0.01)
+    every = [f"{robot.robot}/{topic}" for robot in robots for topic in robot.publishers]
+    wait_for_subscribers(robots, spec.get("wait_subscribers", every))
     count, rate = spec.get("count", 100), spec.get("rate_hz", 1000)
     end = time.monotonic() + spec.get("duration_s", 1e9)
     stop_file = Path(spec["stop_file"]) if "stop_file" in spec else None

@@ -11,7 +11,14 @@ def test_an_ingest_records_only_the_robots_its_keys_select(tools, tmp_path, endp
     ingest.wait_ready()
     out = tmp_path / "published.jsonl"
     publisher = tools.publish(
-        {"connect": endpoint, "robots": ["robot_a1", "robot_b1"], "count": 50, "out": str(out)}
+        {
+            "connect": endpoint,
+            "robots": ["robot_a1", "robot_b1"],
+            "count": 50,
+            "out": str(out),
+            # Only these streams are selected: the others have no subscriber to wait for.
+            "wait_subscribers": ["robot_a1/ft_sensor/wrench", "robot_a1/tcp_pose"],
+        }
     )
     ingest.wait_recorded({"robot_a1": 100})
     assert ingest.stop() == 0, ingest.text()
