@@ -59,7 +59,10 @@ def test_runs_on_the_simulated_robot_and_reports(api, funnel, robot, observer, t
     assert len(rows) == 2
     for row in rows:
         assert row["success"] is True, row
-        assert row["stop_reason"] == "stall"
+        # Which normal stop ends a run over Zenoh depends on when the robot's states
+        # arrive: at the funnel's bottom the tool comes to rest (stall) or, past the
+        # learned bound, its last state still moves along the direction (travel).
+        assert row["stop_reason"] in {str(reason) for reason in NORMAL_STOPS}
         assert row["scene"] == "funnel-shifted"
         assert row["distance_to_goal_m"] < 0.002
         assert row["final_orientation_xyzw"] == [0.0, 0.0, 0.0, 1.0]
@@ -77,7 +80,7 @@ def test_runs_on_the_simulated_robot_and_reports(api, funnel, robot, observer, t
     stored = api.executions(funnel)
     assert len(stored) == 2
     assert {e["robot"] for e in stored} == {ROBOT}
-    assert {e["stop_reason"] for e in stored} == {"stall"}
+    assert sorted(e["stop_reason"] for e in stored) == sorted(row["stop_reason"] for row in rows)
     assert "2/2 runs successful" in result.stderr
 
 
