@@ -13,6 +13,7 @@ WORKDIR /app
 COPY pyproject.toml uv.lock README.md ./
 # The dependencies first, in a layer of their own: a source change does not reinstall them.
 RUN uv sync --locked --no-install-project --no-cache
+COPY cprim cprim
 COPY schemas schemas
 COPY pipeline pipeline
 COPY services services

@@ -15,7 +15,13 @@ modules, transitively, so that no chain through a third module breaks them:
 6. no product module (``schemas``, ``pipeline``, ``services``) imports the tests (``tests``,
    ``harness``, ``helpers``, ...: any module of ``tests/``);
 7. no module imports a private name (``_x``, or a name from a module ``_x``) of another
-   package (direct imports, tests and benchmarks included).
+   package (direct imports, tests and benchmarks included);
+8. the project's packages are imported by their installed name, ``cprim.schemas``,
+   ``cprim.pipeline``, ``cprim.services`` (``pyproject.toml`` maps the top-level folders
+   under ``cprim``): a bare ``import services.x`` would load a second copy of the module
+   from a checkout and fail from the wheel.
+
+The rules name the modules by their folders (``services.sim`` is ``cprim.services.sim``).
 
 Run it alone: ``.venv/bin/python -m pytest -q tests/test_layering.py``. The synthetic trees
 below show that each rule catches what it forbids.
@@ -79,6 +85,18 @@ def _resolve(source: str, node: ast.ImportFrom, files: dict[str, Path]) -> str:
     return ".".join([*base, node.module] if node.module else base)
 
 
+#: The installed name the product folders are mapped under (rule 8).
+NAMESPACE = "cprim"
+
+
+def _folder_name(target: str) -> str:
+    """``cprim.services.x`` -> ``services.x``: the module by its folder."""
+    head, _, rest = target.partition(".")
+    if head == NAMESPACE and rest.split(".")[0] in PRODUCT:
+        return rest
+    return target
+
+
 def _with_parents(target: str) -> list[str]:
     parts = target.split(".")
     return [".".join(parts[: i + 1]) for i in range(len(parts))]
@@ -90,9 +108,9 @@ def edges_of(source: str, files: dict[str, Path]) -> list[Edge]:
     found = []
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
-            targets = [(alias.name, ()) for alias in node.names]
+            targets = [(_folder_name(alias.name), ()) for alias in node.names]
         elif isinstance(node, ast.ImportFrom):
-            module = _resolve(source, node, files)
+            module = _folder_name(_resolve(source, node, files))
             names = tuple(alias.name for alias in node.names)
             submodules = [f"{module}.{name}" for name in names if f"{module}.{name}" in files]
             targets = [(module, names), *((sub, ()) for sub in submodules)]
@@ -216,6 +234,25 @@ def private_violations(graph: dict[str, list[Edge]], files: dict[str, Path]) -> 
     return sorted(set(problems))
 
 
+def bare_imports(files: dict[str, Path]) -> list[str]:
+    """Rule 8: absolute imports of the product packages go through ``cprim``."""
+    problems = []
+    for source, path in files.items():
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+            if isinstance(node, ast.Import):
+                written = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and not node.level:
+                written = [node.module or ""]
+            else:
+                continue
+            problems.extend(
+                f"{source} imports {name} without {NAMESPACE}. (line {node.lineno})"
+                for name in written
+                if name.split(".")[0] in PRODUCT
+            )
+    return problems
+
+
 def violations(root: Path) -> list[str]:
     """Every breach of the contract in the tree at ``root`` (module docstring)."""
     files = module_files(root)
@@ -224,6 +261,7 @@ def violations(root: Path) -> list[str]:
         *layer_violations(graph),
         *imports_of_the_tests(graph, root),
         *private_violations(graph, files),
+        *bare_imports(files),
     ]
 
 
@@ -249,13 +287,13 @@ def write_tree(root: Path, modules: dict[str, str]) -> Path:
 @pytest.mark.parametrize(
     ("modules", "expected"),
     [
-        ({"schemas/a.py": "from pipeline import b\n"}, "schemas must not import pipeline"),
+        ({"schemas/a.py": "from cprim.pipeline import b\n"}, "schemas must not import pipeline"),
         (
-            {"pipeline/a.py": "def f():\n    from services.x import y\n"},  # a lazy import
+            {"pipeline/a.py": "def f():\n    from cprim.services.x import y\n"},  # a lazy import
             "pipeline must not import services",
         ),
         (
-            {"services/robotbus/a.py": "import services.ingest.keys\n"},
+            {"services/robotbus/a.py": "import cprim.services.ingest.keys\n"},
             "services.robotbus must not import services.ingest",
         ),
         (
@@ -264,8 +302,8 @@ def write_tree(root: Path, modules: dict[str, str]) -> Path:
         ),
         (
             {  # through a module outside both packages
-                "services/executor/a.py": "from services import wiring\n",
-                "services/wiring.py": "from services.sim.cell import Cell\n",
+                "services/executor/a.py": "from cprim.services import wiring\n",
+                "services/wiring.py": "from cprim.services.sim.cell import Cell\n",
             },
             (
                 "services.executor must not import services.sim.cell: services.executor.a -> "
@@ -281,12 +319,20 @@ def write_tree(root: Path, modules: dict[str, str]) -> Path:
             "services.a imports the tests' harness",
         ),
         (
-            {"services/sim/a.py": "from services.cli import _one_line_errors\n"},
+            {"services/sim/a.py": "from cprim.services.cli import _one_line_errors\n"},
             "services.sim.a imports private services.cli._one_line_errors",
         ),
         (
-            {"tests/test_a.py": "from pipeline.logs._common import build\n"},
+            {"tests/test_a.py": "from cprim.pipeline.logs._common import build\n"},
             "tests.test_a imports private pipeline.logs._common",
+        ),
+        (
+            {"services/a.py": "import services.errors\n"},
+            "services.a imports services.errors without cprim.",
+        ),
+        (
+            {"bench/a.py": "from pipeline import learn\n"},
+            "bench.a imports pipeline without cprim.",
         ),
     ],
 )
@@ -298,17 +344,19 @@ def test_a_forbidden_import_is_caught(tmp_path, modules, expected):
 def test_what_the_contract_allows_passes(tmp_path):
     tree = {
         "schemas/a.py": "import numpy\n",
-        "pipeline/a.py": "from schemas import a\n",
-        "pipeline/logs/__init__.py": "from pipeline.logs._common import x\n",
+        "pipeline/a.py": "from cprim.schemas import a\n",
+        "pipeline/logs/__init__.py": "from cprim.pipeline.logs._common import x\n",
         "pipeline/logs/_common.py": "x = 1\n",
         "pipeline/logs/csv.py": "from ._common import x\n",  # private, same package
         "services/errors.py": "",
-        "services/robotbus/a.py": "from services.errors import E\nfrom . import b\n",
+        "services/robotbus/a.py": "from cprim.services.errors import E\nfrom . import b\n",
         "services/robotbus/b.py": "",
-        "services/executor/a.py": "from services.robotbus import a\n",
-        "services/sim/a.py": "from services.robotbus import a\n",
-        "services/wiring.py": "from services.executor import a\nfrom services.sim import a\n",
+        "services/executor/a.py": "from cprim.services.robotbus import a\n",
+        "services/sim/a.py": "from cprim.services.robotbus import a\n",
+        "services/wiring.py": (
+            "from cprim.services.executor import a\nfrom cprim.services.sim import a\n"
+        ),
         "bench/a.py": "from tests.harness import launch\n",
-        "tests/harness/launch.py": "from services.wiring import x\n",
+        "tests/harness/launch.py": "from cprim.services.wiring import x\n",
     }
     assert violations(write_tree(tmp_path, tree)) == []
