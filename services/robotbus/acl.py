@@ -11,20 +11,33 @@ policies, default deny):
 - an executor (user of its own name) for robots ``S``: put commands to the robots of ``S``
   only, subscribe to their state, query their ``sim/``;
 - ``ingest``: subscribe to every robot's state (compose's partition keys,
-  ``*/robot_a$*/...``, lie within ``*/*/<topic>/**``).
+  ``*/robot_a$*/...``, lie within ``*/*/<topic>/**``), and watch the ROS graph.
+
+The ROS graph (rmw_zenoh's liveliness tokens, :data:`GRAPH`): robot ``R`` may declare the
+tokens of its own nodes (namespace ``/R``) and of their publishers, subscriptions and
+services on names under ``/R/`` (``@ros2_lv/*/*/*/*/*/*/%R/*/%R%$*/**``: rmw_zenoh writes
+``/`` as ``%``), never another robot's; ``ingest`` (the read-only identity that ROS graph
+tools may run as) sees every token. A node's tokens for global names (``/rosout``,
+``/parameter_events``) are not granted, like their data.
+
+Identities are user names (``transport/auth/usrpwd``) or, with ``identity="certificate"``,
+the common names of the sessions' client certificates (``cert_common_names``: a router
+that requires mutual TLS, where a robot's certificate alone gives its rights).
 
 Robots and executors see every subscription to state and commands (``subscribers-seen``):
 a session puts only what some subscriber it knows of matches, so a robot must see the
 ingest's ``*/robot_a$*/...``, and what they then put is checked by the router. As in the
 per-role file, explicit denies keep state puts from executors and the ingest and command
-puts from robots and the ingest, and nothing else passes: no deletes, no liveliness, no
-admin space. Zenoh matches a key by inclusion (the allowed expression must include the one
-used), so a robot's ``*/r1/...`` grant never covers ``*/r2/...`` nor a wildcard wider than
-its own namespace.
+puts from robots and the ingest, and nothing else passes: no deletes, no liveliness beyond
+the graph above, no admin space. Zenoh matches a key by inclusion (the allowed expression
+must include the one used), so a robot's ``*/r1/...`` grant never covers ``*/r2/...`` nor a
+wildcard wider than its own namespace.
 
 :func:`router_config` writes the router file: ``deploy/zenohd/router.json5`` (TLS,
 user/password, no REST plugin) with its ``access_control`` block, the file's last key,
-replaced by the generated one.
+replaced by the generated one; for certificate identities it also requires mutual TLS and
+drops the user/password dictionary (a session that presents a password to a router that
+does not check them is refused).
 """
 
 from __future__ import annotations
@@ -33,7 +46,7 @@ import json
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from services.errors import ConfigError, InvalidParameterError
 from services.robotbus import keys
@@ -47,6 +60,13 @@ DEFAULT_EXECUTOR = "executor"
 _STATE = (keys.WRENCH, keys.POSE, keys.TEACH)
 _USER = re.compile(r"[A-Za-z_][A-Za-z0-9_-]*\Z")
 _ACL_KEY = "\n  access_control: {"
+#: rmw_zenoh's liveliness tokens, the ROS graph: ``@ros2_lv/<domain>/<zid>/<node id>/
+#: <entity id>/<kind>/<enclave>/<namespace>/<node>[/<name>/<type>/<hash>/<qos>]``.
+GRAPH = "@ros2_lv"
+#: How the router knows a session: its user (password) or its certificate's common name.
+Identity = Literal["user", "certificate"]
+_MTLS_OFF = "enable_mtls: false,"
+_USRPWD = re.compile(r"\n    auth: \{\n      usrpwd: \{[^{}]*\},\n    \},")
 
 
 def _state(robot: str) -> list[str]:
@@ -55,6 +75,15 @@ def _state(robot: str) -> list[str]:
 
 def _commands(robot: str) -> list[str]:
     return [f"*/{robot}/{keys.COMMAND}/**"]
+
+
+def graph_keys(robot: str) -> list[str]:
+    """The liveliness tokens ``robot`` may declare: its nodes and their names under ``/R/``."""
+    namespace = f"%{robot}"
+    return [
+        f"{GRAPH}/*/*/*/*/NN/*/{namespace}/*",
+        f"{GRAPH}/*/*/*/*/*/*/{namespace}/*/{namespace}%$*/**",
+    ]
 
 
 def _rule(
@@ -135,10 +164,15 @@ def check_identities(robots: Sequence[str], executors: Mapping[str, Sequence[str
             )
 
 
-def access_control(robots: Sequence[str], executors: Mapping[str, Sequence[str]]) -> dict[str, Any]:
+def access_control(
+    robots: Sequence[str],
+    executors: Mapping[str, Sequence[str]],
+    identity: Identity = "user",
+) -> dict[str, Any]:
     """The router's ``access_control`` block for these identities (module docstring).
 
-    ``executors`` maps each executor's user name to the robots it may command.
+    ``executors`` maps each executor's user name to the robots it may command;
+    ``identity``: the subjects are user names, or certificates' common names.
 
     Raises
     ------
@@ -162,6 +196,7 @@ def access_control(robots: Sequence[str], executors: Mapping[str, Sequence[str]]
         own = _grants(
             robot, publish=_state(robot), receive=_commands(robot), serve=[f"{robot}/sim/**"]
         )
+        own.append(_rule(f"{robot}-graph", ["ingress"], ["liveliness_token"], graph_keys(robot)))
         grant(robot, own, ["subscribers-seen", "command-forge"])
     for executor, commanded in executors.items():
         own = _grants(
@@ -171,35 +206,56 @@ def access_control(robots: Sequence[str], executors: Mapping[str, Sequence[str]]
             query=[f"{robot}/sim/**" for robot in commanded],
         )
         grant(executor, own, ["subscribers-seen", "state-forge"])
-    grant(INGEST, _grants(INGEST, receive=every_state), ["state-forge", "command-forge"])
+    watch = ["declare_liveliness_subscriber", "liveliness_query"]
+    ingest = [
+        *_grants(INGEST, receive=every_state),
+        _rule(f"{INGEST}-graph", ["ingress"], watch, [f"{GRAPH}/**"]),
+        _rule(f"{INGEST}-graph-deliver", ["egress"], ["liveliness_token"], [f"{GRAPH}/**"]),
+    ]
+    grant(INGEST, ingest, ["state-forge", "command-forge"])
     users = [*robots, *executors, INGEST]
+    field = "cert_common_names" if identity == "certificate" else "usernames"
     return {
         "enabled": True,
         "default_permission": "deny",
         "rules": rules,
-        "subjects": [{"id": user, "usernames": [user]} for user in users],
+        "subjects": [{"id": user, field: [user]} for user in users],
         "policies": policies,
     }
 
 
-def router_config(template: str, acl: dict[str, Any], command: str) -> str:
+def router_config(
+    template: str, acl: dict[str, Any], command: str, identity: Identity = "user"
+) -> str:
     """The router file: ``template``'s settings with ``acl`` as its access control.
 
-    ``command`` is what generated it (for the file's header).
+    ``command`` is what generated it (for the file's header); with ``identity``
+    ``"certificate"`` the router requires mutual TLS and checks no passwords.
 
     Raises
     ------
     ConfigError
-        If the template does not end with its ``access_control`` block.
+        If the template does not end with its ``access_control`` block (or, for certificate
+        identities, lacks ``enable_mtls: false,`` or the ``auth: { usrpwd: ... }`` block).
     """
     head, found, _ = template.partition(_ACL_KEY)
     if not found:
         raise ConfigError("provision: the router template has no top-level access_control")
     settings = "\n".join(line for line in head.splitlines() if not line.startswith("//"))
+    how = "by user and password; enable_mtls may be set here"
+    if identity == "certificate":
+        settings, dropped = _USRPWD.subn("", settings)
+        if not dropped or settings.count(_MTLS_OFF) != 1:
+            raise ConfigError(
+                "provision: --mtls: the router template needs `enable_mtls: false,` and an "
+                "`auth: { usrpwd: ... }` block to replace"
+            )
+        settings = settings.replace(_MTLS_OFF, "enable_mtls: true,")
+        how = "by client certificate (mutual TLS, no passwords)"
     return (
         f"// The fleet's zenohd router, per-robot identities: written by `{command}`.\n"
-        "// Settings as deploy/zenohd/router.json5 (enable_mtls may be set here); for other\n"
-        "// users, provision into a new directory (the README's fleet section).\n"
+        f"// Settings as deploy/zenohd/router.json5; sessions known {how}.\n"
+        "// For other users, provision into a new directory (the README's fleet section).\n"
         f"{settings.strip()}\n  access_control: {_block(acl)},\n}}\n"
     )
 
@@ -218,9 +274,12 @@ def _block(acl: dict[str, Any]) -> str:
 
 __all__ = [
     "DEFAULT_EXECUTOR",
+    "GRAPH",
     "INGEST",
     "ROUTER_TEMPLATE",
+    "Identity",
     "access_control",
     "check_identities",
+    "graph_keys",
     "router_config",
 ]

@@ -8,7 +8,7 @@ only (the directories too, when it makes them):
   robot (its name), per executor (``executor`` unless ``--executor`` names them), and
   ``ingest``;
 - ``DIR/<user>.password``: each user's password (``--zenoh-password-file``,
-  ``CPRIM_ZENOH_PASSWORD_FILE``);
+  ``CPRIM_ZENOH_PASSWORD_FILE``); these two not with ``--mtls --robot`` (below);
 - ``DIR/router.json5``: the router's config, ``deploy/zenohd/router.json5`` with per-robot
   access control (:mod:`services.robotbus.acl`): robot ``R`` publishes only ``R``'s state and
   receives only ``R``'s commands; an executor commands only its robots (``--executor
@@ -18,12 +18,15 @@ only (the directories too, when it makes them):
   names and addresses sessions use to reach it (``--router-host``, default ``zenohd``,
   ``localhost`` and ``127.0.0.1``);
 - with ``--mtls``, ``DIR/tls/<user>.pem`` and ``<user>.key``: a client certificate per user
-  (common name = the user), for routers that require mutual TLS.
+  (common name = the user), and no passwords: the router requires mutual TLS and its access
+  control names the certificates' common names (``cert_common_names``), so a robot's
+  certificate alone gives its rights (``--zenoh-tls-cert``/``--zenoh-tls-key``, no user).
 
 Without ``--robot`` it writes the per-role form, deprecated (a warning says so): users
 ``executor``, ``robot`` and ``ingest`` for ``deploy/zenohd/router.json5`` as it is (written
-as ``DIR/router.json5``), where any robot's credential may publish any robot's state.
-Routers already configured that way keep working.
+as ``DIR/router.json5``), where any robot's credential may publish any robot's state
+(with ``--mtls``, passwords and certificates both, as before). Routers already configured
+that way keep working.
 
 Keys are ECDSA P-256, made by the ``openssl`` command (no Python crypto dependency). It never
 overwrites: a file that exists is an error, one line, exit status 2. Passwords are 32
@@ -48,6 +51,7 @@ from services.robotbus.acl import (
     DEFAULT_EXECUTOR,
     INGEST,
     ROUTER_TEMPLATE,
+    Identity,
     access_control,
     router_config,
 )
@@ -163,7 +167,11 @@ def write_users(out: Path, users: Sequence[str] = ROLES) -> dict[str, str]:
 
 
 def _router_file(
-    robots: Sequence[str], executors: dict[str, list[str]], template: Path, command: str
+    robots: Sequence[str],
+    executors: dict[str, list[str]],
+    template: Path,
+    command: str,
+    identity: Identity,
 ) -> tuple[list[str], str]:
     """The users and the router config of the identities (per role without robots)."""
     try:
@@ -175,8 +183,8 @@ def _router_file(
     if not robots and not executors:
         return list(ROLES), text
     executors = executors or {DEFAULT_EXECUTOR: list(robots)}
-    acl = access_control(robots, executors)
-    return [*robots, *executors, INGEST], router_config(text, acl, command)
+    acl = access_control(robots, executors, identity)
+    return [*robots, *executors, INGEST], router_config(text, acl, command, identity)
 
 
 def provision(
@@ -193,7 +201,7 @@ def provision(
     """Write every file of the module docstring into ``out``; return their paths.
 
     ``robots`` and ``executors`` (user -> robots it commands) make the per-robot form;
-    neither, the per-role one.
+    neither, the per-role one. ``mtls`` with robots: certificate identities, no passwords.
 
     Raises
     ------
@@ -205,9 +213,12 @@ def provision(
         raise ConfigError(f"provision: --days {days}: must be at least 1")
     if shutil.which("openssl") is None:
         raise ConfigError("provision: the openssl command is not installed (needed for TLS)")
-    users, config = _router_file(robots, executors or {}, template, command)
+    by_certificate = mtls and bool(robots or executors)
+    identity: Identity = "certificate" if by_certificate else "user"
+    users, config = _router_file(robots, executors or {}, template, command, identity)
     tls_dir = out / "tls"
-    names = ["users.txt", "router.json5", *(f"{user}.password" for user in users)]
+    secrets = [] if by_certificate else ["users.txt", *(f"{user}.password" for user in users)]
+    names = [*secrets, "router.json5"]
     certs = ["ca", "router", *(users if mtls else ())]
     paths = [out / n for n in names] + [tls_dir / f"{c}.{e}" for c in certs for e in ("pem", "key")]
     for path in paths:
@@ -216,7 +227,8 @@ def provision(
     previous = os.umask(0o077)  # every file, keys included, private from its creation
     try:
         tls_dir.mkdir(parents=True, exist_ok=True)
-        write_users(out, users)
+        if not by_certificate:
+            write_users(out, users)
         _write_secret(out / "router.json5", config)
         make_ca(tls_dir, days)
         issue(tls_dir, "router", "zenohd", router_hosts, days)
@@ -249,7 +261,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         + ")",
     )
     parser.add_argument("--days", type=int, default=365, help="certificate validity, days")
-    parser.add_argument("--mtls", action="store_true", help="also a client certificate per user")
+    parser.add_argument(
+        "--mtls",
+        action="store_true",
+        help="identities by client certificate (mutual TLS, no passwords); per role: also a "
+        "certificate per user",
+    )
     parser.add_argument(
         "--robot", action="append", default=[], help="a robot's name (repeatable): its own user"
     )

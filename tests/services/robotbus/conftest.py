@@ -23,7 +23,13 @@ sys.path.insert(0, str(HERE))  # router_helpers, for the test modules
 from router_helpers import FleetSecrets, Router, start_router  # noqa: E402
 
 from services.robotbus.acl import ROUTER_TEMPLATE, access_control, router_config  # noqa: E402
-from services.robotbus.provision import ROLES, issue, make_ca, write_users  # noqa: E402
+from services.robotbus.provision import (  # noqa: E402
+    ROLES,
+    issue,
+    make_ca,
+    provision,
+    write_users,
+)
 
 #: The per-robot fleet: two robots, the default executor (both) and a cell's (robot_7 only).
 ROBOTS = ("robot_7", "robot_8")
@@ -87,5 +93,26 @@ def robot_router(robot_secrets) -> Iterator[Router]:
     """The per-robot router over plain TCP: authentication and per-robot access control."""
     config_file = robot_secrets.folder / "router.json5"
     running = start_router(robot_secrets, tls=False, config_file=config_file)
+    yield running
+    running.session.close()
+
+
+@pytest.fixture(scope="module")
+def certificate_secrets(tmp_path_factory) -> FleetSecrets:
+    """What ``provision --mtls --robot robot_7 --robot robot_8 --executor ...`` writes."""
+    if shutil.which("openssl") is None:
+        pytest.skip("no openssl command to make the test certificates")
+    folder = tmp_path_factory.mktemp("fleet-certificates") / "secrets"
+    hosts = ["localhost", "127.0.0.1"]
+    provision(folder, hosts, 2, True, robots=ROBOTS, executors=EXECUTORS, command="test")
+    return FleetSecrets(folder, {})
+
+
+@pytest.fixture
+def certificate_router(certificate_secrets) -> Iterator[Router]:
+    """The per-robot router of ``provision --mtls``: mutual TLS, subjects by certificate."""
+    config_file = certificate_secrets.folder / "router.json5"
+    running = start_router(certificate_secrets, tls=True, config_file=config_file)
+    running.mtls = True
     yield running
     running.session.close()

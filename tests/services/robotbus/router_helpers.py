@@ -40,6 +40,14 @@ class FleetSecrets:
             values.update(tls_cert=self.tls / f"{role}.pem", tls_key=self.tls / f"{role}.key")
         return BusSecurity(**values)
 
+    def certificate(self, user: str) -> BusSecurity:
+        """The credentials of ``user`` on a router that knows sessions by certificate."""
+        return BusSecurity(
+            tls_root_ca=self.tls / "ca.pem",
+            tls_cert=self.tls / f"{user}.pem",
+            tls_key=self.tls / f"{user}.key",
+        )
+
 
 @dataclass
 class Router:
@@ -80,15 +88,16 @@ def start_router(
     listen = "tls/127.0.0.1:0" if tls else "tcp/127.0.0.1:0"
     config.insert_json5("listen/endpoints", json.dumps([listen]))
     config.insert_json5("adminspace/enabled", "true")
-    config.insert_json5(
-        "transport/auth/usrpwd/dictionary_file", json.dumps(str(secrets.folder / "users.txt"))
-    )
+    if (secrets.folder / "users.txt").exists():  # not for certificate identities
+        config.insert_json5(
+            "transport/auth/usrpwd/dictionary_file", json.dumps(str(secrets.folder / "users.txt"))
+        )
     if tls:
         tls_files = {
             "root_ca_certificate": str(secrets.tls / "ca.pem"),
             "listen_certificate": str(secrets.tls / "router.pem"),
             "listen_private_key": str(secrets.tls / "router.key"),
-            "enable_mtls": mtls,
+            "enable_mtls": mtls or "enable_mtls: true" in config_file.read_text(),
         }
         config.insert_json5("transport/link/tls", json.dumps(tls_files))
     else:
