@@ -8,10 +8,12 @@ directly: the package's ``docker-compose`` wrapper script drops the exit status)
 import json
 import os
 import re
+import shutil
 import subprocess
 from pathlib import Path
 
 import compose
+import pytest
 
 from services.robotbus.acl import ROUTER_TEMPLATE, access_control, router_config
 
@@ -151,3 +153,32 @@ def test_a_missing_secret_is_refused():
         result = compose_config(env)
         assert result.returncode != 0
         assert f"required variable {missing} is missing" in result.stderr
+
+
+def test_the_certificate_form_runs_on_what_provision_mtls_writes(tmp_path):
+    from services.robotbus.provision import provision  # noqa: PLC0415 - needs openssl
+
+    if shutil.which("openssl") is None:
+        pytest.skip("no openssl command to make the certificates")
+    folder = tmp_path / "fleet"
+    provision(folder, ["zenohd"], 2, True, robots=["robot_a1", "robot_b1"], command="test")
+    env = {**SECRETS, "CPRIM_FLEET_SECRETS": str(folder)}
+    override = str(ROOT / "deploy" / "compose.mtls.yml")
+    result = compose_config(env, "-f", override, "--profile", "sim")
+    assert result.returncode == 0, result.stderr
+    config = json.loads(result.stdout)
+    for name, secret in config["secrets"].items():  # every secret is a file provision wrote
+        assert Path(secret["file"]).is_file(), name
+    assert "usrpwd" not in Path(config["secrets"]["zenoh_router_config"]["file"]).read_text()
+    for name, user in USERS.items():
+        service = config["services"][name]
+        environment = service["environment"]
+        assert not {"CPRIM_ZENOH_USER", "CPRIM_ZENOH_PASSWORD_FILE"} & set(environment), name
+        assert environment["CPRIM_ZENOH_TLS_CERT"] == f"/run/secrets/zenoh_{user}_cert"
+        assert {s["source"] for s in service["secrets"]} == {
+            "zenoh_ca",
+            f"zenoh_{user}_cert",
+            f"zenoh_{user}_key",
+        }
+        certificate = config["secrets"][f"zenoh_{user}_cert"]["file"]
+        assert certificate == str(folder / "tls" / f"{user}.pem")
