@@ -5,7 +5,9 @@ authenticates every session by user and password (``transport/auth/usrpwd``) and
 user name: a robot's own user publishes its state and receives its commands, an executor
 commands the robots it is provisioned for, ``ingest`` records the state
 (:mod:`services.robotbus.acl`; the deprecated per-role ``deploy/zenohd/router.json5``:
-``executor``, ``robot``, ``ingest``). Over TLS the session checks
+``executor``, ``robot``, ``ingest``); a router of certificate identities (``provision
+--mtls``) checks no password and grants by the common name of the session's certificate.
+Over TLS the session checks
 the router's certificate against ``tls_root_ca`` (its name must match the endpoint's host);
 with ``tls_cert`` and ``tls_key`` it also presents its own certificate (mutual TLS).
 
