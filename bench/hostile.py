@@ -38,8 +38,8 @@ import httpx
 from rich.console import Console
 from rich.table import Table
 
-from pipeline.logs import write_demonstration_mcap
-from pipeline.synthetic.sets import funnel_set
+from cprim.pipeline.logs import write_demonstration_mcap
+from cprim.pipeline.synthetic.sets import funnel_set
 from tests.harness.launch import CPRIM, ServerProcess
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,5 +1,5 @@
 # The fleet with certificate identities: a secrets directory that
-# `python -m services.robotbus.provision DIR --mtls --robot robot_a1 --robot robot_b1 ...`
+# `python -m cprim.services.robotbus.provision DIR --mtls --robot robot_a1 --robot robot_b1 ...`
 # wrote (a client certificate per user, no passwords; its router.json5 requires mutual TLS
 # and grants by the certificates' common names). On top of docker-compose.yml:
 #

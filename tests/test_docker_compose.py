@@ -15,7 +15,7 @@ from pathlib import Path
 import compose
 import pytest
 
-from services.robotbus.acl import ROUTER_TEMPLATE, access_control, router_config
+from cprim.services.robotbus.acl import ROUTER_TEMPLATE, access_control, router_config
 
 ROOT = Path(__file__).resolve().parents[1]
 COMPOSE = str(Path(compose.__file__).parent / "docker-compose")
@@ -156,7 +156,7 @@ def test_a_missing_secret_is_refused():
 
 
 def test_the_certificate_form_runs_on_what_provision_mtls_writes(tmp_path):
-    from services.robotbus.provision import provision  # noqa: PLC0415 - needs openssl
+    from cprim.services.robotbus.provision import provision  # noqa: PLC0415 - needs openssl
 
     if shutil.which("openssl") is None:
         pytest.skip("no openssl command to make the certificates")

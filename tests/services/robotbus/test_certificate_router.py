@@ -20,12 +20,12 @@ import zenoh
 from helpers import wait_until
 from test_per_robot_router import command, commands_to, wrench
 
-from services.errors import ConfigError
-from services.robotbus import keys
-from services.robotbus.messages import decode_wrench
-from services.robotbus.provision import issue, make_ca
-from services.robotbus.security import BusSecurity
-from services.robotbus.session import RmwPublisher, open_session
+from cprim.services.errors import ConfigError
+from cprim.services.robotbus import keys
+from cprim.services.robotbus.messages import decode_wrench
+from cprim.services.robotbus.provision import issue, make_ca
+from cprim.services.robotbus.security import BusSecurity
+from cprim.services.robotbus.session import RmwPublisher, open_session
 
 R7, R8 = "robot_7", "robot_8"
 

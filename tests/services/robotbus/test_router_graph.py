@@ -15,8 +15,8 @@ import pytest
 import zenoh
 from helpers import wait_until
 
-from services.robotbus.acl import GRAPH
-from services.robotbus.session import open_session
+from cprim.services.robotbus.acl import GRAPH
+from cprim.services.robotbus.session import open_session
 
 R7, R8 = "robot_7", "robot_8"
 WRENCH_TYPE = "geometry_msgs::msg::dds_::WrenchStamped_/RIHS01_0"
