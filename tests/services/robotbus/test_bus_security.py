@@ -178,3 +178,28 @@ def test_provision_refuses_bad_identities_in_one_line_writing_nothing(
     assert err.count("\n") == 1
     assert message in err
     assert not out.exists()
+
+
+@pytest.mark.skipif(shutil.which("openssl") is None, reason="no openssl command")
+def test_provision_mtls_keeps_the_passwords_and_adds_a_certificate_per_user(tmp_path, capsys):
+    # `--mtls` is the password form plus client certificates, as it always was; the
+    # certificate form (no passwords) is `--certificate-identities`.
+    out = tmp_path / "fleet"
+    assert main([str(out), "--days", "2", "--robot", "robot_a1", "--mtls"]) == 0
+    capsys.readouterr()
+    assert (out / "users.txt").exists()
+    assert (out / "robot_a1.password").exists()
+    assert {"robot_a1.pem", "executor.pem", "ingest.pem"} <= {
+        p.name for p in (out / "tls").iterdir()
+    }
+    router = zenoh.Config.from_file(str(out / "router.json5"))
+    subjects = json.loads(router.get_json("access_control/subjects"))
+    assert all("usernames" in subject for subject in subjects), subjects
+
+
+def test_provision_certificate_identities_needs_robots(tmp_path, capsys):
+    out = tmp_path / "fleet"
+    assert main([str(out), "--certificate-identities"]) == 2
+    err = capsys.readouterr().err
+    assert "--certificate-identities: needs --robot" in err
+    assert not out.exists()
