@@ -9,7 +9,8 @@ Unauthenticated endpoints: ``/healthz`` (the process answers), ``/readyz`` (the 
 answers, is migrated and no start-up step failed: 200 with each step's state, else 503 with
 ``Retry-After`` naming the step), ``/metrics`` (Prometheus text), ``/openapi.json`` and
 ``/docs``. Everything else takes a bearer token (:mod:`services.api.auth`), checked before
-any body is read (:mod:`services.api.guard`).
+any body is read (:mod:`services.api.guard`); the dashboard under ``/ui``
+(:mod:`services.dashboard`) takes the token once, in a login form, and keeps it in a cookie.
 """
 
 from __future__ import annotations
@@ -31,6 +32,8 @@ from services.api.guard import BodyGuard
 from services.api.metrics import CONTENT_TYPE, MetricsMiddleware
 from services.api.settings import ApiSettings
 from services.api.state import AppState, app_state
+from services.dashboard import PUBLIC_PATHS as DASHBOARD_FORMS
+from services.dashboard import install as install_dashboard
 
 _DESCRIPTION = """\
 Compliant motion primitives learned from kinesthetic demonstrations, served to robots.
@@ -116,10 +119,11 @@ def create_app(settings: ApiSettings) -> FastAPI:
     for module in (routes_primitives, routes_admin, routes_runs, routes_logs):
         app.include_router(module.router)
     _add_health_routes(app)
+    install_dashboard(app)  # /ui: the read-only web dashboard
     app.add_middleware(
         BodyGuard,
         authenticator=state.authenticator,
-        public_paths=(*PUBLIC_PATHS, "/openapi.json", "/docs"),
+        public_paths=(*PUBLIC_PATHS, "/openapi.json", "/docs", *DASHBOARD_FORMS),
         max_body_bytes=settings.max_body_bytes,
         max_upload_bytes=settings.max_upload_bytes,
         retry_after_s=settings.retry_after_s,
