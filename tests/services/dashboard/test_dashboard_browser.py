@@ -117,9 +117,11 @@ def test_every_page_loads_clean_on_a_desktop_and_a_phone(
     browser, dash_server, learned, taught, shots
 ):
     console_errors(browser)
-    screen(browser, DESKTOP)
-    open_page(browser, dash_server.url + "/ui/login")
-    capture(browser, shots / "login-desktop.png")
+    for device, metrics in (("phone", PHONE), ("desktop", DESKTOP)):
+        screen(browser, metrics)
+        open_page(browser, dash_server.url + "/ui/login")
+        capture(browser, shots / f"login-{device}.png")
+        assert console_errors(browser) == [], (device, "login")
     sign_in(browser, dash_server, ADMIN_TOKEN, "/ui/")
     pages = {
         "home": "/ui/",
