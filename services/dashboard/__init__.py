@@ -25,10 +25,10 @@ from typing import Annotated
 
 from fastapi import APIRouter, FastAPI, Path, Request, Response
 
-from services.api.etag import conditional
-from services.dashboard import pages_logs, pages_primitives, session
-from services.dashboard.render import Dashboard, PageRoute, dashboard
-from services.dashboard.session import PUBLIC_PATHS
+from cprim.services.api.etag import conditional
+from cprim.services.dashboard import pages_logs, pages_primitives, session
+from cprim.services.dashboard.render import Dashboard, PageRoute, dashboard
+from cprim.services.dashboard.session import PUBLIC_PATHS
 
 #: Cache-Control of the packaged assets (their URLs carry their hash).
 _ASSET_CACHE = "public, max-age=86400"

@@ -21,15 +21,15 @@ from datetime import datetime
 
 from fastapi import APIRouter, Request, Response
 
-from schemas.api import ID_PATTERN
-from schemas.robot import ROBOT_NAME_PATTERN
-from services.api.state import app_state
-from services.dashboard.render import PageRoute, dashboard
-from services.dashboard.session import viewer
-from services.errors import LogNotFoundError, NotFoundError
-from services.registry.catalog import LogRecord
-from services.registry.segments import ensure_segments, stored_segments
-from services.registry.versions import list_primitives
+from cprim.schemas.api import ID_PATTERN
+from cprim.schemas.robot import ROBOT_NAME_PATTERN
+from cprim.services.api.state import app_state
+from cprim.services.dashboard.render import PageRoute, dashboard
+from cprim.services.dashboard.session import viewer
+from cprim.services.errors import LogNotFoundError, NotFoundError
+from cprim.services.registry.catalog import LogRecord
+from cprim.services.registry.segments import ensure_segments, stored_segments
+from cprim.services.registry.versions import list_primitives
 
 #: A robot page lists at most this many logs, newest first.
 MAX_LOGS = 200
@@ -122,7 +122,7 @@ def log_page(request: Request, log_id: str) -> Response:
 
 @router.get("/ui/logs/{log_id}/segments")
 def segments_fragment(request: Request, log_id: str) -> Response:
-    from pipeline.errors import PipelineError  # noqa: PLC0415 - the learning stack, lazily
+    from cprim.pipeline.errors import PipelineError  # noqa: PLC0415 - the learning stack, lazily
 
     viewer(request, "logs:read")
     log = _log(request, log_id)

@@ -23,14 +23,14 @@ from typing import Any
 from fastapi import APIRouter, Request, Response
 from pydantic import ValidationError
 
-from schemas.api import MAX_VERSION, NAME_PATTERN, ExecutionView
-from schemas.primitive import PrimitiveRecord
-from services.api.etag import conditional
-from services.api.state import app_state
-from services.dashboard.render import PageRoute, dashboard
-from services.dashboard.session import viewer
-from services.errors import NotFoundError
-from services.registry.versions import (
+from cprim.schemas.api import MAX_VERSION, NAME_PATTERN, ExecutionView
+from cprim.schemas.primitive import PrimitiveRecord
+from cprim.services.api.etag import conditional
+from cprim.services.api.state import app_state
+from cprim.services.dashboard.render import PageRoute, dashboard
+from cprim.services.dashboard.session import viewer
+from cprim.services.errors import NotFoundError
+from cprim.services.registry.versions import (
     PrimitiveInfo,
     VersionMeta,
     figure_png,

@@ -33,7 +33,7 @@ from fastapi.routing import APIRoute
 from jinja2 import Environment, PackageLoader, StrictUndefined, select_autoescape
 from sqlalchemy.exc import OperationalError
 
-from services.errors import DatabaseUnavailableError, LogNotFoundError, NotFoundError
+from cprim.services.errors import DatabaseUnavailableError, LogNotFoundError, NotFoundError
 
 #: The packaged assets and their media types (``static/README.md`` says where they are from).
 ASSETS = {"htmx.min.js": "text/javascript", "dashboard.css": "text/css"}
@@ -124,7 +124,7 @@ class Dashboard:
 
     def __init__(self) -> None:
         self.environment = Environment(
-            loader=PackageLoader("services.dashboard", "templates"),
+            loader=PackageLoader("cprim.services.dashboard", "templates"),
             autoescape=select_autoescape(default=True, default_for_string=True),
             undefined=StrictUndefined,
             trim_blocks=True,
@@ -134,7 +134,7 @@ class Dashboard:
             when=when, stamp=stamp, vector=vector, degrees=degrees, size=size
         )
         self.environment.globals.update(span_s=span_s, static=self.static_url)
-        folder = files("services.dashboard") / "static"
+        folder = files("cprim.services.dashboard") / "static"
         self.assets = {}
         for name, media_type in ASSETS.items():
             body = (folder / name).read_bytes()

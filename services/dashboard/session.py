@@ -23,11 +23,11 @@ from urllib.parse import quote, urlsplit
 from fastapi import APIRouter, Form, Query, Request, Response
 from fastapi.responses import RedirectResponse
 
-from services.api.auth import Authenticator, Principal
-from services.api.errors import ApiError
-from services.api.state import app_state
-from services.dashboard.render import PAGE_HEADERS, PageExit, PageRoute, dashboard
-from services.registry.tokens import token_hash
+from cprim.services.api.auth import Authenticator, Principal
+from cprim.services.api.errors import ApiError
+from cprim.services.api.state import app_state
+from cprim.services.dashboard.render import PAGE_HEADERS, PageExit, PageRoute, dashboard
+from cprim.services.registry.tokens import token_hash
 
 #: The cookie that holds the token.
 COOKIE = "cprim_dashboard"

@@ -12,7 +12,7 @@ import pytest
 from harness.launch import ServerProcess
 from helpers import STARTUP_TIMEOUT_S
 
-from pipeline.synthetic.sets import funnel_set
+from cprim.pipeline.synthetic.sets import funnel_set
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))  # dashboard_helpers, for the test modules
