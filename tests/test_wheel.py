@@ -52,7 +52,8 @@ def test_the_wheel_holds_cprim_only_with_every_module_and_its_data(wheel):
         f"cprim/{path.relative_to(ROOT).as_posix()}"
         for package in PRODUCT
         for path in (ROOT / package).rglob("*")
-        if path.suffix in {".py", ".msg", ".mako"} and "__pycache__" not in path.parts
+        if path.suffix in {".py", ".msg", ".mako", ".html", ".js", ".css"}
+        and "__pycache__" not in path.parts
     }
     assert expected - names == set()
     assert "cprim/__init__.py" in names
