@@ -1,17 +1,29 @@
 """Bodies of the REST API (``services/api``): requests it validates and what it answers.
 
 A version's body is not here: it is the :class:`~schemas.primitive.PrimitiveRecord` itself,
-exactly as ``cprim learn --json`` prints it, with the version's identity in headers.
+exactly as ``cprim learn --json`` prints it, with the version's identity in headers;
+:data:`PrimitiveOrRecord` is what ``GET /primitives/{ref}`` answers. Each model's JSON schema
+carries examples of real bodies (:mod:`schemas.api_examples`).
 """
 
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
-from pydantic import AliasChoices, BaseModel, ConfigDict, Field, model_validator
+from pydantic import (
+    AliasChoices,
+    BaseModel,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    model_validator,
+)
 
+from schemas import api_examples as examples
 from schemas.params import LearningParams
+from schemas.primitive import PrimitiveRecord
 from schemas.robot import RobotName
 from schemas.tool import ToolModel
 
@@ -32,16 +44,25 @@ TimeNs = Annotated[int, Field(ge=0, le=MAX_NS)]
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 
 
+def _examples(*bodies: dict[str, Any], extra: Literal["forbid"] | None = None) -> ConfigDict:
+    """A model's config whose JSON schema shows ``bodies`` as its ``examples``."""
+    return ConfigDict(json_schema_extra={"examples": list(bodies)}, extra=extra)
+
+
 class ErrorDetail(BaseModel):
     """What went wrong: a stable ``code``, a message for people, the offending input."""
 
-    code: str
-    message: str
-    field: str | None = None
+    model_config = _examples(examples.ERROR_NOT_FOUND["error"])
+
+    code: str = Field(description="Stable, for programs: not_found, invalid_request, ...")
+    message: str = Field(description="For people: what and where")
+    field: str | None = Field(None, description="The input to blame, e.g. demonstrations[0].log_id")
 
 
 class ErrorBody(BaseModel):
     """Every error response."""
+
+    model_config = _examples(examples.ERROR_NOT_FOUND, examples.ERROR_INVALID)
 
     error: ErrorDetail
 
@@ -53,7 +74,12 @@ class DemonstrationRef(BaseModel):
     other names of ``start_ns`` and ``end_ns``.
     """
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = _examples(
+        {"log_id": examples.LOG_ID},
+        {"segment_id": examples.SEGMENT_ID},
+        {"log_id": examples.LOG_ID, "start_ns": examples.START_NS, "end_ns": examples.END_NS},
+        extra="forbid",
+    )
 
     log_id: Identifier | None = None
     start_ns: TimeNs | None = Field(None, validation_alias=AliasChoices("start_ns", "start"))
@@ -74,7 +100,12 @@ class DemonstrationRef(BaseModel):
 class PrimitiveRequest(BaseModel):
     """``POST /primitives``: learn (a new version of) primitive ``name``."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = _examples(
+        examples.LEARN_FROM_LOGS,
+        examples.LEARN_FROM_SEGMENT,
+        examples.LEARN_FROM_SPAN,
+        extra="forbid",
+    )
 
     name: Name
     demonstrations: list[DemonstrationRef] = Field(min_length=1, max_length=100)
@@ -94,6 +125,8 @@ class JobErrorView(BaseModel):
 class JobView(BaseModel):
     """A learning job."""
 
+    model_config = _examples(examples.JOB_QUEUED, examples.JOB_DONE)
+
     id: str
     name: str
     state: str = Field(description="queued, running, done or failed")
@@ -110,11 +143,15 @@ class JobView(BaseModel):
 class JobList(BaseModel):
     """``GET /jobs``."""
 
+    model_config = _examples({"jobs": [examples.JOB_DONE]})
+
     jobs: list[JobView]
 
 
 class VersionView(BaseModel):
     """A version's metadata (its body is at ``links.self``)."""
+
+    model_config = _examples(examples.VERSION)
 
     number: int
     created_at: datetime
@@ -134,6 +171,8 @@ class VersionView(BaseModel):
 class PrimitiveView(BaseModel):
     """``GET /primitives/{name}``."""
 
+    model_config = _examples(examples.PRIMITIVE)
+
     name: str
     created_at: datetime
     latest: int
@@ -143,6 +182,8 @@ class PrimitiveView(BaseModel):
 
 class PrimitiveSummaryView(BaseModel):
     """One entry of ``GET /primitives``."""
+
+    model_config = _examples(examples.PRIMITIVE_SUMMARY)
 
     name: str
     created_at: datetime
@@ -155,19 +196,23 @@ class PrimitiveSummaryView(BaseModel):
 class PrimitiveList(BaseModel):
     """``GET /primitives``."""
 
+    model_config = _examples({"primitives": [examples.PRIMITIVE_SUMMARY]})
+
     primitives: list[PrimitiveSummaryView]
 
 
 class AliasRequest(BaseModel):
     """``PUT /primitives/{name}/aliases/{alias}``: point the alias at this version."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = _examples({"version": 1}, extra="forbid")
 
     version: int = Field(ge=1, le=MAX_VERSION)
 
 
 class AliasView(BaseModel):
     """An alias and the version it names."""
+
+    model_config = _examples(examples.ALIAS)
 
     name: str
     alias: str
@@ -177,7 +222,7 @@ class AliasView(BaseModel):
 class ExecutionReport(BaseModel):
     """``POST .../executions``: what an executor saw when it ran a version."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = _examples(examples.EXECUTION_REPORT, extra="forbid")
 
     success: bool
     final_position_m: tuple[FiniteFloat, FiniteFloat, FiniteFloat]
@@ -196,6 +241,8 @@ class ExecutionReport(BaseModel):
 class ExecutionView(ExecutionReport):
     """A stored execution report."""
 
+    model_config = _examples(examples.EXECUTION, extra="forbid")
+
     id: str
     name: str
     version: int
@@ -205,11 +252,15 @@ class ExecutionView(ExecutionReport):
 class ExecutionList(BaseModel):
     """``GET .../executions``."""
 
+    model_config = _examples({"executions": [examples.EXECUTION]})
+
     executions: list[ExecutionView]
 
 
 class LogView(BaseModel):
     """A catalogued log (times: the MCAP log times, ns; counts per topic)."""
+
+    model_config = _examples(examples.LOG)
 
     id: str
     robot: str
@@ -227,11 +278,15 @@ class LogView(BaseModel):
 class LogList(BaseModel):
     """``GET /logs``."""
 
+    model_config = _examples({"logs": [examples.LOG, examples.OTHER_LOG]})
+
     logs: list[LogView]
 
 
 class SegmentView(BaseModel):
     """A demonstration found in a log; use its ``id`` as a ``segment_id``."""
+
+    model_config = _examples(examples.SEGMENT)
 
     id: str
     log_id: str
@@ -246,6 +301,8 @@ class SegmentView(BaseModel):
 class SegmentList(BaseModel):
     """``GET /logs/{id}/segments``."""
 
+    model_config = _examples({"log_id": examples.LOG_ID, "segments": [examples.SEGMENT]})
+
     log_id: str
     segments: list[SegmentView]
 
@@ -253,7 +310,7 @@ class SegmentList(BaseModel):
 class TokenRequest(BaseModel):
     """``POST /tokens``."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = _examples(examples.TOKEN_REQUEST, extra="forbid")
 
     scopes: list[str] = Field(min_length=1, max_length=5)
     label: str = Field("", max_length=255, pattern=TEXT_PATTERN)
@@ -264,6 +321,8 @@ class TokenRequest(BaseModel):
 
 class TokenView(BaseModel):
     """A token's record; ``token`` is only ever present in the answer that made it."""
+
+    model_config = _examples(examples.TOKEN_MADE, examples.TOKEN_ADMIN)
 
     id: str
     scopes: list[str]
@@ -277,4 +336,42 @@ class TokenView(BaseModel):
 class TokenList(BaseModel):
     """``GET /tokens``."""
 
+    model_config = _examples(
+        {"tokens": [examples.TOKEN_ADMIN, {**examples.TOKEN_MADE, "token": None}]}
+    )
+
     tokens: list[TokenView]
+
+
+def _primitive_or_record(body: Any) -> str:
+    """Which of :data:`PrimitiveOrRecord` a body is: a record has a ``frame_id``."""
+    if isinstance(body, PrimitiveRecord) or (isinstance(body, dict) and "frame_id" in body):
+        return "record"
+    return "primitive"
+
+
+#: ``GET /primitives/{ref}``: ``name`` answers the primitive (:class:`PrimitiveView`),
+#: ``name@alias`` the version's body (:class:`~schemas.primitive.PrimitiveRecord`); a record
+#: is told by its ``frame_id`` (OpenAPI: ``oneOf``, the two forbid each other's fields).
+PrimitiveOrRecord = Annotated[
+    Annotated[PrimitiveView, Tag("primitive")] | Annotated[PrimitiveRecord, Tag("record")],
+    Discriminator(_primitive_or_record),
+]
+
+
+class HealthView(BaseModel):
+    """``GET /healthz``: the process answers."""
+
+    model_config = _examples(examples.HEALTH)
+
+    status: Literal["ok"]
+
+
+class ReadyView(BaseModel):
+    """``GET /readyz``: the database answers and is migrated, every start-up step is done."""
+
+    model_config = _examples(examples.READY)
+
+    status: Literal["ready"]
+    database: str = Field(description="The database's dialect: sqlite or postgresql")
+    steps: dict[str, str] = Field(description="Each start-up step and its state")

@@ -7,9 +7,11 @@ its job and the pools close.
 
 Unauthenticated endpoints: ``/healthz`` (the process answers), ``/readyz`` (the database
 answers, is migrated and no start-up step failed: 200 with each step's state, else 503 with
-``Retry-After`` naming the step), ``/metrics`` (Prometheus text), ``/openapi.json`` and
-``/docs``. Everything else takes a bearer token (:mod:`services.api.auth`), checked before
-any body is read (:mod:`services.api.guard`).
+``Retry-After`` naming the step), ``/metrics`` (Prometheus text), ``/openapi.json``
+(:mod:`services.api.openapi`), and ``/docs`` and ``/redoc`` from packaged assets
+(:mod:`services.api.docs_ui`). Everything else takes a bearer token
+(:mod:`services.api.auth`), checked before any body is read (:mod:`services.api.guard`).
+``HEAD`` works wherever ``GET`` does (:mod:`services.api.head`).
 """
 
 from __future__ import annotations
@@ -20,15 +22,18 @@ from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
 from fastapi import FastAPI, Request, Response
-from fastapi.openapi.utils import get_openapi
 from fastapi.responses import JSONResponse
 from starlette.concurrency import run_in_threadpool
 
+from schemas.api import HealthView, ReadyView
 from services.api import routes_admin, routes_logs, routes_primitives, routes_runs
-from services.api.auth import add_security_scheme
+from services.api.docs_ui import install_docs
 from services.api.errors import error_response, install_error_handlers
 from services.api.guard import BodyGuard
+from services.api.head import HeadMiddleware
 from services.api.metrics import CONTENT_TYPE, MetricsMiddleware
+from services.api.openapi import build_openapi, operation_id
+from services.api.responses import error
 from services.api.settings import ApiSettings
 from services.api.state import AppState, app_state
 
@@ -54,15 +59,16 @@ def _package_version() -> str:
 
 
 def _add_health_routes(app: FastAPI) -> None:
-    @app.get("/healthz", tags=["health"], summary="The process is alive")
-    def healthz() -> dict[str, str]:
-        return {"status": "ok"}
+    @app.get("/healthz", response_model=HealthView, tags=["health"], summary="The process is alive")
+    def healthz() -> HealthView:
+        return HealthView(status="ok")
 
     @app.get(
         "/readyz",
+        response_model=ReadyView,
         tags=["health"],
         summary="The database is reachable and migrated",
-        responses={503: {"description": "Not ready"}},
+        responses={503: error(503)},
     )
     async def readyz(request: Request) -> Response:
         state = app_state(request)
@@ -87,7 +93,12 @@ def _add_health_routes(app: FastAPI) -> None:
         tags=["health"],
         summary="Prometheus metrics",
         response_class=Response,
-        responses={200: {"content": {"text/plain": {}}}},
+        responses={
+            200: {
+                "description": "The Prometheus text exposition format (version 0.0.4)",
+                "content": {"text/plain": {"schema": {"type": "string"}}},
+            }
+        },
     )
     def metrics(request: Request) -> Response:
         return Response(app_state(request).metrics.render(), media_type=CONTENT_TYPE)
@@ -110,16 +121,21 @@ def create_app(settings: ApiSettings) -> FastAPI:
         version=_package_version(),
         description=_DESCRIPTION,
         lifespan=lifespan,
+        docs_url=None,
+        redoc_url=None,
+        generate_unique_id_function=operation_id,
     )
     app.state.cprim = state
     install_error_handlers(app, state.database, settings.retry_after_s)
     for module in (routes_primitives, routes_admin, routes_runs, routes_logs):
         app.include_router(module.router)
     _add_health_routes(app)
+    install_docs(app)
+    app.add_middleware(HeadMiddleware)
     app.add_middleware(
         BodyGuard,
         authenticator=state.authenticator,
-        public_paths=(*PUBLIC_PATHS, "/openapi.json", "/docs"),
+        public_paths=(*PUBLIC_PATHS, "/openapi.json", "/docs", "/redoc"),
         max_body_bytes=settings.max_body_bytes,
         max_upload_bytes=settings.max_upload_bytes,
         retry_after_s=settings.retry_after_s,
@@ -128,14 +144,7 @@ def create_app(settings: ApiSettings) -> FastAPI:
 
     def openapi() -> dict[str, Any]:
         if app.openapi_schema is None:
-            schema = get_openapi(
-                title=app.title,
-                version=app.version,
-                description=app.description,
-                routes=app.routes,
-            )
-            add_security_scheme(schema, PUBLIC_PATHS)
-            app.openapi_schema = schema
+            app.openapi_schema = build_openapi(app, PUBLIC_PATHS)
         return app.openapi_schema
 
     app.openapi = openapi  # type: ignore[method-assign]

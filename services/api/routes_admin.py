@@ -8,7 +8,7 @@ its hash is stored.
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Annotated
 
 from fastapi import APIRouter, Depends, Path, Request, Response
 
@@ -17,13 +17,13 @@ from schemas.api import (
     NAME_PATTERN,
     AliasRequest,
     AliasView,
-    ErrorBody,
     TokenList,
     TokenRequest,
     TokenView,
 )
 from services.api.auth import Principal, require
 from services.api.errors import ApiError
+from services.api.responses import ETAG, NOT_MODIFIED, errors
 from services.api.state import app_state
 from services.api.views import json_response, token_view
 from services.registry.tokens import BOOTSTRAP_LABEL, create_token, list_tokens, revoke_token
@@ -31,9 +31,7 @@ from services.registry.versions import delete_alias, set_alias
 
 router = APIRouter(tags=["admin"])
 _ADMIN = Depends(require("admin"))
-_ERRORS: dict[int | str, dict[str, Any]] = {
-    code: {"model": ErrorBody} for code in (401, 403, 404, 409, 422, 503)
-}
+_ALIAS_ERRORS = errors(404, 409, 422)
 NameParam = Annotated[str, Path(pattern=NAME_PATTERN, description="The primitive's name.")]
 AliasParam = Annotated[str, Path(pattern=NAME_PATTERN, description="The alias.")]
 
@@ -41,7 +39,7 @@ AliasParam = Annotated[str, Path(pattern=NAME_PATTERN, description="The alias.")
 @router.put(
     "/primitives/{name}/aliases/{alias}",
     response_model=AliasView,
-    responses=_ERRORS,
+    responses={**_ALIAS_ERRORS, **errors(413, 507)},
     summary="Point an alias at a version (create or move it)",
 )
 def put_alias(
@@ -59,7 +57,7 @@ def put_alias(
     "/primitives/{name}/aliases/{alias}",
     status_code=204,
     response_class=Response,
-    responses=_ERRORS,
+    responses={204: {"description": "Removed"}, **_ALIAS_ERRORS},
     summary="Remove an alias",
 )
 def remove_alias(
@@ -73,7 +71,7 @@ def remove_alias(
     "/tokens",
     status_code=201,
     response_model=TokenView,
-    responses=_ERRORS,
+    responses=errors(413, 422, 507),
     summary="Make a token (the answer is the only time it is shown)",
 )
 def post_token(request: Request, body: TokenRequest, _principal: Principal = _ADMIN) -> Response:
@@ -94,7 +92,12 @@ def post_token(request: Request, body: TokenRequest, _principal: Principal = _AD
     )
 
 
-@router.get("/tokens", response_model=TokenList, responses=_ERRORS, summary="List tokens")
+@router.get(
+    "/tokens",
+    response_model=TokenList,
+    responses={200: {"headers": ETAG}, **NOT_MODIFIED, **errors()},
+    summary="List tokens",
+)
 def get_tokens(request: Request, _principal: Principal = _ADMIN) -> Response:
     views = [token_view(info) for info in list_tokens(app_state(request).database)]
     return json_response(request, TokenList(tokens=views).model_dump_json().encode())
@@ -103,7 +106,7 @@ def get_tokens(request: Request, _principal: Principal = _ADMIN) -> Response:
 @router.delete(
     "/tokens/{token_id}",
     response_model=TokenView,
-    responses=_ERRORS,
+    responses=errors(404, 422),
     summary="Revoke a token (within the token cache time)",
 )
 def delete_token(

@@ -11,15 +11,16 @@ from __future__ import annotations
 import re
 import shutil
 from pathlib import Path as Path_
-from typing import Annotated, Any
+from typing import Annotated
 
 from fastapi import APIRouter, Depends, Path, Query, Request, Response
 from starlette.concurrency import run_in_threadpool
 
-from schemas.api import ID_PATTERN, ErrorBody, LogList, LogView, SegmentList
+from schemas.api import ID_PATTERN, LogList, LogView, SegmentList
 from schemas.robot import MAX_ROBOT_NAME_LENGTH, ROBOT_NAME_PATTERN
 from services.api.auth import Principal, require
 from services.api.errors import ApiError
+from services.api.responses import ETAG, LOCATION, NOT_MODIFIED, errors
 from services.api.state import app_state
 from services.api.upload import (
     RAW_TYPES,
@@ -39,9 +40,8 @@ from services.registry.segments import ensure_segments
 router = APIRouter(tags=["logs"])
 _READ = Depends(require("logs:read"))
 _WRITE = Depends(require("logs:write"))
-_ERRORS: dict[int | str, dict[str, Any]] = {
-    code: {"model": ErrorBody} for code in (401, 403, 404, 422, 503)
-}
+_LIST = {200: {"headers": ETAG}, **NOT_MODIFIED, **errors(422)}
+_ONE = {200: {"headers": ETAG}, **NOT_MODIFIED, **errors(404, 422)}
 _ID = re.compile(ID_PATTERN)
 LogIdParam = Annotated[str, Path(max_length=64, description="The log's id.")]
 _UPLOAD_BODY = {
@@ -70,7 +70,7 @@ def _log(request: Request, log_id: str) -> LogRecord:
         raise NotFoundError(f"no log {log_id!r}", field="log_id") from None
 
 
-@router.get("/logs", response_model=LogList, responses=_ERRORS, summary="Catalogued logs")
+@router.get("/logs", response_model=LogList, responses=_LIST, summary="Catalogued logs")
 def list_logs(
     request: Request,
     robot: Annotated[
@@ -85,7 +85,7 @@ def list_logs(
     return json_response(request, body)
 
 
-@router.get("/logs/{log_id}", response_model=LogView, responses=_ERRORS, summary="A log")
+@router.get("/logs/{log_id}", response_model=LogView, responses=_ONE, summary="A log")
 def get_log(request: Request, log_id: LogIdParam, _principal: Principal = _READ) -> Response:
     return json_response(request, log_view(_log(request, log_id)).model_dump_json().encode())
 
@@ -93,7 +93,7 @@ def get_log(request: Request, log_id: LogIdParam, _principal: Principal = _READ)
 @router.get(
     "/logs/{log_id}/segments",
     response_model=SegmentList,
-    responses=_ERRORS,
+    responses={**_ONE, **errors(404, 413, 422, 507)},
     summary="The demonstrations found in a log",
 )
 def get_segments(request: Request, log_id: LogIdParam, _principal: Principal = _READ) -> Response:
@@ -118,7 +118,10 @@ def get_segments(request: Request, log_id: LogIdParam, _principal: Principal = _
     "/logs",
     status_code=201,
     response_model=LogView,
-    responses={400: {"model": ErrorBody}, 413: {"model": ErrorBody}, **_ERRORS},
+    responses={
+        201: {"description": "Stored and catalogued", "headers": LOCATION},
+        **errors(400, 409, 413, 415, 422, 507),
+    },
     openapi_extra=_UPLOAD_BODY,
     summary="Upload an MCAP log recorded on a robot",
 )

@@ -22,20 +22,22 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Depends, Path, Query, Request, Response
 from starlette.concurrency import run_in_threadpool
 
+from schemas import api_examples as examples
 from schemas.api import (
     MAX_VERSION,
     NAME_PATTERN,
-    ErrorBody,
     JobView,
     PrimitiveList,
+    PrimitiveOrRecord,
     PrimitiveRequest,
     PrimitiveSummaryView,
-    PrimitiveView,
 )
 from schemas.params import STABILITY_WINDOWS_S, LearningParams
+from schemas.primitive import PrimitiveRecord
 from services.api.auth import Principal, authorize, require
 from services.api.errors import ApiError
 from services.api.etag import conditional
+from services.api.responses import ETAG, LOCATION, NOT_MODIFIED, VERSION_HEADERS, errors
 from services.api.state import AppState, app_state, on_database
 from services.api.views import (
     IMMUTABLE,
@@ -62,9 +64,7 @@ _WAIT_POLL_S = 0.05
 _WAIT_POLL_MAX_S = 0.5
 #: Log states a job may learn from.
 _LEARNABLE = ("closed", "recovered")
-_ERRORS: dict[int | str, dict[str, Any]] = {
-    code: {"model": ErrorBody} for code in (401, 403, 404, 422, 503)
-}
+_GET_ERRORS = errors(404, 422)
 NameParam = Annotated[str, Path(pattern=NAME_PATTERN, description="The primitive's name.")]
 NumberParam = Annotated[int, Path(ge=1, le=MAX_VERSION, description="Version number.")]
 
@@ -149,9 +149,16 @@ def _submit(state: AppState, body: PrimitiveRequest) -> JobInfo:
     status_code=202,
     response_model=JobView,
     responses={
-        201: {"description": "The version (with ?wait=)"},
-        409: {"model": ErrorBody},
-        **_ERRORS,
+        201: {
+            "model": PrimitiveRecord,
+            "description": "With ?wait=: learning finished in time; the version's body",
+            "headers": {**VERSION_HEADERS, **LOCATION},
+        },
+        202: {
+            "description": "Queued (or still learning after ?wait=): the job",
+            "headers": LOCATION,
+        },
+        **errors(404, 409, 413, 422, 507),
     },
     summary="Learn a new version of a primitive from demonstrations",
 )
@@ -195,7 +202,10 @@ async def create_primitive(
 
 
 @router.get(
-    "/primitives", response_model=PrimitiveList, responses=_ERRORS, summary="List primitives"
+    "/primitives",
+    response_model=PrimitiveList,
+    responses={200: {"headers": ETAG}, **NOT_MODIFIED, **errors(422)},
+    summary="List primitives",
 )
 def list_all(
     request: Request,
@@ -219,13 +229,27 @@ def list_all(
 
 @router.get(
     "/primitives/{ref}",
+    response_model=PrimitiveOrRecord,
     responses={
         200: {
-            "model": PrimitiveView,
-            "description": "name: the primitive; name@alias: the version's primitive record",
+            "description": "`name`: the primitive (PrimitiveView); `name@alias`: the version's "
+            "primitive record (PrimitiveRecord, with the version's headers); a record is the "
+            "one with `frame_id`",
+            "headers": VERSION_HEADERS,
+            "content": {
+                "application/json": {
+                    "examples": {
+                        "name": {"summary": "GET /primitives/funnel", "value": examples.PRIMITIVE},
+                        "name@alias": {
+                            "summary": "GET /primitives/funnel@latest",
+                            "value": examples.RECORD,
+                        },
+                    }
+                }
+            },
         },
-        304: {"description": "Not modified"},
-        **_ERRORS,
+        **NOT_MODIFIED,
+        **_GET_ERRORS,
     },
     summary="A primitive (name) or the version an alias names (name@alias)",
 )
@@ -261,10 +285,11 @@ def _by_number(request: Request, state: AppState, name: str, number: int) -> Res
 
 @router.get(
     "/primitives/{name}/versions/{number}",
+    response_model=PrimitiveRecord,
     responses={
-        200: {"description": "The version's primitive record"},
-        304: {"description": "Not modified"},
-        **_ERRORS,
+        200: {"description": "The version's primitive record", "headers": VERSION_HEADERS},
+        **NOT_MODIFIED,
+        **_GET_ERRORS,
     },
     summary="A version's primitive record",
 )
@@ -278,9 +303,13 @@ async def get_version(request: Request, name: NameParam, number: NumberParam) ->
     "/primitives/{name}/versions/{number}/figure.png",
     response_class=Response,
     responses={
-        200: {"content": {"image/png": {}}, "description": "The learning figures"},
-        304: {"description": "Not modified"},
-        **_ERRORS,
+        200: {
+            "content": {"image/png": {"schema": {"type": "string", "format": "binary"}}},
+            "description": "The learning figures",
+            "headers": ETAG,
+        },
+        **NOT_MODIFIED,
+        **_GET_ERRORS,
     },
     summary="The learning figures of a version (PNG)",
 )

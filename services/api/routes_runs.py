@@ -12,7 +12,7 @@ true``; give each robot a bound token).
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Annotated
 
 from fastapi import APIRouter, Depends, Path, Query, Request, Response
 
@@ -20,7 +20,6 @@ from schemas.api import (
     ID_PATTERN,
     MAX_VERSION,
     NAME_PATTERN,
-    ErrorBody,
     ExecutionList,
     ExecutionReport,
     ExecutionView,
@@ -29,6 +28,7 @@ from schemas.api import (
 )
 from services.api.auth import Principal, require
 from services.api.errors import ApiError
+from services.api.responses import ETAG, NOT_MODIFIED, errors
 from services.api.state import app_state
 from services.api.views import job_view, json_response
 from services.registry.jobs import get_job, list_jobs
@@ -37,9 +37,8 @@ from services.registry.versions import list_executions, record_execution
 router = APIRouter()
 _READ = Depends(require("primitives:read"))
 _WRITE = Depends(require("primitives:write"))
-_ERRORS: dict[int | str, dict[str, Any]] = {
-    code: {"model": ErrorBody} for code in (401, 403, 404, 422, 503)
-}
+_LIST = {200: {"headers": ETAG}, **NOT_MODIFIED, **errors(422)}
+_ONE = {200: {"headers": ETAG}, **NOT_MODIFIED, **errors(404, 422)}
 NameParam = Annotated[str, Path(pattern=NAME_PATTERN, description="The primitive's name.")]
 NumberParam = Annotated[int, Path(ge=1, le=MAX_VERSION, description="Version number.")]
 
@@ -47,7 +46,7 @@ NumberParam = Annotated[int, Path(ge=1, le=MAX_VERSION, description="Version num
 @router.get(
     "/jobs/{job_id}",
     response_model=JobView,
-    responses=_ERRORS,
+    responses=_ONE,
     tags=["jobs"],
     summary="A learning job",
 )
@@ -63,7 +62,7 @@ def get_one_job(
 @router.get(
     "/jobs",
     response_model=JobList,
-    responses=_ERRORS,
+    responses=_LIST,
     tags=["jobs"],
     summary="Learning jobs, newest first",
 )
@@ -83,7 +82,17 @@ def get_jobs(
     "/primitives/{name}/versions/{number}/executions",
     status_code=201,
     response_model=ExecutionView,
-    responses=_ERRORS,
+    responses={
+        201: {
+            "headers": {
+                "Deprecation": {
+                    "description": "`true`: the token is bound to no robot",
+                    "schema": {"type": "string"},
+                }
+            }
+        },
+        **errors(404, 413, 422, 507),
+    },
     tags=["executions"],
     summary="Report a run of a version (by the robot-side executor)",
 )
@@ -115,7 +124,7 @@ def post_execution(
 @router.get(
     "/primitives/{name}/versions/{number}/executions",
     response_model=ExecutionList,
-    responses=_ERRORS,
+    responses=_ONE,
     tags=["executions"],
     summary="Runs reported for a version, newest first",
 )
