@@ -2,7 +2,7 @@
 
 Every operation of ``/openapi.json`` gets a bounded number of generated requests, valid
 (positive) and invalid (negative) ones, sent with the admin token to a real server; the
-answer must never be a 5xx, and every error must have the JSON error body.
+answer must never be a 5xx, and every error must have the JSON error body (a HEAD: no body).
 """
 
 import httpx
@@ -55,6 +55,8 @@ def test_no_server_errors(fuzzed_server, mode):
                     f"{case.method} {case.formatted_path} -> "
                     f"{response.status_code}: {response.text[:200]}"
                 )
+            elif case.method == "HEAD":  # the GET's status and headers, never a body
+                assert response.content == b"", response.content[:200]
             elif response.status_code >= 400 and response.status_code != 405:
                 error = response.json()["error"]
                 assert {"code", "message"} <= set(error), response.text
