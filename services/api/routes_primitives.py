@@ -19,7 +19,7 @@ import re
 import time
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Depends, Path, Query, Request, Response
+from fastapi import APIRouter, Body, Depends, Path, Query, Request, Response
 from starlette.concurrency import run_in_threadpool
 
 from schemas import api_examples as examples
@@ -67,6 +67,18 @@ _LEARNABLE = ("closed", "recovered")
 _GET_ERRORS = errors(404, 422)
 NameParam = Annotated[str, Path(pattern=NAME_PATTERN, description="The primitive's name.")]
 NumberParam = Annotated[int, Path(ge=1, le=MAX_VERSION, description="Version number.")]
+#: The three ways to name demonstrations, as ``/docs`` offers them.
+_LEARN_EXAMPLES: dict[str, Any] = {
+    "logs": {"summary": "Whole logs", "value": examples.LEARN_FROM_LOGS},
+    "segment": {
+        "summary": "A stored segment (GET /logs/{id}/segments)",
+        "value": examples.LEARN_FROM_SEGMENT,
+    },
+    "span": {
+        "summary": "A span of a log (its epoch stamps, ns)",
+        "value": examples.LEARN_FROM_SPAN,
+    },
+}
 
 
 def _resolve_demonstrations(state: AppState, body: PrimitiveRequest) -> list[dict[str, Any]]:
@@ -164,7 +176,7 @@ def _submit(state: AppState, body: PrimitiveRequest) -> JobInfo:
 )
 async def create_primitive(
     request: Request,
-    body: PrimitiveRequest,
+    body: Annotated[PrimitiveRequest, Body(openapi_examples=_LEARN_EXAMPLES)],
     wait: Annotated[
         float | None,
         Query(ge=0.0, le=3600.0, allow_inf_nan=False, description="Wait this long, seconds."),
