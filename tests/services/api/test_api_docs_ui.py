@@ -89,6 +89,10 @@ def test_served_assets_are_the_recorded_releases(sqlite_server):
         answer = httpx.get(f"{sqlite_server.url}/docs/assets/{name}", timeout=30.0)
         assert answer.status_code == 200, name
         assert hashlib.sha256(answer.content).hexdigest() == digest, name
+        head = httpx.head(f"{sqlite_server.url}/docs/assets/{name}", timeout=30.0)
+        assert head.status_code == 200, name
+        assert head.content == b"", name
+        assert int(head.headers["content-length"]) == len(answer.content), name
 
 
 def test_the_assets_are_package_data():
