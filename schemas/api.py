@@ -21,11 +21,11 @@ from pydantic import (
     model_validator,
 )
 
-from schemas import api_examples as examples
-from schemas.params import LearningParams
-from schemas.primitive import PrimitiveRecord
-from schemas.robot import RobotName
-from schemas.tool import ToolModel
+from cprim.schemas import api_examples as examples
+from cprim.schemas.params import LearningParams
+from cprim.schemas.primitive import PrimitiveRecord
+from cprim.schemas.robot import RobotName
+from cprim.schemas.tool import ToolModel
 
 #: A primitive's (or an alias's) name.
 NAME_PATTERN = r"^[a-z0-9][a-z0-9._-]{0,63}$"

@@ -24,15 +24,15 @@ from typing import Any
 
 from rosbags.highlevel import AnyReader
 
-from pipeline.compensation import compensate_demonstration
-from pipeline.errors import CorruptLogError, LogReadError, MissingChannelError
-from pipeline.logs import ros2
-from pipeline.logs._common import LoadedDemonstration, build_demonstration
-from pipeline.logs.bag_limits import check_bag
-from pipeline.logs.mcap_stream import DecodeLimits
-from pipeline.logs.teach_events import Recording, decode_teach_events, pick_events_topic
-from schemas.segmentation import TeachEvent
-from schemas.tool import ToolModel
+from cprim.pipeline.compensation import compensate_demonstration
+from cprim.pipeline.errors import CorruptLogError, LogReadError, MissingChannelError
+from cprim.pipeline.logs import ros2
+from cprim.pipeline.logs._common import LoadedDemonstration, build_demonstration
+from cprim.pipeline.logs.bag_limits import check_bag
+from cprim.pipeline.logs.mcap_stream import DecodeLimits
+from cprim.pipeline.logs.teach_events import Recording, decode_teach_events, pick_events_topic
+from cprim.schemas.segmentation import TeachEvent
+from cprim.schemas.tool import ToolModel
 
 
 @dataclass

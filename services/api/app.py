@@ -25,17 +25,17 @@ from fastapi import FastAPI, Request, Response
 from fastapi.responses import JSONResponse
 from starlette.concurrency import run_in_threadpool
 
-from schemas.api import HealthView, ReadyView
-from services.api import routes_admin, routes_logs, routes_primitives, routes_runs
-from services.api.docs_ui import install_docs
-from services.api.errors import error_response, install_error_handlers
-from services.api.guard import BodyGuard
-from services.api.head import HeadMiddleware
-from services.api.metrics import CONTENT_TYPE, MetricsMiddleware
-from services.api.openapi import build_openapi, operation_id
-from services.api.responses import error
-from services.api.settings import ApiSettings
-from services.api.state import AppState, app_state
+from cprim.schemas.api import HealthView, ReadyView
+from cprim.services.api import routes_admin, routes_logs, routes_primitives, routes_runs
+from cprim.services.api.docs_ui import install_docs
+from cprim.services.api.errors import error_response, install_error_handlers
+from cprim.services.api.guard import BodyGuard
+from cprim.services.api.head import HeadMiddleware
+from cprim.services.api.metrics import CONTENT_TYPE, MetricsMiddleware
+from cprim.services.api.openapi import build_openapi, operation_id
+from cprim.services.api.responses import error
+from cprim.services.api.settings import ApiSettings
+from cprim.services.api.state import AppState, app_state
 
 _DESCRIPTION = """\
 Compliant motion primitives learned from kinesthetic demonstrations, served to robots.

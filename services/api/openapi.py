@@ -24,9 +24,9 @@ from fastapi import FastAPI
 from fastapi.openapi.utils import get_openapi
 from fastapi.routing import APIRoute
 
-from schemas.api_examples import RECORD
-from services.api.auth import add_security_scheme
-from services.api.head import add_head_operations
+from cprim.schemas.api_examples import RECORD
+from cprim.services.api.auth import add_security_scheme
+from cprim.services.api.head import add_head_operations
 
 _REF = "#/components/schemas/"
 

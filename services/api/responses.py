@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from schemas.api import ErrorBody
+from cprim.schemas.api import ErrorBody
 
 _STRING = {"type": "string"}
 _RETRY_AFTER = {"Retry-After": {"description": "Seconds to wait", "schema": {"type": "integer"}}}

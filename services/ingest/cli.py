@@ -11,8 +11,8 @@ from typing import Annotated
 
 import typer
 
-from services.cli_errors import one_line_errors
-from services.robotbus.cli_options import (
+from cprim.services.cli_errors import one_line_errors
+from cprim.services.robotbus.cli_options import (
     ZenohPassword,
     ZenohPasswordFile,
     ZenohTlsCert,
@@ -35,9 +35,9 @@ def _run_ingest(
     rotate_on_teach_stop: bool | None,
     credentials: dict[str, object],
 ) -> None:
-    from services.ingest.service import Ingest  # noqa: PLC0415 - keep `cprim --help` fast
-    from services.ingest.settings import load_settings  # noqa: PLC0415
-    from services.ingest.status import StatusReporter  # noqa: PLC0415
+    from cprim.services.ingest.service import Ingest  # noqa: PLC0415 - keep `cprim --help` fast
+    from cprim.services.ingest.settings import load_settings  # noqa: PLC0415
+    from cprim.services.ingest.status import StatusReporter  # noqa: PLC0415
 
     logging.basicConfig(
         level=logging.INFO, stream=sys.stderr, format="%(asctime)s %(levelname)s %(message)s"
@@ -145,8 +145,8 @@ def register(app: typer.Typer) -> None:
         ] = "imported",
     ) -> None:
         """Import logs recorded elsewhere; print the new log ids."""
-        from services.ingest.importer import import_logs  # noqa: PLC0415
-        from services.limits import decode_limits_from_env  # noqa: PLC0415
+        from cprim.services.ingest.importer import import_logs  # noqa: PLC0415
+        from cprim.services.limits import decode_limits_from_env  # noqa: PLC0415
 
         with one_line_errors():
             limits = decode_limits_from_env()

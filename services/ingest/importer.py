@@ -19,12 +19,12 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-from pipeline.logs import DecodeLimits, write_demonstration_mcap
-from pipeline.logs.recording import read_recording
-from pipeline.tool_file import load_tool
-from schemas.robot import robot_dirname, robot_name_problem
-from services.errors import ConfigError
-from services.registry.catalog import Catalog, TeachEvent
+from cprim.pipeline.logs import DecodeLimits, write_demonstration_mcap
+from cprim.pipeline.logs.recording import read_recording
+from cprim.pipeline.tool_file import load_tool
+from cprim.schemas.robot import robot_dirname, robot_name_problem
+from cprim.services.errors import ConfigError
+from cprim.services.registry.catalog import Catalog, TeachEvent
 
 
 @dataclass(frozen=True)

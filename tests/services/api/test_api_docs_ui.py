@@ -15,7 +15,7 @@ import httpx
 import pytest
 from helpers import ROOT
 
-from services.api.docs_ui import ASSETS_DIR, REDOC, SWAGGER_UI
+from cprim.services.api.docs_ui import ASSETS_DIR, REDOC, SWAGGER_UI
 
 #: The assets' README: a table row per file, `folder/file` and its sha256.
 _ROW = re.compile(r"^\| `([^`]+/[^`]+)` \| `[^`]+` \| `([0-9a-f]{64})` \|$", re.MULTILINE)

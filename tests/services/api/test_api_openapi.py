@@ -10,10 +10,9 @@ import httpx
 import pytest
 from pydantic import BaseModel, TypeAdapter
 
-import schemas.api
-from schemas import PrimitiveRecord
-from schemas.api import ErrorBody, PrimitiveOrRecord, PrimitiveView
-from schemas.api_examples import RECORD
+from cprim.schemas import PrimitiveRecord
+from cprim.schemas.api import ErrorBody, PrimitiveOrRecord, PrimitiveView
+from cprim.schemas.api_examples import RECORD
 
 REF = "#/components/schemas/"
 METHODS = ("get", "head", "post", "put", "delete", "patch")
@@ -23,7 +22,7 @@ MODELS: dict[str, type[BaseModel]] = {
     for name, model in vars(schemas.api).items()
     if isinstance(model, type)
     and issubclass(model, BaseModel)
-    and model.__module__ == "schemas.api"
+    and model.__module__ == "cprim.schemas.api"
 } | {"PrimitiveRecord": PrimitiveRecord}
 
 
