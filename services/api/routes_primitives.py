@@ -19,23 +19,25 @@ import re
 import time
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Depends, Path, Query, Request, Response
+from fastapi import APIRouter, Body, Depends, Path, Query, Request, Response
 from starlette.concurrency import run_in_threadpool
 
+from cprim.schemas import api_examples as examples
 from cprim.schemas.api import (
     MAX_VERSION,
     NAME_PATTERN,
-    ErrorBody,
     JobView,
     PrimitiveList,
+    PrimitiveOrRecord,
     PrimitiveRequest,
     PrimitiveSummaryView,
-    PrimitiveView,
 )
 from cprim.schemas.params import STABILITY_WINDOWS_S, LearningParams
+from cprim.schemas.primitive import PrimitiveRecord
 from cprim.services.api.auth import Principal, authorize, require
 from cprim.services.api.errors import ApiError
 from cprim.services.api.etag import conditional
+from cprim.services.api.responses import ETAG, LOCATION, NOT_MODIFIED, VERSION_HEADERS, errors
 from cprim.services.api.state import AppState, app_state, on_database
 from cprim.services.api.views import (
     IMMUTABLE,
@@ -62,11 +64,21 @@ _WAIT_POLL_S = 0.05
 _WAIT_POLL_MAX_S = 0.5
 #: Log states a job may learn from.
 _LEARNABLE = ("closed", "recovered")
-_ERRORS: dict[int | str, dict[str, Any]] = {
-    code: {"model": ErrorBody} for code in (401, 403, 404, 422, 503)
-}
+_GET_ERRORS = errors(404, 422)
 NameParam = Annotated[str, Path(pattern=NAME_PATTERN, description="The primitive's name.")]
 NumberParam = Annotated[int, Path(ge=1, le=MAX_VERSION, description="Version number.")]
+#: The three ways to name demonstrations, as ``/docs`` offers them.
+_LEARN_EXAMPLES: dict[str, Any] = {
+    "logs": {"summary": "Whole logs", "value": examples.LEARN_FROM_LOGS},
+    "segment": {
+        "summary": "A stored segment (GET /logs/{id}/segments)",
+        "value": examples.LEARN_FROM_SEGMENT,
+    },
+    "span": {
+        "summary": "A span of a log (its epoch stamps, ns)",
+        "value": examples.LEARN_FROM_SPAN,
+    },
+}
 
 
 def _resolve_demonstrations(state: AppState, body: PrimitiveRequest) -> list[dict[str, Any]]:
@@ -149,15 +161,22 @@ def _submit(state: AppState, body: PrimitiveRequest) -> JobInfo:
     status_code=202,
     response_model=JobView,
     responses={
-        201: {"description": "The version (with ?wait=)"},
-        409: {"model": ErrorBody},
-        **_ERRORS,
+        201: {
+            "model": PrimitiveRecord,
+            "description": "With ?wait=: learning finished in time; the version's body",
+            "headers": {**VERSION_HEADERS, **LOCATION},
+        },
+        202: {
+            "description": "Queued (or still learning after ?wait=): the job",
+            "headers": LOCATION,
+        },
+        **errors(404, 409, 413, 422, 507),
     },
     summary="Learn a new version of a primitive from demonstrations",
 )
 async def create_primitive(
     request: Request,
-    body: PrimitiveRequest,
+    body: Annotated[PrimitiveRequest, Body(openapi_examples=_LEARN_EXAMPLES)],
     wait: Annotated[
         float | None,
         Query(ge=0.0, le=3600.0, allow_inf_nan=False, description="Wait this long, seconds."),
@@ -195,7 +214,10 @@ async def create_primitive(
 
 
 @router.get(
-    "/primitives", response_model=PrimitiveList, responses=_ERRORS, summary="List primitives"
+    "/primitives",
+    response_model=PrimitiveList,
+    responses={200: {"headers": ETAG}, **NOT_MODIFIED, **errors(422)},
+    summary="List primitives",
 )
 def list_all(
     request: Request,
@@ -219,13 +241,27 @@ def list_all(
 
 @router.get(
     "/primitives/{ref}",
+    response_model=PrimitiveOrRecord,
     responses={
         200: {
-            "model": PrimitiveView,
-            "description": "name: the primitive; name@alias: the version's primitive record",
+            "description": "`name`: the primitive (PrimitiveView); `name@alias`: the version's "
+            "primitive record (PrimitiveRecord, with the version's headers); a record is the "
+            "one with `frame_id`",
+            "headers": VERSION_HEADERS,
+            "content": {
+                "application/json": {
+                    "examples": {
+                        "name": {"summary": "GET /primitives/funnel", "value": examples.PRIMITIVE},
+                        "name@alias": {
+                            "summary": "GET /primitives/funnel@latest",
+                            "value": examples.RECORD,
+                        },
+                    }
+                }
+            },
         },
-        304: {"description": "Not modified"},
-        **_ERRORS,
+        **NOT_MODIFIED,
+        **_GET_ERRORS,
     },
     summary="A primitive (name) or the version an alias names (name@alias)",
 )
@@ -261,10 +297,11 @@ def _by_number(request: Request, state: AppState, name: str, number: int) -> Res
 
 @router.get(
     "/primitives/{name}/versions/{number}",
+    response_model=PrimitiveRecord,
     responses={
-        200: {"description": "The version's primitive record"},
-        304: {"description": "Not modified"},
-        **_ERRORS,
+        200: {"description": "The version's primitive record", "headers": VERSION_HEADERS},
+        **NOT_MODIFIED,
+        **_GET_ERRORS,
     },
     summary="A version's primitive record",
 )
@@ -278,9 +315,13 @@ async def get_version(request: Request, name: NameParam, number: NumberParam) ->
     "/primitives/{name}/versions/{number}/figure.png",
     response_class=Response,
     responses={
-        200: {"content": {"image/png": {}}, "description": "The learning figures"},
-        304: {"description": "Not modified"},
-        **_ERRORS,
+        200: {
+            "content": {"image/png": {"schema": {"type": "string", "format": "binary"}}},
+            "description": "The learning figures",
+            "headers": ETAG,
+        },
+        **NOT_MODIFIED,
+        **_GET_ERRORS,
     },
     summary="The learning figures of a version (PNG)",
 )
