@@ -54,9 +54,9 @@ def __getattr__(name: str) -> Any:
     return value
 
 
-#: File suffixes :func:`read_demonstration` accepts (compared case-insensitively); a folder
-#: is read as a rosbag2 bag.
-SUFFIXES = (".mcap", ".csv", ".dat")
+#: File suffixes :func:`read_demonstration` accepts (compared case-insensitively; ``.bag`` is
+#: a ROS 1 bag); a folder is read as a rosbag2 bag.
+SUFFIXES = (".mcap", ".bag", ".csv", ".dat")
 
 
 def read_demonstration(
@@ -67,7 +67,7 @@ def read_demonstration(
     tool: ToolModel | None = None,
     limits: DecodeLimits | None = None,
 ) -> LoadedDemonstration:
-    """Read the one demonstration held in ``path`` (``.mcap``, ``.csv``, ``.dat``, a bag).
+    """Read the one demonstration held in ``path`` (``.mcap``, ``.bag``, ``.csv``, ``.dat``, a bag).
 
     Parameters
     ----------
@@ -75,7 +75,8 @@ def read_demonstration(
         The file. ``.mcap``: ROS 2 MCAP with ``WrenchStamped`` and ``PoseStamped``
         channels. ``.csv``: columns ``t`` (s), ``px..pz`` (m), ``fx..fz`` (N), optional
         ``qx..qw`` and ``tx..tz`` (N m). ``.dat``: an invariants_mat recording, compensated
-        with the tool of its configuration. A folder: a rosbag2 bag (``metadata.yaml``).
+        with the tool of its configuration. ``.bag``: a ROS 1 bag. A folder: a rosbag2 bag
+        (``metadata.yaml``).
     wrench_topic, pose_topic
         MCAP and rosbag2: the channel to use when the file has several of that type.
     tool
@@ -102,7 +103,7 @@ def read_demonstration(
     source = Path(path)
     if not source.exists():
         raise LogReadError(f"{source}: no such file")
-    if source.is_dir():
+    if source.is_dir() or (source.suffix.lower() == ".bag" and source.is_file()):
         from pipeline.logs.rosbag2 import read_demonstration_rosbag2  # noqa: PLC0415
 
         return read_demonstration_rosbag2(
@@ -128,7 +129,7 @@ def read_demonstration(
     else:
         raise LogReadError(
             f"{source}: unknown log format {source.suffix or '(no suffix)'!r}; "
-            f"accepted suffixes are {', '.join(SUFFIXES)}, or a rosbag2 folder"
+            f"accepted suffixes are {', '.join(SUFFIXES)} (.bag: ROS 1), or a rosbag2 folder"
         )
     if tool is None:
         return loaded

@@ -37,10 +37,14 @@ class LoadedDemonstration:
     warnings
         One-line messages about things that were recovered or assumed (a truncated file,
         log times used for missing stamps, differing frames).
+    wrench_frame_id
+        The wrench headers' frame where it is not ``demonstration.frame_id`` (a sensor frame
+        the wrench was never rotated out of), else ``None``.
     """
 
     demonstration: Demonstration
     warnings: tuple[str, ...] = ()
+    wrench_frame_id: str | None = None
 
 
 def _describe_error(

@@ -22,15 +22,25 @@ suffix.
 
 Files of other kinds are left alone: rosbags refuses them if the bag names them. The cost is
 a second pass over the bag: rosbags decompresses it again.
+
+A ROS 1 ``.bag`` file (format 2.0) is checked by :func:`check_rosbag1`, record by record: a
+record's header and stored data at most ``max_chunk_bytes`` each (rosbags reads both whole);
+a chunk's declared ``size`` charged before anything is decompressed, then the chunk
+decompressed (bz2, lz4) with its output bounded by that size, so a chunk that expands to
+more than it declares is refused as corrupt (rosbags would expand it whole).
 """
 
 from __future__ import annotations
 
+import bz2
 import sqlite3
+import struct
 import tempfile
 from contextlib import closing
 from pathlib import Path
+from typing import BinaryIO
 
+import lz4.frame
 import zstandard
 from mcap.records import Message
 
@@ -41,6 +51,9 @@ _MCAP_MAGIC = b"\x89MCAP0\r\n"
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 _ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
 _BLOCK = 1 << 20
+_ROSBAG1_MAGIC = b"#ROSBAG V2.0\n"
+_OP_CHUNK = 0x05
+_UINT32 = struct.Struct("<I")
 
 
 def _expanded_size(data: bytes, limit: int, where: str) -> int:
@@ -156,4 +169,98 @@ def check_bag(path: Path, limits: DecodeLimits | None = None) -> None:
         raise LogReadError(f"{path}: cannot read ({exc.strerror or exc})") from exc
 
 
-__all__ = ["check_bag"]
+def _header_fields(binary: bytes, where: str) -> dict[str, bytes]:
+    fields: dict[str, bytes] = {}
+    pos = 0
+    while pos < len(binary):
+        if pos + 4 > len(binary):
+            raise CorruptLogError(f"{where}: a record header is cut")
+        (size,) = _UINT32.unpack_from(binary, pos)
+        pos += 4
+        name, sep, value = binary[pos : pos + size].partition(b"=")
+        if not sep or pos + size > len(binary):
+            raise CorruptLogError(f"{where}: a record header field does not parse")
+        fields[name.decode("latin-1")] = value
+        pos += size
+    return fields
+
+
+def _read_exact(stream: BinaryIO, size: int, where: str) -> bytes:
+    data = stream.read(size)
+    if len(data) != size:
+        raise CorruptLogError(f"{where}: the file is cut short in a record")
+    return data
+
+
+def _chunk_size(compression: str, data: bytes, declared: int, where: str) -> int:
+    """What a chunk decompresses to, reading no more than one byte past ``declared``."""
+    try:
+        if compression == "none":
+            return len(data)
+        if compression == "bz2":
+            return len(bz2.BZ2Decompressor().decompress(data, max_length=declared + 1))
+        if compression == "lz4":
+            decompressor = lz4.frame.LZ4FrameDecompressor()
+            return len(decompressor.decompress(data, max_length=declared + 1))
+    except (OSError, EOFError, RuntimeError, ValueError) as exc:
+        raise CorruptLogError(
+            f"{where}: a {compression} chunk does not decompress ({exc})"
+        ) from exc
+    raise CorruptLogError(f"{where}: chunk compression {compression!r} is not bz2, lz4 or none")
+
+
+def check_rosbag1(path: Path, limits: DecodeLimits | None = None) -> None:
+    """Refuse the ROS 1 bag ``path`` if reading it would pass ``limits`` (module docstring).
+
+    Raises
+    ------
+    LogTooLargeError
+        A record or a chunk passes ``max_chunk_bytes``, or the bag ``max_total_bytes`` or
+        the compression ratio; the message names the bag and the limit.
+    CorruptLogError
+        Not a ROS 1 bag (format 2.0), cut short, or a chunk that does not decompress to
+        the size it declares.
+    LogReadError
+        The file cannot be read.
+    """
+    where = str(path)
+    budget = DecodeBudget(where, limits, unit="bag")
+    most = budget.limits.max_chunk_bytes
+    try:
+        size = path.stat().st_size
+        with path.open("rb") as stream:
+            magic = stream.read(len(_ROSBAG1_MAGIC))
+            if magic != _ROSBAG1_MAGIC:
+                shown = "empty file" if not magic else f"starts with {magic[:16]!r}"
+                raise CorruptLogError(f"{where}: not a ROS 1 bag of format 2.0 ({shown})")
+            while stream.tell() < size:
+                (header_len,) = _UINT32.unpack(_read_exact(stream, 4, where))
+                budget.take(header_len, header_len, "a record header has")
+                fields = _header_fields(_read_exact(stream, header_len, where), where)
+                (data_len,) = _UINT32.unpack(_read_exact(stream, 4, where))
+                chunk = fields.get("op") == bytes([_OP_CHUNK])
+                if chunk:
+                    declared = _UINT32.unpack(fields.get("size", b"")[:4].ljust(4, b"\0"))[0]
+                    budget.take(declared, data_len, "a chunk declares")
+                if data_len > most:
+                    raise LogTooLargeError(
+                        f"{where}: a record has {data_len} bytes, more than the limit of "
+                        f"{most} bytes per chunk (max_chunk_bytes)",
+                        limit="max_chunk_bytes",
+                        limit_bytes=most,
+                    )
+                if not chunk:
+                    if stream.seek(data_len, 1) > size:
+                        raise CorruptLogError(f"{where}: the file is cut short in a record")
+                    continue
+                compression = fields.get("compression", b"none").decode("latin-1")
+                data = _read_exact(stream, data_len, where)
+                if _chunk_size(compression, data, declared, where) != declared:
+                    raise CorruptLogError(
+                        f"{where}: a chunk does not decompress to the {declared} bytes it declares"
+                    )
+    except OSError as exc:
+        raise LogReadError(f"{where}: cannot read ({exc.strerror or exc})") from exc
+
+
+__all__ = ["check_bag", "check_rosbag1"]

@@ -50,9 +50,13 @@ class _Channel:
         return self.msgtype == msgtype and self.message_encoding == ros2.MESSAGE_ENCODING
 
 
-def _scan(path: Path, limits: DecodeLimits | None) -> tuple[dict[int, _Channel], bool]:
+def _scan(
+    path: Path, limits: DecodeLimits | None, *, tf: bool = False
+) -> tuple[dict[int, _Channel], bool]:
     """Collect the messages of every wrench and pose channel; say whether the file was cut."""
-    wanted = (ros2.WRENCH_STAMPED, ros2.POSE_STAMPED)
+    wanted: tuple[str, ...] = (ros2.WRENCH_STAMPED, ros2.POSE_STAMPED)
+    if tf:
+        wanted = (*wanted, *ros2.TF_TYPES)
     channels: dict[int, _Channel] = {}
     schemas: dict[int, str] = {}
     try:
@@ -95,7 +99,7 @@ def _scan(path: Path, limits: DecodeLimits | None) -> tuple[dict[int, _Channel],
 def _listing(channels: dict[int, _Channel]) -> str:
     if not channels:
         return "the file has no messages"
-    return "the file has messages on " + ", ".join(c.label for c in channels.values())
+    return "the file has " + ", ".join(sorted({c.label for c in channels.values()}))
 
 
 def _select(
@@ -105,7 +109,9 @@ def _select(
     if topic is not None:
         named = [c for c in channels.values() if c.topic == topic]
         if not named:
-            raise MissingChannelError(f"{path}: no channel {topic!r}; {_listing(channels)}")
+            raise MissingChannelError(
+                f"{path}: {flag} {topic}: no channel of that name; {_listing(channels)}"
+            )
         typed = [c for c in named if c.has_type(msgtype)]
         if not typed:
             raise MissingChannelError(
@@ -117,11 +123,16 @@ def _select(
         return typed[0]
     typed = [c for c in channels.values() if c.has_type(msgtype)]
     if not typed:
-        raise MissingChannelError(f"{path}: no {msgtype} channel; {_listing(channels)}")
+        hint = ""
+        tf = any(c.msgtype in ros2.TF_TYPES for c in channels.values())
+        if msgtype == ros2.POSE_STAMPED and tf:
+            hint = " (it has TF: --pose-from-tf BASE:TOOL takes the pose from it)"
+        raise MissingChannelError(f"{path}: no {msgtype} channel; {_listing(channels)}{hint}")
     if len(typed) > 1:
         topics = ", ".join(c.topic for c in typed)
         raise MissingChannelError(
-            f"{path}: several {msgtype} channels ({topics}); pass {flag} to choose one"
+            f"{path}: several {msgtype} channels ({topics}); pass {flag} to choose one; "
+            f"{_listing(channels)}"
         )
     return typed[0]
 
@@ -166,11 +177,33 @@ def _frame_id(
     return pose_frame or "base"
 
 
+def _tf_pose(
+    path: Path, channels: dict[int, _Channel], frames: tuple[str, str]
+) -> ros2.StampedBatch:
+    tf_channels = [c for c in channels.values() if c.msgtype in ros2.TF_TYPES and c.payloads]
+    if not tf_channels:
+        raise MissingChannelError(
+            f"{path}: --pose-from-tf {frames[0]}:{frames[1]}: no TF channel; {_listing(channels)}"
+        )
+    messages = []
+    for channel in tf_channels:
+        static = channel.topic.rstrip("/").endswith("tf_static")
+        try:
+            decoded = ros2.deserialize_all(channel.payloads, channel.msgtype)
+        except CorruptLogError as exc:
+            raise CorruptLogError(f"{path}: topic {channel.topic}: {exc}") from exc.__cause__
+        messages += [(message, static) for message in decoded]
+    from pipeline.logs.tf import pose_from_tf  # noqa: PLC0415 - scipy only when asked
+
+    return pose_from_tf(str(path), messages, *frames)
+
+
 def read_demonstration_mcap(
     path: str | Path,
     *,
     wrench_topic: str | None = None,
     pose_topic: str | None = None,
+    pose_from_tf: tuple[str, str] | None = None,
     limits: DecodeLimits | None = None,
 ) -> LoadedDemonstration:
     """Read the demonstration held in one ROS 2 MCAP file.
@@ -182,6 +215,9 @@ def read_demonstration_mcap(
     wrench_topic, pose_topic
         Topic of the ``WrenchStamped`` / ``PoseStamped`` channel; needed only when the file
         has several channels of that type.
+    pose_from_tf
+        ``(BASE, TOOL)``: the pose of TOOL in BASE from the file's ``tf2_msgs/msg/TFMessage``
+        channels instead of a ``PoseStamped`` channel (:mod:`pipeline.logs.tf`).
     limits
         How much the file may decompress to (default
         :class:`~pipeline.logs.mcap_stream.DecodeLimits`: 64 MiB a chunk, 1 GiB a file).
@@ -208,10 +244,12 @@ def read_demonstration_mcap(
         increasing); the message names the file, topic, field and sample.
     """
     source = Path(path)
-    channels, truncated = _scan(source, limits)
+    channels, truncated = _scan(source, limits, tf=pose_from_tf is not None)
     try:
         wrench = _select(source, channels, ros2.WRENCH_STAMPED, wrench_topic, "--wrench-topic")
-        pose = _select(source, channels, ros2.POSE_STAMPED, pose_topic, "--pose-topic")
+        pose = None
+        if pose_from_tf is None:
+            pose = _select(source, channels, ros2.POSE_STAMPED, pose_topic, "--pose-topic")
     except MissingChannelError as exc:
         if not truncated:
             raise
@@ -222,14 +260,21 @@ def read_demonstration_mcap(
     if truncated:
         warnings.append(
             f"{source}: file is truncated (no footer); recovered {len(wrench.payloads)} wrench "
-            f"and {len(pose.payloads)} pose messages"
+            f"and {len(pose.payloads) if pose else 'TF'} pose messages"
         )
     wrenches = _decode(source, wrench, warnings)
-    poses = _decode(source, pose, warnings)
+    if pose is None:
+        assert pose_from_tf is not None
+        poses = _tf_pose(source, channels, pose_from_tf)
+        pose = _Channel(f"TF {pose_from_tf[0]} -> {pose_from_tf[1]}", ros2.POSE_STAMPED, "cdr")
+    else:
+        poses = _decode(source, pose, warnings)
+    frame_id = _frame_id(
+        source, pose=pose, poses=poses, wrench=wrench, wrenches=wrenches, warnings=warnings
+    )
+    wrench_frame = next((f for f in wrenches.frame_ids if f), frame_id)
     fields: dict[str, Any] = {
-        "frame_id": _frame_id(
-            source, pose=pose, poses=poses, wrench=wrench, wrenches=wrenches, warnings=warnings
-        ),
+        "frame_id": frame_id,
         "pose_t_ns": poses.stamp_ns,
         "position_m": poses.values[:, 0:3],
         "orientation_xyzw": poses.values[:, 3:7],
@@ -237,6 +282,8 @@ def read_demonstration_mcap(
         "force_n": wrenches.values[:, 0:3],
         "torque_nm": wrenches.values[:, 3:6],
     }
-    labels = {"pose": f"topic {pose.topic}", "wrench": f"topic {wrench.topic}"}
+    pose_label = pose.topic if pose_from_tf is not None else f"topic {pose.topic}"
+    labels = {"pose": pose_label, "wrench": f"topic {wrench.topic}"}
     demo = build_demonstration(str(source), fields, stream_labels=labels)
-    return LoadedDemonstration(demonstration=demo, warnings=tuple(warnings))
+    kept = wrench_frame if wrench_frame != frame_id else None
+    return LoadedDemonstration(demonstration=demo, warnings=tuple(warnings), wrench_frame_id=kept)

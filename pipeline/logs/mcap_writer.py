@@ -47,6 +47,7 @@ def write_demonstration_mcap(
     wrench_topic: str = "/ft_sensor/wrench",
     pose_topic: str = "/tcp_pose",
     robot: str = "sim",
+    wrench_frame_id: str | None = None,
     compression: Compression = "zstd",
     chunk_size: int = 1024 * 1024,
 ) -> Path:
@@ -58,11 +59,15 @@ def write_demonstration_mcap(
         The file to create (overwritten if it exists).
     demo
         The demonstration. A missing orientation is written as identity (0, 0, 0, 1), a
-        missing torque as zeros; both streams get ``demo.frame_id`` as header frame.
+        missing torque as zeros; both streams get ``demo.frame_id`` as header frame (the
+        wrench ``wrench_frame_id`` if given).
     wrench_topic, pose_topic
         Topics of the ``WrenchStamped`` and ``PoseStamped`` channels.
     robot
         Stored in the ``cprim`` metadata record.
+    wrench_frame_id
+        The wrench headers' frame, where it is not ``demo.frame_id`` (a sensor frame the
+        wrench was never rotated out of: ``cprim import`` keeps it); default ``demo.frame_id``.
     compression
         Chunk compression: ``"zstd"``, ``"lz4"`` or ``"none"``.
     chunk_size
@@ -85,6 +90,7 @@ def write_demonstration_mcap(
     if orientation is None:
         orientation = np.broadcast_to(_IDENTITY_XYZW, (n_pose, 4))
     torque = demo.torque_nm if demo.torque_nm is not None else np.zeros((n_wrench, 3))
+    wrench_frame = wrench_frame_id or demo.frame_id
 
     # Both streams merged in time order; on equal stamps pose comes first (stable sort).
     stamps = np.concatenate([demo.pose_t_ns, demo.wrench_t_ns])
@@ -127,7 +133,7 @@ def write_demonstration_mcap(
             else:
                 index, channel_id = merged - n_pose, wrench_id
                 data = ros2.serialize_wrench_stamped(
-                    t_ns, demo.frame_id, demo.force_n[index], torque[index]
+                    t_ns, wrench_frame, demo.force_n[index], torque[index]
                 )
             writer.add_message(
                 channel_id=channel_id,

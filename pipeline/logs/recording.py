@@ -1,9 +1,9 @@
 """Read a whole recording for segmentation: both streams and the teach events.
 
 :func:`read_recording` picks the reader by what ``path`` is: a folder is a rosbag2 bag, and
-files go by suffix (``.mcap``, ``.dat``, ``.csv``). CSV files and ``.dat`` recordings carry
-no teach events; MCAP files and bags do when they have a ``cprim_msgs/msg/TeachEvent``
-channel.
+files go by suffix (``.mcap``, ``.dat``, ``.csv``, and ``.bag``: a ROS 1 bag). CSV files and
+``.dat`` recordings carry no teach events; MCAP files and bags do when they have a
+``cprim_msgs/msg/TeachEvent`` channel.
 """
 
 from __future__ import annotations
@@ -16,12 +16,12 @@ from pipeline.logs.csv_io import read_demonstration_csv
 from pipeline.logs.invariants import read_demonstration_invariants
 from pipeline.logs.mcap_reader import read_demonstration_mcap
 from pipeline.logs.mcap_stream import DecodeLimits
-from pipeline.logs.rosbag2 import read_recording_rosbag2
+from pipeline.logs.rosbag2 import read_recording_rosbag1, read_recording_rosbag2
 from pipeline.logs.teach_events import Recording, read_teach_events_mcap
 from schemas.tool import ToolModel
 
 #: File suffixes :func:`read_recording` accepts (besides rosbag2 folders).
-RECORDING_SUFFIXES = (".mcap", ".csv", ".dat")
+RECORDING_SUFFIXES = (".mcap", ".bag", ".csv", ".dat")
 
 
 def read_recording(
@@ -31,6 +31,7 @@ def read_recording(
     wrench_topic: str | None = None,
     pose_topic: str | None = None,
     events_topic: str | None = None,
+    pose_from_tf: tuple[str, str] | None = None,
     configuration: str | None = None,
     limits: DecodeLimits | None = None,
 ) -> Recording:
@@ -39,13 +40,16 @@ def read_recording(
     Parameters
     ----------
     path
-        A rosbag2 folder, or a ``.mcap``, ``.csv`` or ``.dat`` file.
+        A rosbag2 folder, or a ``.mcap``, ``.bag`` (ROS 1), ``.csv`` or ``.dat`` file.
     tool
         If given, the log's pose is the tracked frame in the world and its wrench the raw
         sensor reading; both are compensated with this model. For ``.dat`` files it replaces
         the tool of the file's configuration.
     wrench_topic, pose_topic, events_topic
-        MCAP and rosbag2: the topic to use where there are several of a type.
+        MCAP and bags: the topic to use where there are several of a type.
+    pose_from_tf
+        MCAP and bags: ``(BASE, TOOL)``, the pose of TOOL in BASE from the log's TF
+        (``tf2_msgs/msg/TFMessage``) instead of a ``PoseStamped`` topic.
     configuration
         ``.dat`` only: a key of ``pipeline.logs.invariants.INVARIANTS_TOOLS``.
     limits
@@ -67,24 +71,30 @@ def read_recording(
         demonstration.
     """
     source = Path(path)
-    if source.is_dir():
-        return read_recording_rosbag2(
+    suffix = source.suffix.lower()
+    if source.is_dir() or (suffix == ".bag" and source.is_file()):
+        read_bag = read_recording_rosbag2 if source.is_dir() else read_recording_rosbag1
+        return read_bag(
             source,
             wrench_topic=wrench_topic,
             pose_topic=pose_topic,
             events_topic=events_topic,
+            pose_from_tf=pose_from_tf,
             tool=tool,
             limits=limits,
         )
     if not source.exists():
         raise LogReadError(f"{source}: no such file or folder")
-    suffix = source.suffix.lower()
     if suffix == ".dat":
         loaded = read_demonstration_invariants(source, tool=tool, configuration=configuration)
         return Recording(demonstration=loaded.demonstration, warnings=loaded.warnings)
     if suffix == ".mcap":
         loaded = read_demonstration_mcap(
-            source, wrench_topic=wrench_topic, pose_topic=pose_topic, limits=limits
+            source,
+            wrench_topic=wrench_topic,
+            pose_topic=pose_topic,
+            pose_from_tf=pose_from_tf,
+            limits=limits,
         )
         events = read_teach_events_mcap(source, events_topic, limits)
     elif suffix == ".csv":
@@ -96,6 +106,9 @@ def read_recording(
             f"rosbag2 folders and {', '.join(RECORDING_SUFFIXES)}"
         )
     demo = loaded.demonstration
-    if tool is not None:
+    if tool is not None:  # the wrench is rotated into the base frame: no other frame is kept
         demo = compensate_demonstration(demo, tool)
-    return Recording(demonstration=demo, events=events, warnings=loaded.warnings)
+    kept = loaded.wrench_frame_id if tool is None else None
+    return Recording(
+        demonstration=demo, events=events, warnings=loaded.warnings, wrench_frame_id=kept
+    )

@@ -8,6 +8,7 @@ force/torque sensor) and ``geometry_msgs/msg/PoseStamped`` (the tool pose). Both
 from __future__ import annotations
 
 import functools
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,6 +23,10 @@ from schemas.arrays import FloatArray, IntArray
 WRENCH_STAMPED = "geometry_msgs/msg/WrenchStamped"
 #: ROS 2 type name of the tool-pose stream.
 POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
+#: ROS 2 type name of the transforms of ``/tf`` and ``/tf_static``.
+TF_MESSAGE = "tf2_msgs/msg/TFMessage"
+#: TF message types, ROS 2's and the ROS 1 ``tf`` package's, as rosbags names them.
+TF_TYPES = (TF_MESSAGE, "tf/msg/tfMessage")
 #: ROS 2 type name of the teach events (the project's own type, ``schemas/msg``).
 TEACH_EVENT = msg.TEACH_EVENT
 #: ROS 2 type name of the executor's commands to a robot (the project's own type).
@@ -164,7 +169,60 @@ def _pose_row(message: Any) -> tuple[float, ...]:
 _ROW_OF = {WRENCH_STAMPED: (_wrench_row, 6), POSE_STAMPED: (_pose_row, 7)}
 
 
-def decode_stamped(payloads: list[bytes], msgtype: str) -> StampedBatch:
+def stamped_from_messages(messages: Iterable[Any], msgtype: str) -> StampedBatch:
+    """Arrays of decoded ``WrenchStamped`` or ``PoseStamped`` messages (ROS 1 or ROS 2).
+
+    Parameters
+    ----------
+    messages
+        Length N: message objects of any typestore with the ROS fields (``header.stamp``
+        ``sec``/``nanosec``, ``header.frame_id``, ``wrench`` or ``pose``).
+    msgtype
+        :data:`WRENCH_STAMPED` or :data:`POSE_STAMPED`.
+
+    Raises
+    ------
+    CorruptLogError
+        If a message lacks a field; the message names its index (0-based).
+    """
+    row_of, width = _ROW_OF[msgtype]
+    sec: list[int] = []
+    nanosec: list[int] = []
+    frame_ids: list[str] = []
+    rows: list[tuple[float, ...]] = []
+    for index, message in enumerate(messages):
+        try:
+            stamp = message.header.stamp
+            sec.append(stamp.sec)
+            nanosec.append(stamp.nanosec)
+            frame_ids.append(message.header.frame_id)
+            rows.append(row_of(message))
+        except AttributeError as exc:
+            raise CorruptLogError(f"message {index}: not a valid {msgtype} ({exc})") from exc
+    stamp_ns = np.asarray(sec, dtype=np.int64) * _NS_PER_S + np.asarray(nanosec, dtype=np.int64)
+    values = np.asarray(rows, dtype=np.float64).reshape(len(rows), width)
+    return StampedBatch(stamp_ns=stamp_ns, frame_ids=frame_ids, values=values)
+
+
+def deserialize_all(payloads: Sequence[bytes], msgtype: str) -> list[Any]:
+    """Deserialise CDR payloads of ``msgtype`` with the project's typestore.
+
+    Raises
+    ------
+    CorruptLogError
+        If a payload does not decode; the message names the message index (0-based).
+    """
+    deserialize = typestore().deserialize_cdr
+    messages: list[Any] = []
+    for index, payload in enumerate(payloads):
+        try:
+            messages.append(deserialize(payload, msgtype))
+        except Exception as exc:
+            raise CorruptLogError(f"message {index}: not a valid {msgtype} ({exc})") from exc
+    return messages
+
+
+def decode_stamped(payloads: Sequence[bytes], msgtype: str) -> StampedBatch:
     """Decode CDR payloads of ``WrenchStamped`` or ``PoseStamped`` into arrays.
 
     Parameters
@@ -179,32 +237,25 @@ def decode_stamped(payloads: list[bytes], msgtype: str) -> StampedBatch:
     CorruptLogError
         If a payload does not decode; the message names the message index (0-based).
     """
-    row_of, width = _ROW_OF[msgtype]
-    deserialize = typestore().deserialize_cdr
-    sec: list[int] = []
-    nanosec: list[int] = []
-    frame_ids: list[str] = []
-    rows: list[tuple[float, ...]] = []
-    for index, payload in enumerate(payloads):
-        try:
-            message = deserialize(payload, msgtype)
-            stamp = message.header.stamp
-            sec.append(stamp.sec)
-            nanosec.append(stamp.nanosec)
-            frame_ids.append(message.header.frame_id)
-            rows.append(row_of(message))
-        except Exception as exc:
-            raise CorruptLogError(f"message {index}: not a valid {msgtype} ({exc})") from exc
-    stamp_ns = np.asarray(sec, dtype=np.int64) * _NS_PER_S + np.asarray(nanosec, dtype=np.int64)
-    values = np.asarray(rows, dtype=np.float64).reshape(len(rows), width)
-    return StampedBatch(stamp_ns=stamp_ns, frame_ids=frame_ids, values=values)
+    return stamped_from_messages(deserialize_all(payloads, msgtype), msgtype)
+
+
+def with_log_times(
+    where: str, batch: StampedBatch, log_time_ns: Sequence[int], warnings: list[str], clock: str
+) -> StampedBatch:
+    """``batch``, with the container's times if every header stamp is zero (and a warning)."""
+    if batch.stamp_ns.size and not batch.stamp_ns.any():
+        warnings.append(f"{where}: every header stamp is zero; using {clock}")
+        stamps = np.asarray(log_time_ns, dtype=np.int64)
+        return StampedBatch(stamp_ns=stamps, frame_ids=batch.frame_ids, values=batch.values)
+    return batch
 
 
 def decode_topic(
     where: str,
-    payloads: list[bytes],
+    payloads: Sequence[bytes],
     msgtype: str,
-    log_time_ns: list[int],
+    log_time_ns: Sequence[int],
     *,
     warnings: list[str],
     clock: str,
@@ -233,8 +284,4 @@ def decode_topic(
         batch = decode_stamped(payloads, msgtype)
     except CorruptLogError as exc:
         raise CorruptLogError(f"{where}: {exc}") from exc.__cause__
-    if batch.stamp_ns.size and not batch.stamp_ns.any():
-        warnings.append(f"{where}: every header stamp is zero; using {clock}")
-        stamps = np.asarray(log_time_ns, dtype=np.int64)
-        return StampedBatch(stamp_ns=stamps, frame_ids=batch.frame_ids, values=batch.values)
-    return batch
+    return with_log_times(where, batch, log_time_ns, warnings, clock)

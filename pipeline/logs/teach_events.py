@@ -9,7 +9,7 @@ its complete chunks) and from rosbag2 folders in :mod:`pipeline.logs.rosbag2`.
 from __future__ import annotations
 
 import struct
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -41,26 +41,38 @@ class Recording:
         The teach events in time order (empty if the log has none).
     warnings
         One-line messages about what was recovered or assumed.
+    wrench_frame_id
+        The frame the log's wrench headers name, where it is not ``demonstration.frame_id``
+        (a raw sensor frame such as ``link_ft``, no tool given): kept by ``cprim import`` in
+        the file it writes, so that the fact it was never rotated is not lost. ``None``: the
+        wrench is in the demonstration's frame (or was compensated into it).
     """
 
     demonstration: Demonstration
     events: tuple[TeachEvent, ...] = ()
     warnings: tuple[str, ...] = ()
+    wrench_frame_id: str | None = None
 
 
 def decode_teach_events(
-    payloads: Sequence[bytes], log_time_ns: Sequence[int], where: str
+    payloads: Sequence[bytes],
+    log_time_ns: Sequence[int],
+    where: str,
+    deserialize: Callable[[bytes, str], Any] | None = None,
 ) -> tuple[TeachEvent, ...]:
-    """Decode CDR ``TeachEvent`` payloads; sorted by time (stable).
+    """Decode ``TeachEvent`` payloads; sorted by time (stable).
 
     Parameters
     ----------
     payloads
-        Length K: CDR payloads with their encapsulation header.
+        Length K: CDR payloads with their encapsulation header (or, with ``deserialize``,
+        what it decodes: a ROS 1 bag's bytes).
     log_time_ns
         Length K: the log's receive times, used where a header stamp is zero.
     where
         ``<file>: topic <topic>``, the prefix of messages.
+    deserialize
+        ``(bytes, msgtype) -> message``; default the project's CDR typestore.
 
     Raises
     ------
@@ -68,11 +80,11 @@ def decode_teach_events(
         If a payload does not decode or its ``event`` is not start, stop or discard; names
         the message index.
     """
-    deserialize = ros2.typestore().deserialize_cdr
+    decode = deserialize or ros2.typestore().deserialize_cdr
     events: list[TeachEvent] = []
     for index, (payload, log_time) in enumerate(zip(payloads, log_time_ns, strict=True)):
         try:
-            message: Any = deserialize(payload, ros2.TEACH_EVENT)
+            message: Any = decode(payload, ros2.TEACH_EVENT)
             stamp = message.header.stamp
             t_ns = int(stamp.sec) * _NS_PER_S + int(stamp.nanosec)
             name = str(message.event).strip().lower()

@@ -132,26 +132,6 @@ def register(app: typer.Typer) -> None:
             ),
         )
 
-    @app.command("import")
-    def import_command(
-        path: Annotated[Path, typer.Argument(help="MCAP or CSV file, rosbag2 folder, .dat file.")],
-        *,
-        data_dir: Annotated[Path, typer.Option(help="Directory of the logs and the catalog.")],
-        tool: Annotated[
-            Path | None, typer.Option(help="Tool file (JSON or TOML) for compensation.")
-        ] = None,
-        robot: Annotated[
-            str, typer.Option(help="Robot the logs belong to (a ROS namespace: robot_7).")
-        ] = "imported",
-    ) -> None:
-        """Import logs recorded elsewhere; print the new log ids."""
-        from services.ingest.importer import import_logs  # noqa: PLC0415
-        from services.limits import decode_limits_from_env  # noqa: PLC0415
+    from services.ingest.import_cli import register as register_import  # noqa: PLC0415
 
-        with one_line_errors():
-            limits = decode_limits_from_env()
-            imported = import_logs(path, data_dir, robot=robot, tool_file=tool, limits=limits)
-        for item in imported:
-            for warning in item.warnings:
-                print(f"warning: {warning}", file=sys.stderr)
-            print(item.log_id)
+    register_import(app)

@@ -6,6 +6,9 @@
 >>> catalog.add_teach_events(log.id, [TeachEvent(t_ns=..., event="start", label="funnel")])
 >>> catalog.list(robot="robot_7", status="closed"); catalog.teach_events(log.id)
 
+Paths are stored absolute (made so on the way in: a relative one is taken from the current
+working directory), so that a worker started elsewhere finds the files.
+
 Every method opens its own short transaction, so one ``Catalog`` may be shared by threads.
 Results are plain frozen dataclasses (:class:`LogRecord`, :class:`TeachEvent`), never ORM
 objects. SQLite (the default, WAL journal, 5 s busy timeout) and PostgreSQL
@@ -168,6 +171,8 @@ class Catalog:
     ) -> LogRecord:
         """Add a log; return its record. ``fields``: any of :meth:`update`'s.
 
+        ``path`` is stored absolute (:func:`stored_path`).
+
         Raises
         ------
         CatalogError
@@ -177,7 +182,7 @@ class Catalog:
         row = LogRow(
             id=log_id or str(uuid.uuid4()),
             robot=robot,
-            path=str(path),
+            path=stored_path(path),
             status=status,
             topics=fields.pop("topics", None) or {},
             message_counts=fields.pop("message_counts", None) or {},
@@ -186,7 +191,7 @@ class Catalog:
         with self._session() as session:
             taken = session.scalars(select(LogRow.id).where(LogRow.path == row.path)).first()
             if taken is not None:
-                raise CatalogError(f"catalog: {path} is already registered (log {taken})")
+                raise CatalogError(f"catalog: {row.path} is already registered (log {taken})")
             session.add(row)
             session.flush()
             return _record(row)
@@ -204,6 +209,8 @@ class Catalog:
             If a field is unknown or a status invalid.
         """
         _check(**changes)
+        if changes.get("path") is not None:
+            changes["path"] = stored_path(changes["path"])
         with self._session() as session:
             row = session.get(LogRow, log_id)
             if row is None:
@@ -212,6 +219,12 @@ class Catalog:
                 setattr(row, name, value)
             session.flush()
             return _record(row)
+
+    def delete(self, log_id: str) -> None:
+        """Remove a log and its teach events from the catalog (not its file); no-op if none."""
+        with self._session() as session:
+            session.execute(delete(TeachEventRow).where(TeachEventRow.log_id == log_id))
+            session.execute(delete(LogRow).where(LogRow.id == log_id))
 
     def get(self, log_id: str) -> LogRecord:
         """The log ``log_id``. Raises :class:`LogNotFoundError` if there is none."""
@@ -222,9 +235,19 @@ class Catalog:
             return _record(row)
 
     def find_by_path(self, path: str | Path) -> LogRecord | None:
-        """The log stored at ``path``, or ``None``."""
+        """The log stored at ``path`` (relative: from the working directory), or ``None``."""
         with self._session() as session:
-            row = session.scalars(select(LogRow).where(LogRow.path == str(path))).first()
+            query = select(LogRow).where(LogRow.path.in_({str(path), stored_path(path)}))
+            row = session.scalars(query).first()
+            return None if row is None else _record(row)
+
+    def find_by_sha256(self, sha256: str, *, robot: str | None = None) -> LogRecord | None:
+        """The oldest log whose file has this SHA-256 (of one robot if given), or ``None``."""
+        query = select(LogRow).where(LogRow.sha256 == sha256)
+        if robot is not None:
+            query = query.where(LogRow.robot == robot)
+        with self._session() as session:
+            row = session.scalars(query.order_by(LogRow.created_at, LogRow.id)).first()
             return None if row is None else _record(row)
 
     def list(
@@ -285,6 +308,14 @@ class Catalog:
         )
         with self._session() as session:
             return [TeachEvent(row.t_ns, row.event, row.label) for row in session.scalars(query)]
+
+
+def stored_path(path: str | Path) -> str:
+    """``path`` as the catalog stores it: absolute, from the working directory if relative.
+
+    Not resolved: a symbolic link in the data directory stays the path the writer chose.
+    """
+    return str(Path(path).expanduser().absolute())
 
 
 def _event_rows(log_id: str, events: Iterable[TeachEvent]) -> list[TeachEventRow]:

@@ -432,13 +432,13 @@ def test_undecodable_payload_names_topic_and_message_index(tmp_path: Path) -> No
 def test_missing_file_and_unknown_suffix(tmp_path: Path) -> None:
     with pytest.raises(LogReadError, match=r"gone\.mcap: no such file"):
         read_demonstration(tmp_path / "gone.mcap")
-    other = tmp_path / "run1.bag"
+    other = tmp_path / "run1.rec"
     other.write_bytes(b"x")
     with pytest.raises(LogReadError) as caught:
         read_demonstration(other)
     assert type(caught.value) is LogReadError
-    assert "run1.bag" in str(caught.value)
-    assert ".mcap, .csv" in str(caught.value)
+    assert "run1.rec" in str(caught.value)
+    assert ".mcap, .bag, .csv" in str(caught.value)
 
 
 def test_written_files_pass_mcap_doctor(tmp_path):

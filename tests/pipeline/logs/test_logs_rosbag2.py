@@ -109,7 +109,7 @@ def test_bag_round_trip_with_teach_events(tmp_path: Path, storage: StoragePlugin
     np.testing.assert_array_equal(back.force_n, demo.force_n)
     np.testing.assert_array_equal(back.torque_nm, demo.torque_nm)
     np.testing.assert_allclose(back.orientation_xyzw, demo.orientation_xyzw, atol=1e-15)
-    assert any("wrench frame differs" in w for w in loaded.warnings)
+    assert any("wrench frame 'ft_sensor' differs from pose frame" in w for w in loaded.warnings)
 
     recording = read_recording(bag)
     assert [(e.t_ns, e.event, e.label) for e in recording.events] == [
@@ -142,10 +142,17 @@ def test_bag_with_a_tool_is_compensated(tmp_path: Path) -> None:
 def test_bag_channel_problems_name_the_topics(tmp_path: Path) -> None:
     demo = make_demo()
     two = write_bag(tmp_path / "two", demo, extra_pose_topic="/other_pose")
-    with pytest.raises(MissingChannelError, match=r"several .*PoseStamped topics"):
+    with pytest.raises(MissingChannelError, match=r"several .*PoseStamped topics") as caught:
         read_demonstration(two)
+    # The flag to pass, and every topic of the bag with its type, not only the ambiguous ones.
+    assert "pass --pose-topic to choose one" in str(caught.value)
+    assert str(caught.value).endswith(
+        "the bag has /ft_sensor/wrench: geometry_msgs/msg/WrenchStamped, "
+        "/other_pose: geometry_msgs/msg/PoseStamped, /tcp_pose: geometry_msgs/msg/PoseStamped, "
+        "/teach/events: cprim_msgs/msg/TeachEvent"
+    )
     assert len(read_demonstration(two, pose_topic="/other_pose").demonstration.pose_t_ns) == N
-    with pytest.raises(MissingChannelError, match=r"no .*PoseStamped topic '/nope'"):
+    with pytest.raises(MissingChannelError, match=r"--pose-topic /nope: no .*PoseStamped topic"):
         read_demonstration(two, pose_topic="/nope")
     no_wrench = write_bag(tmp_path / "no_wrench", demo, with_wrench=False)
     with pytest.raises(MissingChannelError, match=r"no geometry_msgs/msg/WrenchStamped topic"):

@@ -146,3 +146,18 @@ def test_unreachable_or_driverless_database_is_one_line_error(tmp_path):
     with pytest.raises(CatalogError) as info:  # nothing listens on port 1
         Catalog("postgresql://postgres@127.0.0.1:1/test")
     assert "\n" not in str(info.value)
+
+
+def test_paths_are_stored_absolute_and_files_found_by_hash(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with Catalog.for_data_dir(tmp_path) as catalog:
+        log = catalog.register(robot="r1", path="logs/a.mcap", sha256="ab" * 32)
+        assert log.path == str(tmp_path / "logs" / "a.mcap")
+        assert catalog.find_by_path("logs/a.mcap") == log  # relative asks find it too
+        assert catalog.find_by_sha256("ab" * 32) == log
+        assert catalog.find_by_sha256("ab" * 32, robot="r2") is None
+        assert catalog.update(log.id, path="logs/b.mcap").path == str(tmp_path / "logs" / "b.mcap")
+        catalog.add_teach_events(log.id, [TeachEvent(t_ns=1, event="start")])
+        catalog.delete(log.id)
+        assert catalog.list() == []
+        assert catalog.teach_events(log.id) == []
