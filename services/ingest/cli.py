@@ -33,6 +33,7 @@ def _run_ingest(
     database_url: str | None,
     mode: str | None,
     rotate_on_teach_stop: bool | None,
+    record_executing: bool | None,
     credentials: dict[str, object],
 ) -> None:
     from services.ingest.service import Ingest  # noqa: PLC0415 - keep `cprim --help` fast
@@ -53,6 +54,7 @@ def _run_ingest(
             database_url=database_url,
             mode=mode,
             rotate_on_teach_stop=rotate_on_teach_stop,
+            record_executing=record_executing,
             **{f"zenoh_{name}": value for name, value in credentials.items()},
         )
         ingest = Ingest(settings)
@@ -69,8 +71,12 @@ def _run_ingest(
         ingest.stop()
     stats = ingest.stats()
     problems = ", ".join(f"{kind} {count}" for kind, count in sorted(stats.problems.items()))
+    skipped = ", ".join(f"{robot} {n}" for robot, n in sorted(stats.executing_skipped.items()))
     logging.getLogger("cprim.ingest").info(
-        "ingest: stopped; %d messages recorded%s", stats.total, f"; {problems}" if problems else ""
+        "ingest: stopped; %d messages recorded%s%s",
+        stats.total,
+        f"; {problems}" if problems else "",
+        f"; not recorded while executing: {skipped}" if skipped else "",
     )
 
 
@@ -105,6 +111,13 @@ def register(app: typer.Typer) -> None:
                 help="Close the file after each teach 'stop' (each demonstration learnable).",
             ),
         ] = None,
+        record_executing: Annotated[
+            bool | None,
+            typer.Option(
+                "--record-executing/--no-record-executing",
+                help="Also record robots while they execute (follow impedance commands).",
+            ),
+        ] = None,
         zenoh_user: ZenohUser = None,
         zenoh_password: ZenohPassword = None,
         zenoh_password_file: ZenohPasswordFile = None,
@@ -122,6 +135,7 @@ def register(app: typer.Typer) -> None:
             database_url=database_url,
             mode=mode,
             rotate_on_teach_stop=rotate_on_teach_stop,
+            record_executing=record_executing,
             credentials=credential_flags(
                 zenoh_user,
                 zenoh_password,

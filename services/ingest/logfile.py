@@ -196,6 +196,10 @@ class LogFile:
     teach_pending: list[tuple[int, bytes]] = field(default_factory=list)
     rotate_at_mono_s: float | None = None
     registered: bool = False
+    #: Monotonic time of the file's last teach event (its opening before one).
+    taught_mono_s: float | None = None
+    #: Whether a demonstration is open (a ``start`` not yet stopped or discarded).
+    demonstrating: bool = False
 
     @classmethod
     def open(

@@ -5,8 +5,13 @@ the writer thread of the queue handoff): a cached route lookup, the cheap CDR ch
 attachment's two integers, ``Writer.add_message`` with the bytes as received. Everything
 slow happens in :meth:`Recorder.flush_pass`, which the ingest's flusher thread calls every
 half flush interval: it closes the open chunks (so a crash loses at most that much), rotates
-files by duration and size (and, if asked, after each teach 'stop'), fsyncs, and talks to
-the catalog (registration, teach events, closing rows) outside the lock.
+files by duration and size, an idle stream's file after ``rotate_idle_s`` without a teach
+event (and, if asked, after each teach 'stop'), fsyncs, and talks to the catalog
+(registration, teach events, closing rows) outside the lock.
+
+Unless ``record_executing`` is set, the state samples of a robot that is executing
+(:class:`~services.ingest.executing.ExecutionWatch`, fed by :meth:`Recorder.command`) are
+left out and counted per robot.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from pathlib import Path
 
 from pipeline.logs import ros2
 from services.errors import CatalogError
+from services.ingest.executing import ExecutionWatch
 from services.ingest.keys import KeyParser
 from services.ingest.logfile import LogFile, Opener, OsFile, error_kind
 from services.ingest.routes import Rejection, RobotState, Route, Router
@@ -90,6 +96,14 @@ class Recorder:
         self._rotate_on_stop = settings.rotate_on_teach_stop
         self._rotate_delay_s = settings.flush_interval_s / 2
         self._detached: list[LogFile] = []  # rotated in the hot path, finished by the flusher
+        self.watch: ExecutionWatch | None = None
+        if not settings.record_executing:
+            self.watch = ExecutionWatch(settings.execution_hold_s, settings.namespace_depth)
+
+    def command(self, key: str, payload: bytes, _attachment: bytes | None, receive_ns: int) -> None:
+        """Note an executor's command sample (the command subscribers' sink)."""
+        if self.watch is not None:
+            self.watch.command(key, payload, receive_ns)
 
     # ---------------------------------------------------------------- hot path
     def record(  # noqa: PLR0912 - the hot path stays one function: a call costs
@@ -111,6 +125,13 @@ class Recorder:
                 self.problems.count(problem, key, f"{len(payload)}-byte payload")
                 return False
             channel = route.channel
+            watch = self.watch
+            if (
+                watch is not None
+                and not channel.is_teach
+                and watch.executing(route.robot.robot, receive_ns)
+            ):
+                return False
             publish_ns, sequence = receive_ns, channel.count
             if attachment is not None:
                 fields = decode_fields(attachment)
@@ -151,7 +172,15 @@ class Recorder:
                     log.start_ns = receive_ns
             if channel.is_teach:
                 log.teach_pending.append((receive_ns, payload))
+                self._note_teach(log, payload, receive_ns)
             return True
+
+    def _note_teach(self, log: LogFile, payload: bytes, receive_ns: int) -> None:
+        """Keep the file's teaching state for the idle rotation (teach events are rare)."""
+        event = teach_event(payload, receive_ns)
+        if event is not None:
+            log.taught_mono_s = self._clock()
+            log.demonstrating = event.event == "start"
 
     def _teach_rotation(self, robot: RobotState, payload: bytes, receive_ns: int) -> None:
         """``rotate_on_teach_stop``: a file ends after a ``stop``, or at the next ``start``.
@@ -239,9 +268,11 @@ class Recorder:
                 if log is None:
                     continue
                 age_s = now - log.opened_mono_s
+                idle_s = now - (log.taught_mono_s or log.opened_mono_s)
                 if (
                     log.size_bytes >= self._settings.rotate_bytes
                     or age_s >= self._settings.rotate_s
+                    or (not log.demonstrating and idle_s >= self._settings.rotate_idle_s)
                     or (log.rotate_at_mono_s is not None and now >= log.rotate_at_mono_s)
                 ):
                     robot.file = None

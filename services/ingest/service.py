@@ -149,6 +149,15 @@ class Ingest:
         )
         try:
             self._subscribers = subscribe(self._session, settings.keys, callback)
+            if recorder.watch is not None:  # which robots execute: their state is left out
+                commands = sample_callback(
+                    recorder.command,
+                    on_delete=lambda _key: None,
+                    on_error=lambda key, exc: recorder.problems.count(
+                        "internal_error", key, f"{type(exc).__name__}: {exc}"
+                    ),
+                )
+                self._subscribers += subscribe(self._session, settings.command_keys, commands)
         except ConfigError:
             self.stop()
             raise
@@ -194,6 +203,7 @@ class Ingest:
             dropped=problems.total(DROPPED),
             problems=problems.by_kind(),
             open_files=sum(robot.file is not None for robot in robots),
+            executing_skipped=dict(self.recorder.watch.skipped) if self.recorder.watch else {},
         )
 
     def stop(self) -> None:

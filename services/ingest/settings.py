@@ -29,6 +29,7 @@ from pydantic_settings import (
 )
 
 from services.errors import ConfigError
+from services.ingest.executing import DEFAULT_COMMAND_KEYS
 from services.ingest.keys import DEFAULT_KEYS, DEFAULT_TOPIC_TYPES
 from services.limits import DecodeSettings
 from services.robotbus.security import BusSecurity, security_error
@@ -78,6 +79,24 @@ class IngestSettings(DecodeSettings, BaseSettings):
         description="... or after each teach 'stop' event: every demonstration is then in a "
         "closed file, ready to learn from, half a flush interval after it ends.",
     )
+    rotate_idle_s: float = Field(
+        300.0,
+        gt=0,
+        description="... or, while no demonstration is open, after this long without a teach "
+        "event (an idle stream: each part closed and catalogued as it goes).",
+    )
+    record_executing: bool = Field(
+        False,
+        description="Record a robot's state while it executes (follows impedance commands).",
+    )
+    command_keys: list[str] = Field(
+        default_factory=lambda: list(DEFAULT_COMMAND_KEYS),
+        description="Key expressions of the executors' commands, by which a robot is known "
+        "to be executing.",
+    )
+    execution_hold_s: float = Field(
+        1.0, gt=0, le=60, description="A robot executes until HOLD, or this long after a command."
+    )
     compression: Literal["zstd", "lz4", "none"] = "zstd"
     chunk_bytes: int = Field(_MIB, ge=1024, description="Target uncompressed chunk size.")
     database_url: str | None = Field(
@@ -119,7 +138,7 @@ class IngestSettings(DecodeSettings, BaseSettings):
                 raise ValueError(f"not a Zenoh endpoint: {endpoint!r} (e.g. tcp/127.0.0.1:7447)")
         return value
 
-    @field_validator("keys")
+    @field_validator("keys", "command_keys")
     @classmethod
     def _keys(cls, value: list[str]) -> list[str]:
         if not value:

@@ -118,6 +118,9 @@ class IngestStats:
         Counts per problem kind (rejections, drops and warnings).
     open_files
         Files being written.
+    executing_skipped
+        State samples left out per robot because it was executing (``record_executing``
+        off: :mod:`services.ingest.executing`).
     """
 
     messages: dict[str, int] = field(default_factory=dict)
@@ -125,6 +128,7 @@ class IngestStats:
     dropped: int = 0
     problems: dict[str, int] = field(default_factory=dict)
     open_files: int = 0
+    executing_skipped: dict[str, int] = field(default_factory=dict)
 
     @property
     def total(self) -> int:
