@@ -34,36 +34,42 @@ DataDirOption = Annotated[
 
 
 def _table(rows: list[ImportRow], root: Path) -> None:
+    """The table of every input, then why each was refused and what each warned (stderr)."""
     from rich.console import Console  # noqa: PLC0415 - keep `cprim --help` fast
+    from rich.markup import escape  # noqa: PLC0415
     from rich.table import Table  # noqa: PLC0415
 
     table = Table()
-    table.add_column("log")
-    table.add_column("status")
-    table.add_column("log id", overflow="fold")
-    table.add_column("messages", justify="right")
-    table.add_column("why / warnings", overflow="fold")
+    table.add_column("log", overflow="fold")
+    table.add_column("status", no_wrap=True)
+    table.add_column("log id", no_wrap=True)
+    table.add_column("messages", justify="right", no_wrap=True)
     style = {"imported": "green", "duplicate": "yellow", "refused": "red"}
+    notes: list[str] = []
     for row in rows:
         try:
             shown = str(row.source.relative_to(root))
         except ValueError:
             shown = str(row.source)
-        note = row.reason if row.status != "imported" else "; ".join(row.warnings)
         table.add_row(
-            shown,
+            escape(shown),
             f"[{style[row.status]}]{row.status}[/]",
             row.log_id or "-",
             str(row.messages) if row.status != "refused" else "-",
-            note,
         )
+        said = [row.reason] if row.status != "imported" else list(row.warnings)
+        # Each message starts with the input's path, which the line starts with already.
+        notes += [f"{shown}: {n.removeprefix(f'{row.source}: ')}" for n in said]
     probe = Console(stderr=True)
     console = Console(stderr=True, width=None if probe.is_terminal else 200)  # logs: no folds
     console.print(table)
+    for note in notes:
+        console.print(escape(note), highlight=False)
     counts = {status: sum(r.status == status for r in rows) for status in style}
     console.print(
         f"{counts['imported']} imported, {counts['duplicate']} duplicate, "
-        f"{counts['refused']} refused of {len(rows)}"
+        f"{counts['refused']} refused of {len(rows)}",
+        highlight=False,
     )
 
 
