@@ -11,7 +11,7 @@
 # simulated robots (below).
 #
 # The router's config and credentials come from a directory that
-# `python -m services.robotbus.provision DIR --robot NAME ...` writes, given as
+# `python -m cprim.services.robotbus.provision DIR --robot NAME ...` writes, given as
 # CPRIM_FLEET_SECRETS=DIR and mounted as Docker secrets (README "The fleet shape"): its
 # router.json5 grants per robot (robot R publishes only R's state and receives only R's
 # commands; only an executor commands robots, only the robots it is provisioned for;
@@ -172,12 +172,12 @@ volumes:
   logs:
   pgdata:
 
-# Written by `python -m services.robotbus.provision DIR --robot ...` (README "The fleet shape").
+# Written by `python -m cprim.services.robotbus.provision DIR --robot ...` (README "The fleet shape").
 secrets:
   zenoh_router_config:
     file: ${CPRIM_ZENOH_ROUTER_CONFIG:-${CPRIM_FLEET_SECRETS:?set CPRIM_FLEET_SECRETS}/router.json5}
   zenoh_users:
-    file: ${CPRIM_FLEET_SECRETS:?set CPRIM_FLEET_SECRETS (python -m services.robotbus.provision DIR)}/users.txt
+    file: ${CPRIM_FLEET_SECRETS:?set CPRIM_FLEET_SECRETS (python -m cprim.services.robotbus.provision DIR)}/users.txt
   zenoh_ca:
     file: ${CPRIM_FLEET_SECRETS:?set CPRIM_FLEET_SECRETS}/tls/ca.pem
   zenoh_router_cert:

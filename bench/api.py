@@ -37,9 +37,9 @@ import psutil
 from rich.console import Console
 from rich.table import Table
 
-from pipeline.logs import write_demonstration_mcap
-from pipeline.synthetic.sets import funnel_set
-from services.demo.processes import free_port
+from cprim.pipeline.logs import write_demonstration_mcap
+from cprim.pipeline.synthetic.sets import funnel_set
+from cprim.services.demo.processes import free_port
 from tests.harness.launch import ServerProcess
 
 GOAL_RATIO = 0.7

@@ -20,7 +20,7 @@ from typing import Any
 import uvicorn
 from fastapi import FastAPI, Response
 
-from services.api.settings import ApiSettings, uvicorn_options
+from cprim.services.api.settings import ApiSettings, uvicorn_options
 
 
 def bare_app(body: bytes) -> FastAPI:

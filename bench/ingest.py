@@ -41,8 +41,8 @@ from rich.console import Console
 from rich.table import Table
 from rosbags.highlevel import AnyReader
 
-from pipeline.logs import ros2
-from services.demo.processes import free_port
+from cprim.pipeline.logs import ros2
+from cprim.services.demo.processes import free_port
 
 KEY = (
     "0/robot_1/ft_sensor/wrench/geometry_msgs::msg::dds_::WrenchStamped_/RIHS01_"

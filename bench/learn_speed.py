@@ -22,11 +22,11 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.literal_voting import literal_vote
-from pipeline import analyse, learn
-from pipeline.direction import vote
-from pipeline.geometry import angle_between_deg
-from pipeline.synthetic.sets import DOWN, funnel_set
-from schemas import Demonstration, LearningParams, PolygonMode
+from cprim.pipeline import analyse, learn
+from cprim.pipeline.direction import vote
+from cprim.pipeline.geometry import angle_between_deg
+from cprim.pipeline.synthetic.sets import DOWN, funnel_set
+from cprim.schemas import Demonstration, LearningParams, PolygonMode
 
 #: Start of each slide, metres from the funnel's axis: far enough for 10 s of sliding.
 RADIUS_M = 0.2

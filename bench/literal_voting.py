@@ -13,9 +13,9 @@ from itertools import pairwise
 
 import numpy as np
 
-from pipeline.constraints import Polygons
-from pipeline.direction import VoteGrid
-from schemas.arrays import IntArray
+from cprim.pipeline.constraints import Polygons
+from cprim.pipeline.direction import VoteGrid
+from cprim.schemas.arrays import IntArray
 
 Ring = list[tuple[float, float]]
 

@@ -13,8 +13,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from bench.real_metrics import OFFSET_DEG, CompensationRow, Fold, Trial
-from pipeline.segmentation import MotionSignals
-from schemas.segmentation import Segment, SegmentationParams
+from cprim.pipeline.segmentation import MotionSignals
+from cprim.schemas.segmentation import Segment, SegmentationParams
 
 _SHADE = {"contact": "tab:orange", "free": "tab:blue"}
 

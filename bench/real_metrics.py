@@ -22,23 +22,23 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from pipeline import analyse
-from pipeline.constraints import project_regions
-from pipeline.errors import PipelineError
-from pipeline.frames import interpolate_rotations, rotations
-from pipeline.geometry import angle_between_deg, vectors_to_angles
-from pipeline.logs.invariants import (
+from cprim.pipeline import analyse
+from cprim.pipeline.constraints import project_regions
+from cprim.pipeline.errors import PipelineError
+from cprim.pipeline.frames import interpolate_rotations, rotations
+from cprim.pipeline.geometry import angle_between_deg, vectors_to_angles
+from cprim.pipeline.logs.invariants import (
     INVARIANTS_TOOLS,
     InvariantsStreams,
     configuration_of,
     read_demonstration_invariants,
     read_invariants_streams,
 )
-from pipeline.segmentation import cut_demonstration, segment_automatic
-from pipeline.windows import make_windows
-from schemas import Demonstration, LearningParams
-from schemas.segmentation import Segment, SegmentationParams
-from schemas.tool import ToolModel
+from cprim.pipeline.segmentation import cut_demonstration, segment_automatic
+from cprim.pipeline.windows import make_windows
+from cprim.schemas import Demonstration, LearningParams
+from cprim.schemas.segmentation import Segment, SegmentationParams
+from cprim.schemas.tool import ToolModel
 
 G = 9.81
 #: The leave-one-out baseline: directions this far from the learned one, all around it.

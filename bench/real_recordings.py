@@ -30,11 +30,11 @@ from bench.real_metrics import (
     segments_of,
 )
 from bench.real_report import write_report
-from pipeline import analyse
-from pipeline.errors import PipelineError
-from pipeline.segmentation import motion_signals
-from schemas import Demonstration, LearningParams
-from schemas.segmentation import Segment, SegmentationParams
+from cprim.pipeline import analyse
+from cprim.pipeline.errors import PipelineError
+from cprim.pipeline.segmentation import motion_signals
+from cprim.schemas import Demonstration, LearningParams
+from cprim.schemas.segmentation import Segment, SegmentationParams
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = REPO.parent / "shared" / "data" / "invariants_mat"

@@ -53,15 +53,15 @@ from rich import box
 from rich.console import Console
 from rich.table import Table
 
-from pipeline import analyse
-from pipeline.logs import read_demonstration
-from schemas import PrimitiveRecord
-from services.cell_run import reproduce
-from services.demo.processes import ChildProcess, free_port
-from services.errors import RobotLinkError
-from services.executor.run import RunResult, ZenohRobot, run_zenoh
-from services.sim.scenes import build_scene
-from services.sim.session import record_demonstrations
+from cprim.pipeline import analyse
+from cprim.pipeline.logs import read_demonstration
+from cprim.schemas import PrimitiveRecord
+from cprim.services.cell_run import reproduce
+from cprim.services.demo.processes import ChildProcess, free_port
+from cprim.services.errors import RobotLinkError
+from cprim.services.executor.run import RunResult, ZenohRobot, run_zenoh
+from cprim.services.sim.scenes import build_scene
+from cprim.services.sim.session import record_demonstrations
 
 REPO = Path(__file__).resolve().parents[1]
 SCENES = ("funnel-shifted", "funnel-tilted")

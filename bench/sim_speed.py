@@ -26,14 +26,14 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from schemas import ExecutionParams, PrimitiveRecord
-from services.executor.backend import execute
-from services.executor.control import ImpedanceController
-from services.sim.backend import MujocoBackend
-from services.sim.cell import Cell
-from services.sim.params import CellParams
-from services.sim.scenes import build_scene
-from services.sim.teacher import demonstrate
+from cprim.schemas import ExecutionParams, PrimitiveRecord
+from cprim.services.executor.backend import execute
+from cprim.services.executor.control import ImpedanceController
+from cprim.services.sim.backend import MujocoBackend
+from cprim.services.sim.cell import Cell
+from cprim.services.sim.params import CellParams
+from cprim.services.sim.scenes import build_scene
+from cprim.services.sim.teacher import demonstrate
 
 GOAL_RT = 50.0
 WARMUP = 1

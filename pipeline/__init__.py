@@ -15,10 +15,10 @@ from importlib import import_module
 from types import ModuleType
 from typing import TYPE_CHECKING, Any
 
-from pipeline.errors import PipelineError
+from cprim.pipeline.errors import PipelineError
 
 if TYPE_CHECKING:
-    from pipeline.learn import LearningResult, analyse, learn  # noqa: TC004 - lazy, see _Package
+    from cprim.pipeline.learn import LearningResult, analyse, learn  # noqa: TC004 - lazy, see _Package
 
 __all__ = ["LearningResult", "PipelineError", "analyse", "learn"]
 
@@ -28,7 +28,7 @@ _FROM_LEARN = frozenset({"LearningResult", "analyse", "learn"})
 class _Package(ModuleType):
     # ``pipeline.learn`` names the function, as it did when this file imported it eagerly:
     # the import system's binding of the submodule to the same attribute is ignored here
-    # (the submodule stays in ``sys.modules["pipeline.learn"]``).
+    # (the submodule stays in ``sys.modules["cprim.pipeline.learn"]``).
     def __setattr__(self, name: str, value: object) -> None:
         if name in _FROM_LEARN and isinstance(value, ModuleType):
             return
@@ -36,8 +36,8 @@ class _Package(ModuleType):
 
     def __getattr__(self, name: str) -> Any:
         if name not in _FROM_LEARN:
-            raise AttributeError(f"module 'pipeline' has no attribute {name!r}")
-        value = getattr(import_module("pipeline.learn"), name)
+            raise AttributeError(f"module 'cprim.pipeline' has no attribute {name!r}")
+        value = getattr(import_module("cprim.pipeline.learn"), name)
         super().__setattr__(name, value)
         return value
 

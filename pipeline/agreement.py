@@ -35,9 +35,9 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import LinearConstraint, minimize
 
-from pipeline.direction import halfplanes
-from pipeline.geometry import angles_to_vectors, normalize
-from schemas.arrays import FloatArray, IntArray
+from cprim.pipeline.direction import halfplanes
+from cprim.pipeline.geometry import angles_to_vectors, normalize
+from cprim.schemas.arrays import FloatArray, IntArray
 
 Vector = np.ndarray[tuple[int], np.dtype[np.float64]]
 #: Gauss-Newton iterations; the cost is nearly quadratic within Phi (a few degrees wide),

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from pipeline.errors import InvalidDemonstrationError
-from pipeline.frames import (
+from cprim.pipeline.errors import InvalidDemonstrationError
+from cprim.pipeline.frames import (
     check_quaternions,
     check_times,
     check_vectors,
@@ -26,9 +26,9 @@ from pipeline.frames import (
     invert_rotations,
     rotate_vectors,
 )
-from schemas.arrays import FloatArray, IntArray
-from schemas.demonstration import Demonstration
-from schemas.tool import ToolModel
+from cprim.schemas.arrays import FloatArray, IntArray
+from cprim.schemas.demonstration import Demonstration
+from cprim.schemas.tool import ToolModel
 
 Wrench = tuple[FloatArray, FloatArray]
 #: A "still" period for bias estimation may span at most this much tool travel, m.

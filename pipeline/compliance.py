@@ -60,8 +60,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from pipeline.geometry import rotation_to_z, vectors_to_angles
-from schemas.arrays import FloatArray, IntArray
+from cprim.pipeline.geometry import rotation_to_z, vectors_to_angles
+from cprim.schemas.arrays import FloatArray, IntArray
 
 #: k of the 0-, 1- and 2-axis models in BIC.
 BIC_PARAMETERS = (0, 1, 2)

@@ -19,9 +19,9 @@ import numpy as np
 import numpy.typing as npt
 import shapely
 
-from pipeline.geometry import great_circle_points, normalize, vectors_to_angles
-from schemas import LearningParams, PolygonMode
-from schemas.arrays import FloatArray
+from cprim.pipeline.geometry import great_circle_points, normalize, vectors_to_angles
+from cprim.schemas import LearningParams, PolygonMode
+from cprim.schemas.arrays import FloatArray
 
 
 @dataclass(frozen=True)

@@ -16,9 +16,9 @@ import shapely
 from scipy.optimize import linprog
 from scipy.signal import fftconvolve
 
-from pipeline.constraints import Polygons
-from pipeline.errors import EmptyIntersectionError
-from schemas.arrays import FloatArray, IntArray
+from cprim.pipeline.constraints import Polygons
+from cprim.pipeline.errors import EmptyIntersectionError
+from cprim.schemas.arrays import FloatArray, IntArray
 
 
 @dataclass(frozen=True)

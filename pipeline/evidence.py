@@ -10,12 +10,12 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from pipeline.compliance import ComplianceModel
-from pipeline.stability import stability_warning
-from pipeline.windows import Windows
-from schemas import DemonstrationEvidence, ExecutionParams, LearningParams, LearningWarning
-from schemas.arrays import FloatArray
-from schemas.primitive import WindowStability
+from cprim.pipeline.compliance import ComplianceModel
+from cprim.pipeline.stability import stability_warning
+from cprim.pipeline.windows import Windows
+from cprim.schemas import DemonstrationEvidence, ExecutionParams, LearningParams, LearningWarning
+from cprim.schemas.arrays import FloatArray
+from cprim.schemas.primitive import WindowStability
 
 #: Below this margin (Chebyshev radius of Phi) a small execution error leaves Phi.
 NARROW_MARGIN_DEG = 2.0

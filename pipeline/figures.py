@@ -27,9 +27,9 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Patch
 from matplotlib.patches import Polygon as PolygonPatch
 
-from pipeline.compliance import BIC_PARAMETERS
-from pipeline.learn import LearningResult
-from schemas.arrays import FloatArray
+from cprim.pipeline.compliance import BIC_PARAMETERS
+from cprim.pipeline.learn import LearningResult
+from cprim.schemas.arrays import FloatArray
 
 #: Pixel size of the figure: FIGSIZE_IN * DPI.
 FIGSIZE_IN = (16.0, 12.0)

@@ -13,8 +13,8 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial.transform import Rotation, Slerp
 
-from pipeline.errors import InvalidDemonstrationError
-from schemas.arrays import UNIT_TOLERANCE, FloatArray, IntArray
+from cprim.pipeline.errors import InvalidDemonstrationError
+from cprim.schemas.arrays import UNIT_TOLERANCE, FloatArray, IntArray
 
 
 def check_vectors(values: npt.ArrayLike, name: str, *, length: int | None = None) -> FloatArray:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from schemas.arrays import FloatArray
+from cprim.schemas.arrays import FloatArray
 
 _Z = np.array([0.0, 0.0, 1.0])
 #: Rotation by pi about x: maps -z to +z, used to keep Rodrigues' formula well conditioned.

@@ -9,23 +9,29 @@ from importlib.metadata import PackageNotFoundError, version
 import numpy as np
 import numpy.typing as npt
 
-from pipeline.agreement import agreed_direction
-from pipeline.compliance import (
+from cprim.pipeline.agreement import agreed_direction
+from cprim.pipeline.compliance import (
     BIC_PARAMETERS,
     ComplianceModel,
     contact_deflections,
     fit_compliance,
 )
-from pipeline.constraints import Polygons, project_regions
-from pipeline.direction import VoteGrid, chebyshev_center, consensus_point, intersection, vote
-from pipeline.errors import EmptyIntersectionError, InvalidDemonstrationError
-from pipeline.evidence import DISAGREE_SHARE, execution_params, learning_warnings
-from pipeline.geometry import angles_to_vectors, normalize, rotation_to_z
-from pipeline.phases import choose_primitive, cut_warning, outlier_spans, released, split_phases
-from pipeline.sanity import check_direction, check_passivity, passivity_warning
-from pipeline.stability import window_stability
-from pipeline.windows import Windows, make_windows
-from schemas import (
+from cprim.pipeline.constraints import Polygons, project_regions
+from cprim.pipeline.direction import VoteGrid, chebyshev_center, consensus_point, intersection, vote
+from cprim.pipeline.errors import EmptyIntersectionError, InvalidDemonstrationError
+from cprim.pipeline.evidence import DISAGREE_SHARE, execution_params, learning_warnings
+from cprim.pipeline.geometry import angles_to_vectors, normalize, rotation_to_z
+from cprim.pipeline.phases import (
+    choose_primitive,
+    cut_warning,
+    outlier_spans,
+    released,
+    split_phases,
+)
+from cprim.pipeline.sanity import check_direction, check_passivity, passivity_warning
+from cprim.pipeline.stability import window_stability
+from cprim.pipeline.windows import Windows, make_windows
+from cprim.schemas import (
     CutSpan,
     Demonstration,
     DemonstrationEvidence,
@@ -36,7 +42,7 @@ from schemas import (
     Provenance,
     SourceRange,
 )
-from schemas.arrays import FloatArray, IntArray
+from cprim.schemas.arrays import FloatArray, IntArray
 
 #: Mean of the demonstrations' unit directions shorter than this: they cancel (two
 #: demonstrations more than 174 degrees apart), and no projection centre exists.

@@ -41,10 +41,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.errors import AmbiguousPhasesError
-from pipeline.sanity import positive_work, work_j
-from pipeline.windows import BoolArray, Windows
-from schemas.arrays import FloatArray
+from cprim.pipeline.errors import AmbiguousPhasesError
+from cprim.pipeline.sanity import positive_work, work_j
+from cprim.pipeline.windows import BoolArray, Windows
+from cprim.schemas.arrays import FloatArray
 
 #: The agreeing phases must hold at least this many times the windows of those against.
 DOMINANCE = 2.0

@@ -41,9 +41,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.errors import DirectionAgainstMotionError, ImplausibleForceError
-from pipeline.windows import BoolArray, Windows
-from schemas.arrays import FloatArray
+from cprim.pipeline.errors import DirectionAgainstMotionError, ImplausibleForceError
+from cprim.pipeline.windows import BoolArray, Windows
+from cprim.schemas.arrays import FloatArray
 
 #: Lean of the force towards the motion, from the perpendicular, that noise can give, degrees.
 POSITIVE_WORK_DEG = 2.0

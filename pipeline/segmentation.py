@@ -16,11 +16,11 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from pipeline.errors import InvalidDemonstrationError
-from pipeline.frames import interpolate_positions
-from schemas.arrays import FloatArray, IntArray
-from schemas.demonstration import Demonstration
-from schemas.segmentation import (
+from cprim.pipeline.errors import InvalidDemonstrationError
+from cprim.pipeline.frames import interpolate_positions
+from cprim.schemas.arrays import FloatArray, IntArray
+from cprim.schemas.demonstration import Demonstration
+from cprim.schemas.segmentation import (
     Segment,
     SegmentationParams,
     SegmentReason,

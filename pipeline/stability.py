@@ -14,10 +14,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from pipeline.errors import PipelineError
-from pipeline.geometry import angle_between_deg
-from schemas import LearningParams, LearningWarning, PrimitiveRecord
-from schemas.primitive import StabilityRun, WindowStability
+from cprim.pipeline.errors import PipelineError
+from cprim.pipeline.geometry import angle_between_deg
+from cprim.schemas import LearningParams, LearningWarning, PrimitiveRecord
+from cprim.schemas.primitive import StabilityRun, WindowStability
 
 
 def _ns(window_s: float) -> int:

@@ -23,8 +23,8 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from pipeline.errors import ToolConfigError
-from schemas.tool import ToolModel
+from cprim.pipeline.errors import ToolConfigError
+from cprim.schemas.tool import ToolModel
 
 #: Suffixes :func:`load_tool` reads, and how.
 TOOL_SUFFIXES = (".json", ".toml")

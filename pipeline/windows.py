@@ -20,9 +20,9 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from pipeline.errors import NoMotionError, NoOverlapError, NoUsableWindowsError
-from schemas import Demonstration, LearningParams
-from schemas.arrays import FloatArray, IntArray
+from cprim.pipeline.errors import NoMotionError, NoOverlapError, NoUsableWindowsError
+from cprim.schemas import Demonstration, LearningParams
+from cprim.schemas.arrays import FloatArray, IntArray
 
 BoolArray = npt.NDArray[np.bool_]
 

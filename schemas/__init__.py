@@ -3,9 +3,9 @@
 This package imports neither ``pipeline`` nor ``services``.
 """
 
-from schemas.demonstration import Demonstration
-from schemas.params import LearningParams, PolygonMode
-from schemas.primitive import (
+from cprim.schemas.demonstration import Demonstration
+from cprim.schemas.params import LearningParams, PolygonMode
+from cprim.schemas.primitive import (
     CutSpan,
     DemonstrationEvidence,
     Evidence,

@@ -11,9 +11,9 @@ from typing import Annotated, Any
 
 from pydantic import AliasChoices, BaseModel, ConfigDict, Field, model_validator
 
-from schemas.params import LearningParams
-from schemas.robot import RobotName
-from schemas.tool import ToolModel
+from cprim.schemas.params import LearningParams
+from cprim.schemas.robot import RobotName
+from cprim.schemas.tool import ToolModel
 
 #: A primitive's (or an alias's) name.
 NAME_PATTERN = r"^[a-z0-9][a-z0-9._-]{0,63}$"

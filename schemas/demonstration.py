@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from schemas.arrays import UNIT_TOLERANCE, QuatArray, TimeArray, Vec3Array
+from cprim.schemas.arrays import UNIT_TOLERANCE, QuatArray, TimeArray, Vec3Array
 
 
 def _check_increasing(t_ns: np.ndarray, name: str) -> None:

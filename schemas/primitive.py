@@ -7,8 +7,8 @@ from typing import Annotated
 import numpy as np
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from schemas.arrays import ORTHOGONAL_TOLERANCE, check_unit_vector
-from schemas.params import LearningParams
+from cprim.schemas.arrays import ORTHOGONAL_TOLERANCE, check_unit_vector
+from cprim.schemas.params import LearningParams
 
 SCHEMA_VERSION = "1"
 

@@ -27,7 +27,7 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
-from schemas.arrays import UNIT_TOLERANCE
+from cprim.schemas.arrays import UNIT_TOLERANCE
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 Vector3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]

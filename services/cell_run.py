@@ -36,18 +36,18 @@ from rich import box
 from rich.console import Console
 from rich.table import Table
 
-from schemas import PrimitiveRecord
-from schemas.arrays import FloatArray
-from services.cli_errors import parse_point
-from services.errors import InvalidParameterError, InvalidRecordError
-from services.executor.control import ControllerOptions
-from services.executor.records import load_record, with_axes
-from services.executor.results import SUCCESS_RADIUS_M, RunResult, summarize
-from services.executor.run import StopSignal, run_local
-from services.sim.backend import open_backend
-from services.sim.params import CellParams, make_params
-from services.sim.scene import GoalKind, Scene
-from services.sim.scenes import build_scene
+from cprim.schemas import PrimitiveRecord
+from cprim.schemas.arrays import FloatArray
+from cprim.services.cli_errors import parse_point
+from cprim.services.errors import InvalidParameterError, InvalidRecordError
+from cprim.services.executor.control import ControllerOptions
+from cprim.services.executor.records import load_record, with_axes
+from cprim.services.executor.results import SUCCESS_RADIUS_M, RunResult, summarize
+from cprim.services.executor.run import StopSignal, run_local
+from cprim.services.sim.backend import open_backend
+from cprim.services.sim.params import CellParams, make_params
+from cprim.services.sim.scene import GoalKind, Scene
+from cprim.services.sim.scenes import build_scene
 
 #: What ``cprim sim reproduce`` says on stderr after its output.
 DEPRECATION = (

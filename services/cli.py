@@ -18,14 +18,14 @@ import typer
 from pydantic import ValidationError
 from rich.console import Console
 
-from pipeline.errors import InvalidParameterError
-from schemas import Demonstration, LearningParams, LearningWarning
-from schemas.params import STABILITY_WINDOWS_S
-from services.cli_errors import CliError, one_line_errors
-from services.sim.cli import MassOption, MuOption, RadiusOption, SceneOption, TimestepOption
+from cprim.pipeline.errors import InvalidParameterError
+from cprim.schemas import Demonstration, LearningParams, LearningWarning
+from cprim.schemas.params import STABILITY_WINDOWS_S
+from cprim.services.cli_errors import CliError, one_line_errors
+from cprim.services.sim.cli import MassOption, MuOption, RadiusOption, SceneOption, TimestepOption
 
 if TYPE_CHECKING:
-    from services.executor.backend import CellBackend
+    from cprim.services.executor.backend import CellBackend
 
 app = typer.Typer(
     name="cprim",
@@ -110,7 +110,7 @@ def cut_seconds(demo: Demonstration, text: str, where: str) -> Demonstration:
     The cut keeps the samples with stamps in the span (``pipeline.segmentation.cut_span``);
     its source becomes ``FILE@START:END``.
     """
-    from pipeline.segmentation import cut_span
+    from cprim.pipeline.segmentation import cut_span
 
     start_s, end_s = parse_span(text, where)
     first_ns = min(int(demo.pose_t_ns[0]), int(demo.wrench_t_ns[0]))
@@ -164,8 +164,8 @@ def learn(
     MCAP decoding is bounded by ``CPRIM_MAX_CHUNK_BYTES`` and ``CPRIM_MAX_DECOMPRESSED_BYTES``
     (:mod:`services.limits`).
     """
-    from pipeline.logs import read_demonstration
-    from services.limits import decode_limits_from_env
+    from cprim.pipeline.logs import read_demonstration
+    from cprim.services.limits import decode_limits_from_env
 
     console = Console(stderr=as_json)
     with one_line_errors():
@@ -189,7 +189,7 @@ def learn(
             chosen = own if own is not None else span  # a file's own span wins over --span
             demo = item.demonstration
             demonstrations.append(demo if chosen is None else cut_seconds(demo, chosen, str(path)))
-        from pipeline import analyse  # the learning stack: only once the inputs are read
+        from cprim.pipeline import analyse  # the learning stack: only once the inputs are read
 
         result = analyse(demonstrations, params)
         record = result.record
@@ -204,13 +204,13 @@ def learn(
             )
             record = record.model_copy(update={"evidence": evidence})
         if plot is not None:
-            from pipeline.figures import plot_learning
+            from cprim.pipeline.figures import plot_learning
 
             plot_learning(result, plot)
     if as_json:
         print(record.model_dump_json())
     else:
-        from services.demo.summary import print_record
+        from cprim.services.demo.summary import print_record
 
         print_record(record, console)
         if plot is not None:
@@ -240,7 +240,7 @@ def demo(
     ] = "human",
 ) -> None:
     """Teach simulated robots over Zenoh, learn through the API, execute, report."""
-    from services.demo.run import LESSONS, run_demo
+    from cprim.services.demo.run import LESSONS, run_demo
 
     with one_line_errors():
         if backend not in ("zenoh", "sim"):
@@ -275,7 +275,7 @@ def _exit_on_signal(signum: int, _frame: object) -> None:
 def _open_cell(scene: str) -> CellBackend:
     # `cprim execute --backend sim`: the executor runs on the MuJoCo cell through its
     # backend protocol; the composition is here, so that neither package imports the other.
-    from services.sim.backend import open_backend
+    from cprim.services.sim.backend import open_backend
 
     return open_backend(scene)
 
@@ -307,7 +307,7 @@ def _sim_reproduce(
     Runs a primitive record on the cell from many starts and reports each run.
     """
     with one_line_errors():
-        from services.cell_run import sim_reproduce_command
+        from cprim.services.cell_run import sim_reproduce_command
 
         sim_reproduce_command(
             record_path=record,
@@ -328,13 +328,13 @@ def _sim_reproduce(
 
 
 def _register_services() -> None:
-    from services.api.cli import register as register_api
-    from services.client.cli import register as register_client
-    from services.executor.cli import register as register_executor
-    from services.ingest.cli import register as register_ingest
-    from services.sim.cli import register as register_sim
-    from services.sim.cli import sim_app
-    from services.worker.cli import register as register_worker
+    from cprim.services.api.cli import register as register_api
+    from cprim.services.client.cli import register as register_client
+    from cprim.services.executor.cli import register as register_executor
+    from cprim.services.ingest.cli import register as register_ingest
+    from cprim.services.sim.cli import register as register_sim
+    from cprim.services.sim.cli import sim_app
+    from cprim.services.worker.cli import register as register_worker
 
     # The deprecated alias of `cprim execute --backend sim` (services.cell_run).
     sim_app.command("reproduce")(_sim_reproduce)

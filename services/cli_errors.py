@@ -24,9 +24,9 @@ from contextlib import contextmanager
 import numpy as np
 import typer
 
-from pipeline.errors import LogTooLargeError, PipelineError
-from schemas.arrays import FloatArray
-from services.errors import InvalidParameterError, ServiceError
+from cprim.pipeline.errors import LogTooLargeError, PipelineError
+from cprim.schemas.arrays import FloatArray
+from cprim.services.errors import InvalidParameterError, ServiceError
 
 
 class CliError(Exception):
@@ -41,7 +41,7 @@ def one_line_errors() -> Iterator[None]:
     except (PipelineError, ServiceError, CliError) as exc:
         message = " ".join(str(exc).split())
         if isinstance(exc, LogTooLargeError):
-            from services.limits import limit_message  # noqa: PLC0415 - pydantic-settings
+            from cprim.services.limits import limit_message  # noqa: PLC0415 - pydantic-settings
 
             message = limit_message(exc)  # names the variable that sets the limit
         print(f"cprim: error: {message}", file=sys.stderr)

@@ -15,11 +15,11 @@ from typing import TYPE_CHECKING
 from pydantic import Field, ValidationError
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from services.errors import ConfigError
+from cprim.services.errors import ConfigError
 
 if TYPE_CHECKING:
-    from pipeline.errors import LogTooLargeError
-    from pipeline.logs.mcap_stream import DecodeLimits
+    from cprim.pipeline.errors import LogTooLargeError
+    from cprim.pipeline.logs.mcap_stream import DecodeLimits
 
 _MIB = 1024 * 1024
 
@@ -41,7 +41,7 @@ class DecodeSettings(BaseSettings):
 
     def decode_limits(self) -> DecodeLimits:
         """The pipeline's :class:`~pipeline.logs.mcap_stream.DecodeLimits` of these settings."""
-        from pipeline.logs.mcap_stream import DecodeLimits  # noqa: PLC0415 - numpy on demand
+        from cprim.pipeline.logs.mcap_stream import DecodeLimits  # noqa: PLC0415 - numpy on demand
 
         return DecodeLimits(
             max_chunk_bytes=self.max_chunk_bytes,

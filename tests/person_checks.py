@@ -13,9 +13,9 @@ import math
 
 import numpy as np
 
-from pipeline.synthetic.hand import DRIFT_HORIZON_S, gravity_residual_vector_n
-from pipeline.synthetic.person import TeachingDraw
-from schemas import Demonstration
+from cprim.pipeline.synthetic.hand import DRIFT_HORIZON_S, gravity_residual_vector_n
+from cprim.pipeline.synthetic.person import TeachingDraw
+from cprim.schemas import Demonstration
 
 #: Speeds are measured over windows of this length, seconds.
 WINDOW_S = 0.2

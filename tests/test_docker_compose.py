@@ -13,7 +13,7 @@ from pathlib import Path
 
 import compose
 
-from services.robotbus.acl import ROUTER_TEMPLATE, access_control, router_config
+from cprim.services.robotbus.acl import ROUTER_TEMPLATE, access_control, router_config
 
 ROOT = Path(__file__).resolve().parents[1]
 COMPOSE = str(Path(compose.__file__).parent / "docker-compose")

@@ -21,10 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.synthetic.person import TeachingStyle
-from schemas.arrays import FloatArray
-from services.sim.params import SensorParams, TeacherParams
-from services.sim.scene import Scene, envelope_point
+from cprim.pipeline.synthetic.person import TeachingStyle
+from cprim.schemas.arrays import FloatArray
+from cprim.services.sim.params import SensorParams, TeacherParams
+from cprim.services.sim.scene import Scene, envelope_point
 
 #: Called once per finished unit of work (a demonstration, a learning, a run).
 Advance = Callable[[], None]

@@ -35,8 +35,8 @@ from bench.paper import (
     report,
 )
 from bench.sim_speed import GOAL_RT, controller_run, rt_factors
-from pipeline.synthetic.person import STYLES, TeachingStyle
-from services.sim.scenes import build_scene
+from cprim.pipeline.synthetic.person import STYLES, TeachingStyle
+from cprim.services.sim.scenes import build_scene
 
 DEFAULT_OUT = Path(__file__).resolve().parents[1] / "results" / "paper"
 SPEED_STARTS = 5

@@ -31,15 +31,15 @@ import numpy as np
 import numpy.typing as npt
 from movement_primitives.dmp import DMP  # type: ignore[import-untyped]
 
-from schemas import Demonstration, ExecutionParams, PrimitiveRecord
-from schemas.arrays import FloatArray, Vec3
-from services.executor.backend import Trace, execute
-from services.executor.control import ControllerOptions, StopReason
-from services.executor.results import judge
-from services.sim.backend import MujocoBackend
-from services.sim.cell import Cell
-from services.sim.params import CellParams
-from services.sim.scene import Scene
+from cprim.schemas import Demonstration, ExecutionParams, PrimitiveRecord
+from cprim.schemas.arrays import FloatArray, Vec3
+from cprim.services.executor.backend import Trace, execute
+from cprim.services.executor.control import ControllerOptions, StopReason
+from cprim.services.executor.results import judge
+from cprim.services.sim.backend import MujocoBackend
+from cprim.services.sim.cell import Cell
+from cprim.services.sim.params import CellParams
+from cprim.services.sim.scene import Scene
 
 #: Paper Sec. IV / docs/algorithm.md#reproduction: stiff axes and the damping ratio.
 STIFFNESS_N_M = 500.0

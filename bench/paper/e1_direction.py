@@ -38,16 +38,16 @@ from bench.paper import (
     demonstration_params,
     funnel_start,
 )
-from pipeline.figures import plot_learning
-from pipeline.geometry import angle_between_deg
-from pipeline.learn import LearningResult, analyse
-from pipeline.synthetic.person import TeachingStyle
-from schemas import Demonstration
-from schemas.arrays import FloatArray
-from services.sim.cell import Cell
-from services.sim.params import CellParams
-from services.sim.scenes import build_scene
-from services.sim.teacher import demonstrate
+from cprim.pipeline.figures import plot_learning
+from cprim.pipeline.geometry import angle_between_deg
+from cprim.pipeline.learn import LearningResult, analyse
+from cprim.pipeline.synthetic.person import TeachingStyle
+from cprim.schemas import Demonstration
+from cprim.schemas.arrays import FloatArray
+from cprim.services.sim.cell import Cell
+from cprim.services.sim.params import CellParams
+from cprim.services.sim.scenes import build_scene
+from cprim.services.sim.teacher import demonstrate
 
 SESSION = 32
 GROUPS = (2, 4, 8, 16)

@@ -38,15 +38,15 @@ from bench.paper import (
     surface_start,
 )
 from bench.paper.e2_figure import bic_figure
-from pipeline.errors import PipelineError
-from pipeline.learn import analyse
-from pipeline.synthetic.person import TeachingStyle
-from schemas import Demonstration
-from schemas.arrays import FloatArray
-from services.sim.cell import Cell
-from services.sim.params import CellParams
-from services.sim.scenes import build_scene
-from services.sim.teacher import demonstrate
+from cprim.pipeline.errors import PipelineError
+from cprim.pipeline.learn import analyse
+from cprim.pipeline.synthetic.person import TeachingStyle
+from cprim.schemas import Demonstration
+from cprim.schemas.arrays import FloatArray
+from cprim.services.sim.cell import Cell
+from cprim.services.sim.params import CellParams
+from cprim.services.sim.scenes import build_scene
+from cprim.services.sim.teacher import demonstrate
 
 #: Scene, its true number of compliant axes (paper Sec. IV-B) and its starts, for claims.
 SCENES = (

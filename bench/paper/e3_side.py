@@ -39,15 +39,15 @@ from bench.paper import (
     demonstration_params,
     surface_start,
 )
-from pipeline.geometry import angle_between_deg, rotation_to_z
-from pipeline.learn import LearningResult, analyse
-from pipeline.synthetic.person import TeachingStyle
-from schemas import Demonstration
-from schemas.arrays import FloatArray
-from services.sim.cell import Cell
-from services.sim.params import CellParams
-from services.sim.scenes import build_scene
-from services.sim.teacher import demonstrate
+from cprim.pipeline.geometry import angle_between_deg, rotation_to_z
+from cprim.pipeline.learn import LearningResult, analyse
+from cprim.pipeline.synthetic.person import TeachingStyle
+from cprim.schemas import Demonstration
+from cprim.schemas.arrays import FloatArray
+from cprim.services.sim.cell import Cell
+from cprim.services.sim.params import CellParams
+from cprim.services.sim.scenes import build_scene
+from cprim.services.sim.teacher import demonstrate
 
 WALL_NORMAL = np.array([0.0, -math.sqrt(0.5), math.sqrt(0.5)])  # wall +y, out of the material
 PUSH = np.array([1.0, 0.0, 0.0]) - WALL_NORMAL

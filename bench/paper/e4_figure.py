@@ -25,9 +25,9 @@ from bench.paper.dmp import DmpBaseline
 from bench.paper.e4_reproduce import GOAL_SUCCESS
 from bench.paper.e4_runs import SCENES, E4Data, controllers
 from bench.paper.e4_workpiece import band_counts, bands_m
-from schemas.arrays import FloatArray
-from services.sim.scene import Scene
-from services.sim.scenes import build_scene
+from cprim.schemas.arrays import FloatArray
+from cprim.services.sim.scene import Scene
+from cprim.services.sim.scenes import build_scene
 
 #: Style per controller label prefix: colour, line style, end marker.
 _STYLE = {

@@ -53,13 +53,13 @@ from bench.paper.e4_workpiece import (
     draw_starts,
     worst_band,
 )
-from pipeline.synthetic.person import TeachingStyle
-from schemas import PrimitiveRecord
-from schemas.arrays import FloatArray
-from services.executor.backend import Trace
-from services.executor.travel import TravelRule
-from services.sim.params import CellParams
-from services.sim.scenes import build_scene
+from cprim.pipeline.synthetic.person import TeachingStyle
+from cprim.schemas import PrimitiveRecord
+from cprim.schemas.arrays import FloatArray
+from cprim.services.executor.backend import Trace
+from cprim.services.executor.travel import TravelRule
+from cprim.services.sim.params import CellParams
+from cprim.services.sim.scenes import build_scene
 
 GOAL_SUCCESS = 0.95
 DOCS_WITHIN_M = 0.25e-3

@@ -18,18 +18,18 @@ import numpy as np
 from bench.paper import Advance, Settings, demonstration_params, surface_start
 from bench.paper.dmp import DmpBaseline, run_dmp
 from bench.paper.e4_workpiece import DIRECTION_ERROR_DEG, ERROR_AZIMUTHS_DEG, turned
-from pipeline.learn import learn
-from pipeline.segmentation import cut_span
-from pipeline.synthetic.person import TeachingStyle
-from schemas import Demonstration, PrimitiveRecord
-from schemas.arrays import FloatArray
-from services.cell_run import reproduce
-from services.executor.backend import Trace
-from services.sim.cell import Cell
-from services.sim.params import CellParams
-from services.sim.scene import Scene
-from services.sim.scenes import build_scene
-from services.sim.teacher import demonstrate
+from cprim.pipeline.learn import learn
+from cprim.pipeline.segmentation import cut_span
+from cprim.pipeline.synthetic.person import TeachingStyle
+from cprim.schemas import Demonstration, PrimitiveRecord
+from cprim.schemas.arrays import FloatArray
+from cprim.services.cell_run import reproduce
+from cprim.services.executor.backend import Trace
+from cprim.services.sim.cell import Cell
+from cprim.services.sim.params import CellParams
+from cprim.services.sim.scene import Scene
+from cprim.services.sim.scenes import build_scene
+from cprim.services.sim.teacher import demonstrate
 
 SCENES = ("funnel", "funnel-tilted", "funnel-shifted", "funnel-curved", "groove")
 FUNNELS = SCENES[:4]

@@ -23,11 +23,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from bench.paper import TableData
-from schemas import PrimitiveRecord
-from schemas.arrays import FloatArray
-from services.sim.plates import Pose, rotation_about
-from services.sim.scene import Scene, envelope_point
-from services.sim.scenes import FUNNEL_RIM_M, GROOVE_SLANT_M, GROOVE_WALL_DEG
+from cprim.schemas import PrimitiveRecord
+from cprim.schemas.arrays import FloatArray
+from cprim.services.sim.plates import Pose, rotation_about
+from cprim.services.sim.scene import Scene, envelope_point
+from cprim.services.sim.scenes import FUNNEL_RIM_M, GROOVE_SLANT_M, GROOVE_WALL_DEG
 
 #: Band edges of the start distance from a funnel's axis, metres (the last: the rim).
 FUNNEL_BANDS_M = (0.01, 0.02, 0.04, 0.06, 0.07, FUNNEL_RIM_M)

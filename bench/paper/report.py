@@ -22,7 +22,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from bench.paper import DRAW_USED, Claim, Outcome, Settings, TableData
-from pipeline.synthetic.person import TeachingStyle
+from cprim.pipeline.synthetic.person import TeachingStyle
 
 HOW = "`.venv/bin/python -m bench.paper [--quick] [--teacher human|precise] [--compare] [--check]`"
 

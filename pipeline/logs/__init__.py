@@ -14,19 +14,19 @@ from importlib import import_module
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from pipeline.errors import LogReadError
+from cprim.pipeline.errors import LogReadError
 
 if TYPE_CHECKING:  # the names load on first use: see __getattr__
-    from pipeline.logs._common import LoadedDemonstration
-    from pipeline.logs.csv_io import read_demonstration_csv, write_demonstration_csv
-    from pipeline.logs.invariants import read_demonstration_invariants
-    from pipeline.logs.mcap_reader import read_demonstration_mcap
-    from pipeline.logs.mcap_stream import DecodeLimits
-    from pipeline.logs.mcap_writer import write_demonstration_mcap
-    from pipeline.logs.recording import read_recording
-    from pipeline.logs.rosbag2 import read_demonstration_rosbag2
-    from pipeline.logs.teach_events import Recording
-    from schemas.tool import ToolModel
+    from cprim.pipeline.logs._common import LoadedDemonstration
+    from cprim.pipeline.logs.csv_io import read_demonstration_csv, write_demonstration_csv
+    from cprim.pipeline.logs.invariants import read_demonstration_invariants
+    from cprim.pipeline.logs.mcap_reader import read_demonstration_mcap
+    from cprim.pipeline.logs.mcap_stream import DecodeLimits
+    from cprim.pipeline.logs.mcap_writer import write_demonstration_mcap
+    from cprim.pipeline.logs.recording import read_recording
+    from cprim.pipeline.logs.rosbag2 import read_demonstration_rosbag2
+    from cprim.pipeline.logs.teach_events import Recording
+    from cprim.schemas.tool import ToolModel
 
 #: Where each public name is defined. A name loads its module on first use, so that a light
 #: submodule (``pipeline.logs.mcap_stream``, which the API imports at start-up) does not pay
@@ -48,8 +48,8 @@ _SUBMODULES = {
 def __getattr__(name: str) -> Any:
     submodule = _SUBMODULES.get(name)
     if submodule is None:
-        raise AttributeError(f"module 'pipeline.logs' has no attribute {name!r}")
-    value = getattr(import_module(f"pipeline.logs.{submodule}"), name)
+        raise AttributeError(f"module 'cprim.pipeline.logs' has no attribute {name!r}")
+    value = getattr(import_module(f"cprim.pipeline.logs.{submodule}"), name)
     globals()[name] = value
     return value
 
@@ -104,7 +104,7 @@ def read_demonstration(
     if not source.exists():
         raise LogReadError(f"{source}: no such file")
     if source.is_dir() or (source.suffix.lower() == ".bag" and source.is_file()):
-        from pipeline.logs.rosbag2 import read_demonstration_rosbag2  # noqa: PLC0415
+        from cprim.pipeline.logs.rosbag2 import read_demonstration_rosbag2  # noqa: PLC0415
 
         return read_demonstration_rosbag2(
             source, wrench_topic=wrench_topic, pose_topic=pose_topic, tool=tool, limits=limits
@@ -113,17 +113,17 @@ def read_demonstration(
         raise LogReadError(f"{source}: not a file")
     suffix = source.suffix.lower()
     if suffix == ".dat":
-        from pipeline.logs.invariants import read_demonstration_invariants  # noqa: PLC0415
+        from cprim.pipeline.logs.invariants import read_demonstration_invariants  # noqa: PLC0415
 
         return read_demonstration_invariants(source, tool=tool)
     if suffix == ".mcap":
-        from pipeline.logs.mcap_reader import read_demonstration_mcap  # noqa: PLC0415
+        from cprim.pipeline.logs.mcap_reader import read_demonstration_mcap  # noqa: PLC0415
 
         loaded = read_demonstration_mcap(
             source, wrench_topic=wrench_topic, pose_topic=pose_topic, limits=limits
         )
     elif suffix == ".csv":
-        from pipeline.logs.csv_io import read_demonstration_csv  # noqa: PLC0415
+        from cprim.pipeline.logs.csv_io import read_demonstration_csv  # noqa: PLC0415
 
         loaded = read_demonstration_csv(source)
     else:
@@ -133,8 +133,8 @@ def read_demonstration(
         )
     if tool is None:
         return loaded
-    from pipeline.compensation import compensate_demonstration  # noqa: PLC0415
-    from pipeline.logs._common import LoadedDemonstration  # noqa: PLC0415
+    from cprim.pipeline.compensation import compensate_demonstration  # noqa: PLC0415
+    from cprim.pipeline.logs._common import LoadedDemonstration  # noqa: PLC0415
 
     return LoadedDemonstration(
         compensate_demonstration(loaded.demonstration, tool), loaded.warnings

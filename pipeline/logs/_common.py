@@ -14,8 +14,8 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from pipeline.errors import InvalidDemonstrationError
-from schemas.demonstration import Demonstration
+from cprim.pipeline.errors import InvalidDemonstrationError
+from cprim.schemas.demonstration import Demonstration
 
 #: Which stream each ``Demonstration`` field belongs to.
 POSE_FIELDS = ("pose_t_ns", "position_m", "orientation_xyzw")

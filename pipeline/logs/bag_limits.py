@@ -44,8 +44,8 @@ import lz4.frame
 import zstandard
 from mcap.records import Message
 
-from pipeline.errors import CorruptLogError, LogReadError, LogTooLargeError
-from pipeline.logs.mcap_stream import DecodeBudget, DecodeLimits, iter_records
+from cprim.pipeline.errors import CorruptLogError, LogReadError, LogTooLargeError
+from cprim.pipeline.logs.mcap_stream import DecodeBudget, DecodeLimits, iter_records
 
 _MCAP_MAGIC = b"\x89MCAP0\r\n"
 _SQLITE_MAGIC = b"SQLite format 3\x00"

@@ -27,16 +27,16 @@ from typing import Any
 
 from rosbags.highlevel import AnyReader
 
-from pipeline.compensation import compensate_demonstration
-from pipeline.errors import CorruptLogError, LogReadError, MissingChannelError
-from pipeline.logs import ros2
-from pipeline.logs._common import build_demonstration
-from pipeline.logs.bag_limits import check_bag, check_rosbag1
-from pipeline.logs.mcap_stream import DecodeLimits
-from pipeline.logs.teach_events import Recording, decode_teach_events, pick_events_topic
-from pipeline.logs.tf import pose_from_tf
-from schemas.segmentation import TeachEvent
-from schemas.tool import ToolModel
+from cprim.pipeline.compensation import compensate_demonstration
+from cprim.pipeline.errors import CorruptLogError, LogReadError, MissingChannelError
+from cprim.pipeline.logs import ros2
+from cprim.pipeline.logs._common import build_demonstration
+from cprim.pipeline.logs.bag_limits import check_bag, check_rosbag1
+from cprim.pipeline.logs.mcap_stream import DecodeLimits
+from cprim.pipeline.logs.teach_events import Recording, decode_teach_events, pick_events_topic
+from cprim.pipeline.logs.tf import pose_from_tf
+from cprim.schemas.segmentation import TeachEvent
+from cprim.schemas.tool import ToolModel
 
 Deserialize = Callable[[bytes, str], Any]
 

@@ -18,10 +18,10 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.errors import CsvFormatError, InvalidDemonstrationError, LogReadError
-from pipeline.logs._common import LoadedDemonstration, build_demonstration
-from schemas.arrays import FloatArray
-from schemas.demonstration import Demonstration
+from cprim.pipeline.errors import CsvFormatError, InvalidDemonstrationError, LogReadError
+from cprim.pipeline.logs._common import LoadedDemonstration, build_demonstration
+from cprim.schemas.arrays import FloatArray
+from cprim.schemas.demonstration import Demonstration
 
 REQUIRED_COLUMNS = ("t", "px", "py", "pz", "fx", "fy", "fz")
 ORIENTATION_COLUMNS = ("qx", "qy", "qz", "qw")

@@ -24,12 +24,12 @@ from types import MappingProxyType
 
 import numpy as np
 
-from pipeline.compensation import apply_tool
-from pipeline.errors import DatFormatError, LogReadError, ToolConfigError
-from pipeline.frames import quaternions_from_wxyz
-from pipeline.logs._common import LoadedDemonstration, build_demonstration
-from schemas.arrays import FloatArray, IntArray
-from schemas.tool import STANDARD_GRAVITY_M_S2, ToolModel, quaternion_from_axes
+from cprim.pipeline.compensation import apply_tool
+from cprim.pipeline.errors import DatFormatError, LogReadError, ToolConfigError
+from cprim.pipeline.frames import quaternions_from_wxyz
+from cprim.pipeline.logs._common import LoadedDemonstration, build_demonstration
+from cprim.schemas.arrays import FloatArray, IntArray
+from cprim.schemas.tool import STANDARD_GRAVITY_M_S2, ToolModel, quaternion_from_axes
 
 TIME_COLUMN = "TimeStamp"
 POSE_COLUMNS = tuple(f"read_tf.outport_pose.{i}" for i in range(7))

@@ -17,10 +17,10 @@ from typing import Any
 from mcap.exceptions import EndOfFile, RecordLengthLimitExceeded
 from mcap.records import Channel, Message, Schema
 
-from pipeline.errors import CorruptLogError, LogReadError, MissingChannelError
-from pipeline.logs import ros2
-from pipeline.logs._common import LoadedDemonstration, build_demonstration
-from pipeline.logs.mcap_stream import DecodeLimits, iter_records
+from cprim.pipeline.errors import CorruptLogError, LogReadError, MissingChannelError
+from cprim.pipeline.logs import ros2
+from cprim.pipeline.logs._common import LoadedDemonstration, build_demonstration
+from cprim.pipeline.logs.mcap_stream import DecodeLimits, iter_records
 
 _MAGIC = b"\x89MCAP0\r\n"
 #: What the stream reader raises when the data stops in the middle of a record: a short
@@ -193,7 +193,7 @@ def _tf_pose(
         except CorruptLogError as exc:
             raise CorruptLogError(f"{path}: topic {channel.topic}: {exc}") from exc.__cause__
         messages += [(message, static) for message in decoded]
-    from pipeline.logs.tf import pose_from_tf  # noqa: PLC0415 - scipy only when asked
+    from cprim.pipeline.logs.tf import pose_from_tf  # noqa: PLC0415 - scipy only when asked
 
     return pose_from_tf(str(path), messages, *frames)
 

@@ -47,7 +47,7 @@ from mcap.data_stream import ReadDataStream
 from mcap.records import Channel, Chunk, Message, Schema
 from mcap.stream_reader import CRCValidationError, StreamReader
 
-from pipeline.errors import CorruptLogError, LogTooLargeError
+from cprim.pipeline.errors import CorruptLogError, LogTooLargeError
 
 _MIB = 1024 * 1024
 _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE = 0x03, 0x04, 0x05

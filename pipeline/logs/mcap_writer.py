@@ -14,9 +14,9 @@ from typing import Literal
 import numpy as np
 from mcap.writer import CompressionType, IndexType, Writer
 
-from pipeline.errors import InvalidDemonstrationError
-from pipeline.logs import ros2
-from schemas.demonstration import Demonstration
+from cprim.pipeline.errors import InvalidDemonstrationError
+from cprim.pipeline.logs import ros2
+from cprim.schemas.demonstration import Demonstration
 
 Compression = Literal["zstd", "lz4", "none"]
 

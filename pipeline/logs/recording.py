@@ -10,15 +10,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pipeline.compensation import compensate_demonstration
-from pipeline.errors import LogReadError
-from pipeline.logs.csv_io import read_demonstration_csv
-from pipeline.logs.invariants import read_demonstration_invariants
-from pipeline.logs.mcap_reader import read_demonstration_mcap
-from pipeline.logs.mcap_stream import DecodeLimits
-from pipeline.logs.rosbag2 import read_recording_rosbag1, read_recording_rosbag2
-from pipeline.logs.teach_events import Recording, read_teach_events_mcap
-from schemas.tool import ToolModel
+from cprim.pipeline.compensation import compensate_demonstration
+from cprim.pipeline.errors import LogReadError
+from cprim.pipeline.logs.csv_io import read_demonstration_csv
+from cprim.pipeline.logs.invariants import read_demonstration_invariants
+from cprim.pipeline.logs.mcap_reader import read_demonstration_mcap
+from cprim.pipeline.logs.mcap_stream import DecodeLimits
+from cprim.pipeline.logs.rosbag2 import read_recording_rosbag1, read_recording_rosbag2
+from cprim.pipeline.logs.teach_events import Recording, read_teach_events_mcap
+from cprim.schemas.tool import ToolModel
 
 #: File suffixes :func:`read_recording` accepts (besides rosbag2 folders).
 RECORDING_SUFFIXES = (".mcap", ".bag", ".csv", ".dat")

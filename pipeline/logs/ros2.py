@@ -15,9 +15,9 @@ from typing import Any
 import numpy as np
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from pipeline.errors import CorruptLogError
-from schemas import msg
-from schemas.arrays import FloatArray, IntArray
+from cprim.pipeline.errors import CorruptLogError
+from cprim.schemas import msg
+from cprim.schemas.arrays import FloatArray, IntArray
 
 #: ROS 2 type name of the force/torque stream.
 WRENCH_STAMPED = "geometry_msgs/msg/WrenchStamped"

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pipeline.logs._common import LoadedDemonstration
-from pipeline.logs.bags import read_bag_recording
-from pipeline.logs.mcap_stream import DecodeLimits
-from pipeline.logs.teach_events import Recording
-from schemas.tool import ToolModel
+from cprim.pipeline.logs._common import LoadedDemonstration
+from cprim.pipeline.logs.bags import read_bag_recording
+from cprim.pipeline.logs.mcap_stream import DecodeLimits
+from cprim.pipeline.logs.teach_events import Recording
+from cprim.schemas.tool import ToolModel
 
 
 def read_recording_rosbag2(

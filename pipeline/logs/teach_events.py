@@ -17,11 +17,11 @@ from typing import Any
 from mcap.exceptions import EndOfFile, RecordLengthLimitExceeded
 from mcap.records import Channel, Message, Schema
 
-from pipeline.errors import CorruptLogError, LogReadError, MissingChannelError
-from pipeline.logs import ros2
-from pipeline.logs.mcap_stream import DecodeLimits, iter_records
-from schemas.demonstration import Demonstration
-from schemas.segmentation import TeachEvent, TeachEventKind
+from cprim.pipeline.errors import CorruptLogError, LogReadError, MissingChannelError
+from cprim.pipeline.logs import ros2
+from cprim.pipeline.logs.mcap_stream import DecodeLimits, iter_records
+from cprim.schemas.demonstration import Demonstration
+from cprim.schemas.segmentation import TeachEvent, TeachEventKind
 
 _NS_PER_S = 1_000_000_000
 _OUT_OF_DATA = (EndOfFile, struct.error, RecordLengthLimitExceeded)

@@ -20,9 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.errors import InvalidDemonstrationError, MissingChannelError
-from pipeline.frames import compose_poses, invert_poses
-from pipeline.logs.ros2 import TF_TYPES, StampedBatch
+from cprim.pipeline.errors import InvalidDemonstrationError, MissingChannelError
+from cprim.pipeline.frames import compose_poses, invert_poses
+from cprim.pipeline.logs.ros2 import TF_TYPES, StampedBatch
 
 _NS_PER_S = 1_000_000_000
 

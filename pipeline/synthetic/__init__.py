@@ -19,9 +19,9 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial.transform import Rotation
 
-from pipeline.synthetic.scenes import ON_SURFACE_M, Cone, FreeSpace, Scene, VGroove, Wall
-from pipeline.synthetic.teacher import STICK_STOP_S, Teacher, demonstrate
-from schemas.demonstration import Demonstration
+from cprim.pipeline.synthetic.scenes import ON_SURFACE_M, Cone, FreeSpace, Scene, VGroove, Wall
+from cprim.pipeline.synthetic.teacher import STICK_STOP_S, Teacher, demonstrate
+from cprim.schemas.demonstration import Demonstration
 
 __all__ = [
     "ON_SURFACE_M",

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from schemas.arrays import FloatArray
+from cprim.schemas.arrays import FloatArray
 
 #: Share of the push's magnitude the hand keeps during a pause, uniform in this range.
 PAUSE_LEVEL = (0.0, 0.2)

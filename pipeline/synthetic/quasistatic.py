@@ -21,9 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.synthetic.hand import HandSchedule
-from pipeline.synthetic.scenes import ON_SURFACE_M, Scene
-from schemas.arrays import FloatArray, Vec3
+from cprim.pipeline.synthetic.hand import HandSchedule
+from cprim.pipeline.synthetic.scenes import ON_SURFACE_M, Scene
+from cprim.schemas.arrays import FloatArray, Vec3
 
 #: A demonstration stops when the tool has stuck this long (while the hand pushes), seconds.
 STICK_STOP_S = 0.5

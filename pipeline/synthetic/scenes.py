@@ -23,7 +23,7 @@ from typing import ClassVar
 import numpy as np
 import numpy.typing as npt
 
-from schemas.arrays import FloatArray, Vec3
+from cprim.schemas.arrays import FloatArray, Vec3
 
 #: Signed distance to the face that governs contact, then its outward unit normal.
 Face = tuple[float, float, float, float]

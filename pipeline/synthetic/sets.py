@@ -13,11 +13,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pipeline.synthetic.person import TeachingStyle
-from pipeline.synthetic.scenes import Cone, FreeSpace, Scene, VGroove, Wall
-from pipeline.synthetic.teacher import Teacher, demonstrate
-from schemas import Demonstration
-from schemas.arrays import FloatArray
+from cprim.pipeline.synthetic.person import TeachingStyle
+from cprim.pipeline.synthetic.scenes import Cone, FreeSpace, Scene, VGroove, Wall
+from cprim.pipeline.synthetic.teacher import Teacher, demonstrate
+from cprim.schemas import Demonstration
+from cprim.schemas.arrays import FloatArray
 
 #: Straight down: the ground truth of the funnel, the groove and the free-space sets.
 DOWN = np.array([0.0, 0.0, -1.0])

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from pipeline.synthetic.hand import (
+from cprim.pipeline.synthetic.hand import (
     HandSchedule,
     drift_walk_n,
     gravity_residual_vector_n,
@@ -36,11 +36,11 @@ from pipeline.synthetic.hand import (
     slow_sinusoids,
     tremor_force_n,
 )
-from pipeline.synthetic.person import TeachingDraw
-from pipeline.synthetic.quasistatic import STICK_STOP_S, integrate
-from pipeline.synthetic.scenes import Scene, as_unit3, as_vec3
-from schemas.arrays import FloatArray, Vec3
-from schemas.demonstration import Demonstration
+from cprim.pipeline.synthetic.person import TeachingDraw
+from cprim.pipeline.synthetic.quasistatic import STICK_STOP_S, integrate
+from cprim.pipeline.synthetic.scenes import Scene, as_unit3, as_vec3
+from cprim.schemas.arrays import FloatArray, Vec3
+from cprim.schemas.demonstration import Demonstration
 
 __all__ = ["RETREAT_TIME_FACTOR", "STICK_STOP_S", "Teacher", "demonstrate"]
 

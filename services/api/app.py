@@ -24,13 +24,13 @@ from fastapi.openapi.utils import get_openapi
 from fastapi.responses import JSONResponse
 from starlette.concurrency import run_in_threadpool
 
-from services.api import routes_admin, routes_logs, routes_primitives, routes_runs
-from services.api.auth import add_security_scheme
-from services.api.errors import error_response, install_error_handlers
-from services.api.guard import BodyGuard
-from services.api.metrics import CONTENT_TYPE, MetricsMiddleware
-from services.api.settings import ApiSettings
-from services.api.state import AppState, app_state
+from cprim.services.api import routes_admin, routes_logs, routes_primitives, routes_runs
+from cprim.services.api.auth import add_security_scheme
+from cprim.services.api.errors import error_response, install_error_handlers
+from cprim.services.api.guard import BodyGuard
+from cprim.services.api.metrics import CONTENT_TYPE, MetricsMiddleware
+from cprim.services.api.settings import ApiSettings
+from cprim.services.api.state import AppState, app_state
 
 _DESCRIPTION = """\
 Compliant motion primitives learned from kinesthetic demonstrations, served to robots.

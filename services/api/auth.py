@@ -21,9 +21,9 @@ from typing import Any
 from fastapi import Request
 from starlette.concurrency import run_in_threadpool
 
-from services.api.errors import ApiError
-from services.registry.database import Database
-from services.registry.tokens import granted, lookup_token, token_hash
+from cprim.services.api.errors import ApiError
+from cprim.services.registry.database import Database
+from cprim.services.registry.tokens import granted, lookup_token, token_hash
 
 #: Name of the OpenAPI security scheme (the ``Authorize`` button of ``/docs``).
 SECURITY_SCHEME = "bearerAuth"

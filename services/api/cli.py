@@ -17,10 +17,10 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from services.cli_errors import CliError, one_line_errors
+from cprim.services.cli_errors import CliError, one_line_errors
 
 if TYPE_CHECKING:
-    from services.registry.connect import Registry
+    from cprim.services.registry.connect import Registry
 
 token_app = typer.Typer(help="Make, list and revoke API tokens.", no_args_is_help=True)
 
@@ -33,7 +33,7 @@ DatabaseUrlOption = Annotated[
 
 
 def _serve(overrides: dict[str, object]) -> None:
-    from services.api.settings import load_settings, uvicorn_options  # noqa: PLC0415
+    from cprim.services.api.settings import load_settings, uvicorn_options  # noqa: PLC0415
 
     with one_line_errors():
         settings = load_settings(**overrides)
@@ -45,7 +45,7 @@ def _serve(overrides: dict[str, object]) -> None:
         # The application (fastapi, alembic: seconds) once the settings are known to be good.
         import uvicorn  # noqa: PLC0415
 
-        from services.api.app import create_app  # noqa: PLC0415
+        from cprim.services.api.app import create_app  # noqa: PLC0415
 
         app = create_app(settings)
     # Once shut down gracefully, uvicorn re-raises the signal that stopped it: SIGTERM is
@@ -59,7 +59,7 @@ def _exit_cleanly(_signum: int, _frame: object) -> None:
 
 
 def _registry(data_dir: Path | None, database_url: str | None) -> Registry:
-    from services.registry.connect import open_registry  # noqa: PLC0415
+    from cprim.services.registry.connect import open_registry  # noqa: PLC0415
 
     if data_dir is None and os.environ.get("CPRIM_DATA_DIR"):
         data_dir = Path(os.environ["CPRIM_DATA_DIR"])
@@ -86,8 +86,8 @@ def token_create(
     database_url: DatabaseUrlOption = None,
 ) -> None:
     """Make a token and print it (it is shown this once; only its hash is stored)."""
-    from schemas.robot import robot_name_problem  # noqa: PLC0415
-    from services.registry.tokens import create_token  # noqa: PLC0415
+    from cprim.schemas.robot import robot_name_problem  # noqa: PLC0415
+    from cprim.services.registry.tokens import create_token  # noqa: PLC0415
 
     with one_line_errors():
         problem = robot_name_problem(robot) if robot is not None else None
@@ -108,7 +108,7 @@ def token_create(
 @token_app.command("list")
 def token_list(data_dir: DataDirOption = None, database_url: DatabaseUrlOption = None) -> None:
     """List tokens (ids, scopes, labels; never the tokens)."""
-    from services.registry.tokens import list_tokens  # noqa: PLC0415
+    from cprim.services.registry.tokens import list_tokens  # noqa: PLC0415
 
     with one_line_errors():
         registry = _registry(data_dir, database_url)
@@ -128,7 +128,7 @@ def token_revoke(
     database_url: DatabaseUrlOption = None,
 ) -> None:
     """Revoke a token."""
-    from services.registry.tokens import revoke_token  # noqa: PLC0415
+    from cprim.services.registry.tokens import revoke_token  # noqa: PLC0415
 
     with one_line_errors():
         registry = _registry(data_dir, database_url)

@@ -23,7 +23,7 @@ from fastapi.responses import JSONResponse
 from sqlalchemy.exc import DataError, OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from services.errors import (
+from cprim.services.errors import (
     CatalogError,
     ConfigError,
     ConflictError,
@@ -34,7 +34,7 @@ from services.errors import (
     UploadError,
     UploadTooLargeError,
 )
-from services.registry.database import Database, is_disk_full
+from cprim.services.registry.database import Database, is_disk_full
 
 logger = logging.getLogger("cprim.api")
 

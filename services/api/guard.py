@@ -24,10 +24,10 @@ from typing import Any
 from sqlalchemy.exc import OperationalError
 from starlette.concurrency import run_in_threadpool
 
-from services.api.auth import Authenticator, bearer_token
-from services.api.errors import ApiError, error_response
-from services.errors import DatabaseUnavailableError
-from services.registry.tokens import token_hash
+from cprim.services.api.auth import Authenticator, bearer_token
+from cprim.services.api.errors import ApiError, error_response
+from cprim.services.errors import DatabaseUnavailableError
+from cprim.services.registry.tokens import token_hash
 
 Scope = MutableMapping[str, Any]
 Receive = Callable[[], Awaitable[MutableMapping[str, Any]]]

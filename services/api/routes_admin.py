@@ -12,7 +12,7 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, Path, Request, Response
 
-from schemas.api import (
+from cprim.schemas.api import (
     ID_PATTERN,
     NAME_PATTERN,
     AliasRequest,
@@ -22,12 +22,12 @@ from schemas.api import (
     TokenRequest,
     TokenView,
 )
-from services.api.auth import Principal, require
-from services.api.errors import ApiError
-from services.api.state import app_state
-from services.api.views import json_response, token_view
-from services.registry.tokens import BOOTSTRAP_LABEL, create_token, list_tokens, revoke_token
-from services.registry.versions import delete_alias, set_alias
+from cprim.services.api.auth import Principal, require
+from cprim.services.api.errors import ApiError
+from cprim.services.api.state import app_state
+from cprim.services.api.views import json_response, token_view
+from cprim.services.registry.tokens import BOOTSTRAP_LABEL, create_token, list_tokens, revoke_token
+from cprim.services.registry.versions import delete_alias, set_alias
 
 router = APIRouter(tags=["admin"])
 _ADMIN = Depends(require("admin"))

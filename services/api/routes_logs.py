@@ -16,12 +16,12 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Depends, Path, Query, Request, Response
 from starlette.concurrency import run_in_threadpool
 
-from schemas.api import ID_PATTERN, ErrorBody, LogList, LogView, SegmentList
-from schemas.robot import MAX_ROBOT_NAME_LENGTH, ROBOT_NAME_PATTERN
-from services.api.auth import Principal, require
-from services.api.errors import ApiError
-from services.api.state import app_state
-from services.api.upload import (
+from cprim.schemas.api import ID_PATTERN, ErrorBody, LogList, LogView, SegmentList
+from cprim.schemas.robot import MAX_ROBOT_NAME_LENGTH, ROBOT_NAME_PATTERN
+from cprim.services.api.auth import Principal, require
+from cprim.services.api.errors import ApiError
+from cprim.services.api.state import app_state
+from cprim.services.api.upload import (
     RAW_TYPES,
     decoded_too_large,
     read_events,
@@ -30,11 +30,11 @@ from services.api.upload import (
     summarise,
     upload_robot,
 )
-from services.api.views import json_response, log_view, segment_view
-from services.errors import LogNotFoundError, NotFoundError
-from services.registry.catalog import LogRecord
-from services.registry.models import LOG_STATUSES
-from services.registry.segments import ensure_segments
+from cprim.services.api.views import json_response, log_view, segment_view
+from cprim.services.errors import LogNotFoundError, NotFoundError
+from cprim.services.registry.catalog import LogRecord
+from cprim.services.registry.models import LOG_STATUSES
+from cprim.services.registry.segments import ensure_segments
 
 router = APIRouter(tags=["logs"])
 _READ = Depends(require("logs:read"))
@@ -97,7 +97,7 @@ def get_log(request: Request, log_id: LogIdParam, _principal: Principal = _READ)
     summary="The demonstrations found in a log",
 )
 def get_segments(request: Request, log_id: LogIdParam, _principal: Principal = _READ) -> Response:
-    from pipeline.errors import LogTooLargeError, PipelineError  # noqa: PLC0415
+    from cprim.pipeline.errors import LogTooLargeError, PipelineError  # noqa: PLC0415
 
     log = _log(request, log_id)
     state = app_state(request)

@@ -22,7 +22,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Depends, Path, Query, Request, Response
 from starlette.concurrency import run_in_threadpool
 
-from schemas.api import (
+from cprim.schemas.api import (
     MAX_VERSION,
     NAME_PATTERN,
     ErrorBody,
@@ -32,12 +32,12 @@ from schemas.api import (
     PrimitiveSummaryView,
     PrimitiveView,
 )
-from schemas.params import STABILITY_WINDOWS_S, LearningParams
-from services.api.auth import Principal, authorize, require
-from services.api.errors import ApiError
-from services.api.etag import conditional
-from services.api.state import AppState, app_state, on_database
-from services.api.views import (
+from cprim.schemas.params import STABILITY_WINDOWS_S, LearningParams
+from cprim.services.api.auth import Principal, authorize, require
+from cprim.services.api.errors import ApiError
+from cprim.services.api.etag import conditional
+from cprim.services.api.state import AppState, app_state, on_database
+from cprim.services.api.views import (
     IMMUTABLE,
     REVALIDATE,
     job_view,
@@ -46,12 +46,12 @@ from services.api.views import (
     version_response,
     version_url,
 )
-from services.errors import ConflictError, LogNotFoundError, NotFoundError
-from services.registry.catalog import LogRecord
-from services.registry.jobs import JobInfo, get_job, submit_job
-from services.registry.segments import get_segment
-from services.registry.versions import figure_png, get_primitive, list_primitives
-from services.registry.versions import version_key as find_version
+from cprim.services.errors import ConflictError, LogNotFoundError, NotFoundError
+from cprim.services.registry.catalog import LogRecord
+from cprim.services.registry.jobs import JobInfo, get_job, submit_job
+from cprim.services.registry.segments import get_segment
+from cprim.services.registry.versions import figure_png, get_primitive, list_primitives
+from cprim.services.registry.versions import version_key as find_version
 
 router = APIRouter(tags=["primitives"])
 _NAME = re.compile(NAME_PATTERN)

@@ -16,7 +16,7 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, Path, Query, Request, Response
 
-from schemas.api import (
+from cprim.schemas.api import (
     ID_PATTERN,
     MAX_VERSION,
     NAME_PATTERN,
@@ -27,12 +27,12 @@ from schemas.api import (
     JobList,
     JobView,
 )
-from services.api.auth import Principal, require
-from services.api.errors import ApiError
-from services.api.state import app_state
-from services.api.views import job_view, json_response
-from services.registry.jobs import get_job, list_jobs
-from services.registry.versions import list_executions, record_execution
+from cprim.services.api.auth import Principal, require
+from cprim.services.api.errors import ApiError
+from cprim.services.api.state import app_state
+from cprim.services.api.views import job_view, json_response
+from cprim.services.registry.jobs import get_job, list_jobs
+from cprim.services.registry.versions import list_executions, record_execution
 
 router = APIRouter()
 _READ = Depends(require("primitives:read"))

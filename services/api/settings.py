@@ -18,9 +18,9 @@ from typing import Any
 from pydantic import Field, SecretStr, ValidationError, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from services.errors import ConfigError
-from services.limits import DecodeSettings
-from services.registry.tokens import token_weakness
+from cprim.services.errors import ConfigError
+from cprim.services.limits import DecodeSettings
+from cprim.services.registry.tokens import token_weakness
 
 _MIB = 1024 * 1024
 

@@ -23,19 +23,19 @@ from typing import Any, TypeVar
 from fastapi import Request
 from starlette.concurrency import run_in_threadpool
 
-from pipeline.logs.mcap_stream import DecodeLimits
-from services.api.auth import Authenticator
-from services.api.etag import BodyCache
-from services.api.metrics import Metrics
-from services.api.settings import ApiSettings
-from services.errors import ConfigError, DatabaseUnavailableError
-from services.registry.catalog import Catalog
-from services.registry.connect import resolve_url
-from services.registry.database import Database, describe
-from services.registry.hot import HotLookups
-from services.registry.migrate import upgrade
-from services.registry.tokens import bootstrap_token
-from services.worker.run import Worker, WorkerOptions
+from cprim.pipeline.logs.mcap_stream import DecodeLimits
+from cprim.services.api.auth import Authenticator
+from cprim.services.api.etag import BodyCache
+from cprim.services.api.metrics import Metrics
+from cprim.services.api.settings import ApiSettings
+from cprim.services.errors import ConfigError, DatabaseUnavailableError
+from cprim.services.registry.catalog import Catalog
+from cprim.services.registry.connect import resolve_url
+from cprim.services.registry.database import Database, describe
+from cprim.services.registry.hot import HotLookups
+from cprim.services.registry.migrate import upgrade
+from cprim.services.registry.tokens import bootstrap_token
+from cprim.services.worker.run import Worker, WorkerOptions
 
 logger = logging.getLogger("cprim.api")
 T = TypeVar("T")

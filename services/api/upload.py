@@ -38,13 +38,13 @@ from mcap.records import Channel, Message, Metadata, Schema
 from starlette.datastructures import UploadFile
 from starlette.formparsers import MultiPartException, MultiPartParser
 
-from pipeline.errors import LogReadError, LogTooLargeError
-from pipeline.logs.mcap_stream import DecodeLimits, iter_records
-from schemas.robot import robot_dirname, robot_name_problem
-from services.errors import StorageFullError, UploadError, UploadTooLargeError
-from services.limits import LIMIT_VARIABLES
-from services.registry.catalog import Catalog, LogRecord, TeachEvent
-from services.registry.database import is_disk_full
+from cprim.pipeline.errors import LogReadError, LogTooLargeError
+from cprim.pipeline.logs.mcap_stream import DecodeLimits, iter_records
+from cprim.schemas.robot import robot_dirname, robot_name_problem
+from cprim.services.errors import StorageFullError, UploadError, UploadTooLargeError
+from cprim.services.limits import LIMIT_VARIABLES
+from cprim.services.registry.catalog import Catalog, LogRecord, TeachEvent
+from cprim.services.registry.database import is_disk_full
 
 #: The first bytes of every MCAP file.
 MCAP_MAGIC = b"\x89MCAP0\r\n"
@@ -212,8 +212,8 @@ def read_events(path: Path, name: str, limits: DecodeLimits) -> list[TeachEvent]
         With the reader's reason if it does not (no wrench or pose channel, bad data);
         ``UploadTooLargeError`` if it decompresses past ``limits``.
     """
-    from pipeline.errors import PipelineError  # noqa: PLC0415 - the numeric stack on demand
-    from pipeline.logs import read_recording  # noqa: PLC0415
+    from cprim.pipeline.errors import PipelineError  # noqa: PLC0415 - the numeric stack on demand
+    from cprim.pipeline.logs import read_recording  # noqa: PLC0415
 
     try:
         recording = read_recording(path, limits=limits)

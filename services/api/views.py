@@ -17,7 +17,7 @@ from urllib.parse import quote
 
 from fastapi import Request, Response
 
-from schemas.api import (
+from cprim.schemas.api import (
     JobErrorView,
     JobView,
     LogView,
@@ -26,14 +26,14 @@ from schemas.api import (
     TokenView,
     VersionView,
 )
-from services.api.etag import CachedBody, conditional, encode_headers, matches
-from services.api.state import AppState
-from services.registry.catalog import LogRecord
-from services.registry.database import aware
-from services.registry.jobs import JobInfo
-from services.registry.segments import SegmentInfo
-from services.registry.tokens import TokenInfo
-from services.registry.versions import PrimitiveInfo, VersionKey, version_body
+from cprim.services.api.etag import CachedBody, conditional, encode_headers, matches
+from cprim.services.api.state import AppState
+from cprim.services.registry.catalog import LogRecord
+from cprim.services.registry.database import aware
+from cprim.services.registry.jobs import JobInfo
+from cprim.services.registry.segments import SegmentInfo
+from cprim.services.registry.tokens import TokenInfo
+from cprim.services.registry.versions import PrimitiveInfo, VersionKey, version_body
 
 _JSON = "application/json"
 #: Cache-Control of a numbered version and of an alias.

@@ -2,8 +2,8 @@
 
 ::
 
-    from schemas.api import DemonstrationRef
-    from services.client import Client
+    from cprim.schemas.api import DemonstrationRef
+    from cprim.services.client import Client
 
     with Client("http://127.0.0.1:8000", token) as client:  # or Client.from_env()
         log = client.logs.upload("demo-00.mcap")
@@ -25,8 +25,8 @@ from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from services.client.client import Client, ClientSettings
-    from services.client.errors import (
+    from cprim.services.client.client import Client, ClientSettings
+    from cprim.services.client.errors import (
         ApiError,
         ClientError,
         ConflictError,
@@ -39,13 +39,13 @@ if TYPE_CHECKING:
         UnauthorizedError,
         UnreachableError,
     )
-    from services.client.primitives import NotModified, VersionRecord
+    from cprim.services.client.primitives import NotModified, VersionRecord
 
 _WHERE = {
-    "Client": "services.client.client",
-    "ClientSettings": "services.client.client",
-    "NotModified": "services.client.primitives",
-    "VersionRecord": "services.client.primitives",
+    "Client": "cprim.services.client.client",
+    "ClientSettings": "cprim.services.client.client",
+    "NotModified": "cprim.services.client.primitives",
+    "VersionRecord": "cprim.services.client.primitives",
     **dict.fromkeys(
         (
             "ApiError",
@@ -60,7 +60,7 @@ _WHERE = {
             "UnauthorizedError",
             "UnreachableError",
         ),
-        "services.client.errors",
+        "cprim.services.client.errors",
     ),
 }
 

@@ -21,7 +21,7 @@ from typing import Annotated
 
 import typer
 
-from services.client.cli_common import (
+from cprim.services.client.cli_common import (
     JsonOption,
     TokenOption,
     UrlOption,
@@ -31,7 +31,7 @@ from services.client.cli_common import (
     note,
     print_json,
 )
-from services.client.cli_primitives import primitives_app
+from cprim.services.client.cli_primitives import primitives_app
 
 logs_app = typer.Typer(help="Catalogued logs: list, show, upload.", no_args_is_help=True)
 jobs_app = typer.Typer(help="Learning jobs: list, show, wait for one.", no_args_is_help=True)
@@ -51,7 +51,7 @@ def logs_list(
     token: TokenOption = None,
 ) -> None:
     """List the catalogued logs, oldest first."""
-    from services.client.tables import logs_table
+    from cprim.services.client.tables import logs_table
 
     with failures(), connect(url, token) as client:
         body = client.logs.list(robot=robot, status=status, limit=limit)
@@ -69,7 +69,7 @@ def logs_show(
     token: TokenOption = None,
 ) -> None:
     """Show a log: robot, state, time range, topics and message counts."""
-    from services.client.tables import log_table
+    from cprim.services.client.tables import log_table
 
     with failures(), connect(url, token) as client:
         log = client.logs.get(log_id)
@@ -90,10 +90,10 @@ def logs_upload(
     token: TokenOption = None,
 ) -> None:
     """Upload MCAP logs to the registry (scope logs:write); print their ids."""
-    from services.client.tables import logs_table
+    from cprim.services.client.tables import logs_table
 
     with failures(), connect(url, token) as client:
-        from schemas.api import LogList
+        from cprim.schemas.api import LogList
 
         uploaded = LogList(logs=[])
         for path in files:
@@ -114,7 +114,7 @@ def segments(
     token: TokenOption = None,
 ) -> None:
     """List the demonstrations found in a log (cut by its teach events, else automatically)."""
-    from services.client.tables import segments_table
+    from cprim.services.client.tables import segments_table
 
     with failures(), connect(url, token) as client:
         body = client.logs.segments(log_id)
@@ -136,7 +136,7 @@ def jobs_list(
     token: TokenOption = None,
 ) -> None:
     """List learning jobs, newest first (scope primitives:write)."""
-    from services.client.tables import jobs_table
+    from cprim.services.client.tables import jobs_table
 
     with failures(), connect(url, token) as client:
         body = client.jobs.list(name=name, state=state, limit=limit)
@@ -156,7 +156,7 @@ def jobs_show(
     token: TokenOption = None,
 ) -> None:
     """Show a learning job: its state, the version it made or why it failed."""
-    from services.client.tables import jobs_table
+    from cprim.services.client.tables import jobs_table
 
     with failures(), connect(url, token) as client:
         if wait:

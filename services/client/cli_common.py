@@ -17,7 +17,7 @@ if TYPE_CHECKING:
     from pydantic import BaseModel
     from rich.console import Console
 
-    from services.client.client import Client
+    from cprim.services.client.client import Client
 
 UrlOption = Annotated[
     str | None,
@@ -35,8 +35,8 @@ def failures() -> Iterator[None]:
 
     An API error names its request, status, code and field; a 401 says how to give a token.
     """
-    from services.cli_errors import CliError, one_line_errors
-    from services.client.errors import UnauthorizedError
+    from cprim.services.cli_errors import CliError, one_line_errors
+    from cprim.services.client.errors import UnauthorizedError
 
     with one_line_errors():
         try:
@@ -49,7 +49,7 @@ def failures() -> Iterator[None]:
 
 def connect(url: str | None, token: str | None) -> Client:
     """A client of the API named by ``--url``/``--token`` or the environment."""
-    from services.client.client import Client
+    from cprim.services.client.client import Client
 
     return Client.from_env(url, token)
 

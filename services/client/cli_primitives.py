@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from services.client.cli_common import (
+from cprim.services.client.cli_common import (
     JsonOption,
     TokenOption,
     UrlOption,
@@ -24,12 +24,12 @@ from services.client.cli_common import (
     note,
     print_json,
 )
-from services.errors import InvalidParameterError
+from cprim.services.errors import InvalidParameterError
 
 if TYPE_CHECKING:
-    from schemas.api import PrimitiveView, SegmentView
-    from services.client.client import Client
-    from services.client.primitives import Demonstration, VersionRecord
+    from cprim.schemas.api import PrimitiveView, SegmentView
+    from cprim.services.client.client import Client
+    from cprim.services.client.primitives import Demonstration, VersionRecord
 
 primitives_app = typer.Typer(
     help="Primitives: learn, list, show, versions, aliases.", no_args_is_help=True
@@ -68,7 +68,7 @@ def parse_time(text: str | None, flag: str, now_ns: int) -> int | None:
 def _taught(
     client: Client, robot: str, since: str | None, until: str | None, label: str | None
 ) -> list[SegmentView]:
-    from services.client.tables import stamp
+    from cprim.services.client.tables import stamp
 
     now_ns = time.time_ns()
     since_ns, until_ns = parse_time(since, "--since", now_ns), parse_time(until, "--until", now_ns)
@@ -93,7 +93,7 @@ def _taught(
 def _by_id(flag: str, key: str, ids: list[str]) -> list[Demonstration]:
     from pydantic import ValidationError
 
-    from schemas.api import DemonstrationRef
+    from cprim.schemas.api import DemonstrationRef
 
     refs: list[Demonstration] = []
     for given in ids:
@@ -141,9 +141,9 @@ def learn(
 
     --since/--until: ISO 8601 (local unless zoned) or ago (90s, 30m, 2h, 1d), on log times.
     """
-    from services.cli import learning_params
-    from services.client.tables import jobs_table
-    from services.demo.summary import print_record
+    from cprim.services.cli import learning_params
+    from cprim.services.client.tables import jobs_table
+    from cprim.services.demo.summary import print_record
 
     with failures():
         if robot is None and (since or until or label):
@@ -191,7 +191,7 @@ def list_primitives(
     token: TokenOption = None,
 ) -> None:
     """List the primitives with their latest version."""
-    from services.client.tables import primitives_table
+    from cprim.services.client.tables import primitives_table
 
     with failures(), connect(url, token) as client:
         body = client.primitives.list(limit=limit)
@@ -212,9 +212,9 @@ def show(
     token: TokenOption = None,
 ) -> None:
     """Show a primitive (its aliases and its latest record), or a version's record."""
-    from services.client.tables import when
-    from services.demo.summary import print_record
-    from services.executor.refs import parse_ref
+    from cprim.services.client.tables import when
+    from cprim.services.demo.summary import print_record
+    from cprim.services.executor.refs import parse_ref
 
     primitive: PrimitiveView | None = None
     version: VersionRecord | None = None
@@ -254,7 +254,7 @@ def versions(
     token: TokenOption = None,
 ) -> None:
     """List a primitive's versions: axes, aliases, runs reported (--json: the primitive)."""
-    from services.client.tables import versions_table
+    from cprim.services.client.tables import versions_table
 
     with failures(), connect(url, token) as client:
         primitive = client.primitives.get(name)

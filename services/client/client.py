@@ -15,12 +15,12 @@ from typing import Any
 from pydantic import Field, SecretStr, ValidationError, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from services.client.logs import Logs
-from services.client.primitives import Primitives
-from services.client.runs import Executions, Jobs
-from services.client.tokens import Tokens
-from services.client.transport import Transport
-from services.errors import ConfigError
+from cprim.services.client.logs import Logs
+from cprim.services.client.primitives import Primitives
+from cprim.services.client.runs import Executions, Jobs
+from cprim.services.client.tokens import Tokens
+from cprim.services.client.transport import Transport
+from cprim.services.errors import ConfigError
 
 #: Timeout of one request when none is given, seconds.
 DEFAULT_TIMEOUT_S = 30.0

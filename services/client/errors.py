@@ -23,13 +23,13 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from services.errors import ServiceError
+from cprim.services.errors import ServiceError
 
 if TYPE_CHECKING:
     import httpx
     from pydantic import ValidationError
 
-    from schemas.api import JobView
+    from cprim.schemas.api import JobView
 
 
 class ClientError(ServiceError):

@@ -7,8 +7,8 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import quote
 
-from schemas.api import LogList, LogView, SegmentList, SegmentView
-from services.client.transport import Transport
+from cprim.schemas.api import LogList, LogView, SegmentList, SegmentView
+from cprim.services.client.transport import Transport
 
 #: Log states a job may learn from (the API refuses the others with 409).
 LEARNABLE = ("closed", "recovered")

@@ -18,8 +18,8 @@ from urllib.parse import quote
 
 import httpx
 
-from schemas import PrimitiveRecord
-from schemas.api import (
+from cprim.schemas import PrimitiveRecord
+from cprim.schemas.api import (
     AliasView,
     DemonstrationRef,
     JobView,
@@ -29,11 +29,11 @@ from schemas.api import (
     SegmentView,
     VersionView,
 )
-from schemas.params import LearningParams
-from schemas.tool import ToolModel
-from services.client.errors import InvalidResponseError, LearningFailedError
-from services.client.runs import Jobs
-from services.client.transport import Transport
+from cprim.schemas.params import LearningParams
+from cprim.schemas.tool import ToolModel
+from cprim.services.client.errors import InvalidResponseError, LearningFailedError
+from cprim.services.client.runs import Jobs
+from cprim.services.client.transport import Transport
 
 #: What :meth:`Primitives.learn` takes as a demonstration: a reference, or a segment or a
 #: whole log as listed by ``client.logs``.

@@ -6,9 +6,9 @@ import time
 from collections.abc import Callable
 from urllib.parse import quote
 
-from schemas.api import ExecutionList, ExecutionReport, ExecutionView, JobList, JobView
-from services.client.errors import JobTimeoutError
-from services.client.transport import Transport
+from cprim.schemas.api import ExecutionList, ExecutionReport, ExecutionView, JobList, JobView
+from cprim.services.client.errors import JobTimeoutError
+from cprim.services.client.transport import Transport
 
 #: States after which a job does not change.
 FINISHED = ("done", "failed")

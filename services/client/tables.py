@@ -8,7 +8,7 @@ from rich.console import Group
 from rich.table import Table
 from rich.text import Text
 
-from schemas.api import (
+from cprim.schemas.api import (
     JobList,
     JobView,
     LogList,

@@ -6,8 +6,8 @@ from collections.abc import Sequence
 from typing import Any
 from urllib.parse import quote
 
-from schemas.api import TokenList, TokenView
-from services.client.transport import Transport
+from cprim.schemas.api import TokenList, TokenView
+from cprim.services.client.transport import Transport
 
 
 class Tokens:

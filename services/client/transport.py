@@ -15,7 +15,7 @@ from typing import Any, TypeVar
 import httpx
 from pydantic import BaseModel, ValidationError
 
-from services.client.errors import (
+from cprim.services.client.errors import (
     InvalidResponseError,
     UnreachableError,
     error_for,

@@ -16,7 +16,7 @@ import numpy as np
 from rich import box
 from rich.table import Table
 
-from schemas.arrays import FloatArray
+from cprim.schemas.arrays import FloatArray
 
 COLUMNS = (
     "primitive",

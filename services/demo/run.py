@@ -32,12 +32,19 @@ import numpy as np
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from schemas import PrimitiveRecord
-from services.cell_run import reproduce
-from services.demo.report import LEGEND, Row, plot_executions, table, write_report
-from services.demo.stack import DemoApi, DemoError, Stack
-from services.executor.run import RunResult, ZenohRobot, post_reports, pull, reports_of, run_zenoh
-from services.sim.scenes import build_scene
+from cprim.schemas import PrimitiveRecord
+from cprim.services.cell_run import reproduce
+from cprim.services.demo.report import LEGEND, Row, plot_executions, table, write_report
+from cprim.services.demo.stack import DemoApi, DemoError, Stack
+from cprim.services.executor.run import (
+    RunResult,
+    ZenohRobot,
+    post_reports,
+    pull,
+    reports_of,
+    run_zenoh,
+)
+from cprim.services.sim.scenes import build_scene
 
 Backend = Literal["zenoh", "sim"]
 _TAUGHT = re.compile(r"^demonstration \d+", re.MULTILINE)

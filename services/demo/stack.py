@@ -26,9 +26,9 @@ from typing import Any
 
 import httpx
 
-from services.demo.processes import ChildProcess, free_port
-from services.errors import ServiceError
-from services.executor.api_client import ApiClient, api_message
+from cprim.services.demo.processes import ChildProcess, free_port
+from cprim.services.errors import ServiceError
+from cprim.services.executor.api_client import ApiClient, api_message
 
 
 class DemoError(ServiceError):

@@ -8,8 +8,8 @@ from rich.panel import Panel
 from rich.table import Table
 from rich.text import Text
 
-from schemas import PrimitiveRecord
-from schemas.primitive import WindowStability
+from cprim.schemas import PrimitiveRecord
+from cprim.schemas.primitive import WindowStability
 
 _MODEL_NAMES = ("0 axes (stiff)", "1 axis", "2 axes")
 

@@ -15,8 +15,8 @@ from typing import Any
 
 import httpx
 
-from services.errors import ApiUnreachableError
-from services.executor.api_errors import DEFAULT_TIMEOUT_S
+from cprim.services.errors import ApiUnreachableError
+from cprim.services.executor.api_errors import DEFAULT_TIMEOUT_S
 
 _ERRNO = re.compile(r"^\[Errno -?\d+\]\s*")
 

@@ -10,8 +10,8 @@
 
 from __future__ import annotations
 
-from services.client.errors import ApiError, ServerError, UnreachableError
-from services.errors import ApiRefusedError, ApiUnreachableError
+from cprim.services.client.errors import ApiError, ServerError, UnreachableError
+from cprim.services.errors import ApiRefusedError, ApiUnreachableError
 
 #: Default timeout of one request, seconds (a robot does not wait long for the registry).
 DEFAULT_TIMEOUT_S = 5.0

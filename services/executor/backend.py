@@ -21,8 +21,8 @@ from typing import Protocol
 import numpy as np
 import numpy.typing as npt
 
-from schemas.arrays import FloatArray, Vec3
-from services.executor.control import StopReason
+from cprim.schemas.arrays import FloatArray, Vec3
+from cprim.services.executor.control import StopReason
 
 
 class BackendState(Protocol):

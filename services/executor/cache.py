@@ -32,9 +32,9 @@ from typing import Any
 from pydantic import ValidationError
 from pydantic_core import ErrorDetails
 
-from schemas import PrimitiveRecord
-from services.errors import InvalidRecordError
-from services.executor.refs import PrimitiveRef
+from cprim.schemas import PrimitiveRecord
+from cprim.services.errors import InvalidRecordError
+from cprim.services.executor.refs import PrimitiveRef
 
 #: Subdirectories of the cache directory for reports.
 OUTBOX_DIR = "_outbox"

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from services.robotbus.cli_options import (
+from cprim.services.robotbus.cli_options import (
     ZenohPassword,
     ZenohPasswordFile,
     ZenohTlsCert,
@@ -25,7 +25,7 @@ from services.robotbus.cli_options import (
 )
 
 if TYPE_CHECKING:
-    from services.executor.command import OpenCell
+    from cprim.services.executor.command import OpenCell
 
 ROBOT_ENDPOINT = "tcp/127.0.0.1:7448"
 
@@ -124,7 +124,7 @@ def register(app: typer.Typer, *, open_cell: OpenCell) -> None:
         zenoh_tls_key: ZenohTlsKey = None,
     ) -> None:
         """Pull a primitive version and run it on a robot (Zenoh) or on the cell (sim)."""
-        from services.executor.command import ExecuteRequest, execute_command  # noqa: PLC0415
+        from cprim.services.executor.command import ExecuteRequest, execute_command  # noqa: PLC0415
 
         status = execute_command(
             ExecuteRequest(

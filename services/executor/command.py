@@ -29,19 +29,19 @@ from pydantic import ValidationError
 from rich.console import Console
 from rich.table import Table
 
-from schemas.arrays import FloatArray
-from services.cli_errors import one_line_errors, parse_point
-from services.errors import InvalidParameterError, ServiceError, UnknownSceneError
-from services.executor.backend import CellBackend
-from services.executor.control import ControllerOptions
-from services.executor.pull import PulledPrimitive, load_local, pull
-from services.executor.refs import parse_ref
-from services.executor.reports import Delivery, post_reports
-from services.executor.run import RunResult, StopSignal, reports_of, run_local, run_zenoh
-from services.executor.settings import ExecutorSettings, load_executor_settings
-from services.robotbus.keys import check_robot
-from services.robotbus.security import BusSecurity, load_security
-from services.robotbus.session import Mode, check_endpoints
+from cprim.schemas.arrays import FloatArray
+from cprim.services.cli_errors import one_line_errors, parse_point
+from cprim.services.errors import InvalidParameterError, ServiceError, UnknownSceneError
+from cprim.services.executor.backend import CellBackend
+from cprim.services.executor.control import ControllerOptions
+from cprim.services.executor.pull import PulledPrimitive, load_local, pull
+from cprim.services.executor.refs import parse_ref
+from cprim.services.executor.reports import Delivery, post_reports
+from cprim.services.executor.run import RunResult, StopSignal, reports_of, run_local, run_zenoh
+from cprim.services.executor.settings import ExecutorSettings, load_executor_settings
+from cprim.services.robotbus.keys import check_robot
+from cprim.services.robotbus.security import BusSecurity, load_security
+from cprim.services.robotbus.session import Mode, check_endpoints
 
 #: Opens the simulated cell of a scene for ``--backend sim`` (:func:`execute_command`).
 OpenCell = Callable[[str], CellBackend]
@@ -182,7 +182,7 @@ def _run(
             on_result=results.append,
         )
         return
-    from services.executor.zenoh_backend import ZenohRobot  # noqa: PLC0415
+    from cprim.services.executor.zenoh_backend import ZenohRobot  # noqa: PLC0415
 
     mode: Mode = "client" if request.mode == "client" else "peer"
     with ZenohRobot.connect(

@@ -51,10 +51,10 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from schemas import ExecutionParams, PrimitiveRecord
-from schemas.arrays import FloatArray, Vec3
-from services.executor.options import ControllerOptions, StopReason
-from services.executor.travel import TravelRule
+from cprim.schemas import ExecutionParams, PrimitiveRecord
+from cprim.schemas.arrays import FloatArray, Vec3
+from cprim.services.executor.options import ControllerOptions, StopReason
+from cprim.services.executor.travel import TravelRule
 
 
 def frame_basis(direction: npt.ArrayLike, compliant_axes: npt.ArrayLike) -> FloatArray:

@@ -30,15 +30,20 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-from schemas import PrimitiveRecord
-from services.client import Client
-from services.client.errors import ApiError, InvalidResponseError, ServerError, UnreachableError
-from services.client.primitives import NotModified
-from services.errors import ApiUnreachableError, InvalidRecordError
-from services.executor.api_errors import DEFAULT_TIMEOUT_S, refused, unreachable
-from services.executor.cache import CacheEntry, PrimitiveCache, default_cache_dir
-from services.executor.records import load_record
-from services.executor.refs import PrimitiveRef, parse_ref
+from cprim.schemas import PrimitiveRecord
+from cprim.services.client import Client
+from cprim.services.client.errors import (
+    ApiError,
+    InvalidResponseError,
+    ServerError,
+    UnreachableError,
+)
+from cprim.services.client.primitives import NotModified
+from cprim.services.errors import ApiUnreachableError, InvalidRecordError
+from cprim.services.executor.api_errors import DEFAULT_TIMEOUT_S, refused, unreachable
+from cprim.services.executor.cache import CacheEntry, PrimitiveCache, default_cache_dir
+from cprim.services.executor.records import load_record
+from cprim.services.executor.refs import PrimitiveRef, parse_ref
 
 #: Where a pulled record came from.
 Source = Literal["pulled", "revalidated", "cached", "offline", "file"]

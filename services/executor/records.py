@@ -15,9 +15,9 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from schemas import PrimitiveRecord
-from services.errors import InvalidRecordError
-from services.executor.control import ControllerOptions, frame_basis
+from cprim.schemas import PrimitiveRecord
+from cprim.services.errors import InvalidRecordError
+from cprim.services.executor.control import ControllerOptions, frame_basis
 
 #: Above this set-point speed the default soft contact lifts off
 #: (docs/architecture.md#the-simulated-cell).

@@ -11,8 +11,8 @@ import re
 from dataclasses import dataclass
 from urllib.parse import quote
 
-from schemas.api import MAX_VERSION, NAME_PATTERN
-from services.errors import InvalidParameterError
+from cprim.schemas.api import MAX_VERSION, NAME_PATTERN
+from cprim.services.errors import InvalidParameterError
 
 _NAME = NAME_PATTERN.removeprefix("^").removesuffix("$")
 _REF = re.compile(rf"(?P<name>{_NAME})(?:@(?P<alias>{_NAME})|/(?P<version>[0-9]{{1,10}}))?\Z")

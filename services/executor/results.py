@@ -22,10 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from schemas.api import ExecutionReport
-from schemas.arrays import FloatArray
-from services.executor.backend import Trace
-from services.executor.control import StopReason
+from cprim.schemas.api import ExecutionReport
+from cprim.schemas.arrays import FloatArray
+from cprim.services.executor.backend import Trace
+from cprim.services.executor.control import StopReason
 
 #: A run in a scene with a goal succeeds within this distance of it, metres.
 SUCCESS_RADIUS_M = 0.002

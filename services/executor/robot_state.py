@@ -27,10 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 import zenoh
 
-from schemas.arrays import FloatArray
-from services.errors import BadMessageError
-from services.robotbus.keys import POSE, WRENCH, subscribe_key
-from services.robotbus.messages import decode_pose, decode_wrench
+from cprim.schemas.arrays import FloatArray
+from cprim.services.errors import BadMessageError
+from cprim.services.robotbus.keys import POSE, WRENCH, subscribe_key
+from cprim.services.robotbus.messages import decode_pose, decode_wrench
 
 _NS = 1e-9
 

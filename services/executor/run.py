@@ -2,7 +2,7 @@
 
 What ``cprim execute`` does, for callers in-process (the demo)::
 
-    from services.executor.run import (
+    from cprim.services.executor.run import (
         StopSignal, ZenohRobot, post_reports, pull, reports_of, run_local, run_zenoh,
     )
 
@@ -51,15 +51,15 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from schemas import PrimitiveRecord
-from schemas.api import ExecutionReport
-from services.executor.backend import CellBackend, execute
-from services.executor.control import ControllerOptions, ImpedanceController, StopReason
-from services.executor.pull import PulledPrimitive, load_local, pull
-from services.executor.records import check_record
-from services.executor.reports import Delivery, post_reports
-from services.executor.results import RunResult, judge
-from services.executor.zenoh_backend import RemoteExecution, ZenohRobot
+from cprim.schemas import PrimitiveRecord
+from cprim.schemas.api import ExecutionReport
+from cprim.services.executor.backend import CellBackend, execute
+from cprim.services.executor.control import ControllerOptions, ImpedanceController, StopReason
+from cprim.services.executor.pull import PulledPrimitive, load_local, pull
+from cprim.services.executor.records import check_record
+from cprim.services.executor.reports import Delivery, post_reports
+from cprim.services.executor.results import RunResult, judge
+from cprim.services.executor.zenoh_backend import RemoteExecution, ZenohRobot
 
 #: The robot's own controller rate assumed by the record checks (the bus contract: 1 kHz).
 ROBOT_PERIOD_S = 0.001

@@ -14,8 +14,8 @@ from typing import Any
 from pydantic import Field, SecretStr, ValidationError, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from services.errors import ConfigError
-from services.executor.cache import default_cache_dir
+from cprim.services.errors import ConfigError
+from cprim.services.executor.cache import default_cache_dir
 
 
 class ExecutorSettings(BaseSettings):

@@ -38,8 +38,8 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from schemas import ExecutionParams
-from schemas.arrays import Vec3
+from cprim.schemas import ExecutionParams
+from cprim.schemas.arrays import Vec3
 
 
 class TravelRule:

@@ -29,15 +29,15 @@ from typing import Any
 
 import zenoh
 
-from schemas.arrays import FloatArray
-from services.errors import RobotLinkError
-from services.executor.backend import Execution
-from services.executor.control import ImpedanceController, StopReason
-from services.executor.robot_state import RobotState, StateListener
-from services.robotbus.keys import COMMAND, publish_key, reset_key, status_key
-from services.robotbus.messages import CommandMode, ImpedanceCommand, serialize_command
-from services.robotbus.security import BusSecurity
-from services.robotbus.session import Mode, RmwPublisher, open_session
+from cprim.schemas.arrays import FloatArray
+from cprim.services.errors import RobotLinkError
+from cprim.services.executor.backend import Execution
+from cprim.services.executor.control import ImpedanceController, StopReason
+from cprim.services.executor.robot_state import RobotState, StateListener
+from cprim.services.robotbus.keys import COMMAND, publish_key, reset_key, status_key
+from cprim.services.robotbus.messages import CommandMode, ImpedanceCommand, serialize_command
+from cprim.services.robotbus.security import BusSecurity
+from cprim.services.robotbus.session import Mode, RmwPublisher, open_session
 
 #: HOLD is published this many times at a stop (a lost sample must not leave it following).
 HOLD_REPEATS = 3

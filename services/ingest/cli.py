@@ -11,8 +11,8 @@ from typing import Annotated
 
 import typer
 
-from services.cli_errors import one_line_errors
-from services.robotbus.cli_options import (
+from cprim.services.cli_errors import one_line_errors
+from cprim.services.robotbus.cli_options import (
     ZenohPassword,
     ZenohPasswordFile,
     ZenohTlsCert,
@@ -36,9 +36,9 @@ def _run_ingest(
     record_executing: bool | None,
     credentials: dict[str, object],
 ) -> None:
-    from services.ingest.service import Ingest  # noqa: PLC0415 - keep `cprim --help` fast
-    from services.ingest.settings import load_settings  # noqa: PLC0415
-    from services.ingest.status import StatusReporter  # noqa: PLC0415
+    from cprim.services.ingest.service import Ingest  # noqa: PLC0415 - keep `cprim --help` fast
+    from cprim.services.ingest.settings import load_settings  # noqa: PLC0415
+    from cprim.services.ingest.status import StatusReporter  # noqa: PLC0415
 
     logging.basicConfig(
         level=logging.INFO, stream=sys.stderr, format="%(asctime)s %(levelname)s %(message)s"
@@ -146,6 +146,6 @@ def register(app: typer.Typer) -> None:
             ),
         )
 
-    from services.ingest.import_cli import register as register_import  # noqa: PLC0415
+    from cprim.services.ingest.import_cli import register as register_import  # noqa: PLC0415
 
     register_import(app)

@@ -22,9 +22,9 @@ import threading
 from collections import Counter
 from typing import Any
 
-from pipeline.logs import ros2
-from services.errors import BadKeyError
-from services.ingest.keys import KeyParser
+from cprim.pipeline.logs import ros2
+from cprim.services.errors import BadKeyError
+from cprim.services.ingest.keys import KeyParser
 
 #: The executor's command topic and its type (docs/contracts.md#topics-and-messages).
 COMMAND_TOPIC = "impedance/command"

@@ -21,12 +21,12 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from services.cli_errors import CliError, one_line_errors
+from cprim.services.cli_errors import CliError, one_line_errors
 
 if TYPE_CHECKING:
     from rich.progress import Progress
 
-    from services.ingest.importer import ImportRow
+    from cprim.services.ingest.importer import ImportRow
 
 DataDirOption = Annotated[
     Path, typer.Option(help="Directory of the logs and the catalog.", metavar="DIR")
@@ -91,7 +91,7 @@ def _parse_tf(text: str | None, pose_topic: str | None) -> tuple[str, str] | Non
         return None
     if pose_topic is not None:
         raise CliError("--pose-from-tf and --pose-topic: give one of them, not both")
-    from pipeline.logs.tf import parse_frame_pair  # noqa: PLC0415 - scipy on demand
+    from cprim.pipeline.logs.tf import parse_frame_pair  # noqa: PLC0415 - scipy on demand
 
     try:
         return parse_frame_pair(text)
@@ -111,12 +111,12 @@ def run_import(
     as_json: bool,
 ) -> None:
     """The command's body (module docstring)."""
-    from pipeline.errors import PipelineError  # noqa: PLC0415
-    from schemas.robot import robot_name_problem  # noqa: PLC0415
-    from services.errors import ServiceError  # noqa: PLC0415
-    from services.ingest.import_inputs import check_data_dir, find_inputs  # noqa: PLC0415
-    from services.ingest.importer import ReadOptions, iter_import  # noqa: PLC0415
-    from services.limits import decode_limits_from_env  # noqa: PLC0415
+    from cprim.pipeline.errors import PipelineError  # noqa: PLC0415
+    from cprim.schemas.robot import robot_name_problem  # noqa: PLC0415
+    from cprim.services.errors import ServiceError  # noqa: PLC0415
+    from cprim.services.ingest.import_inputs import check_data_dir, find_inputs  # noqa: PLC0415
+    from cprim.services.ingest.importer import ReadOptions, iter_import  # noqa: PLC0415
+    from cprim.services.limits import decode_limits_from_env  # noqa: PLC0415
 
     with one_line_errors():
         problem = robot_name_problem(robot)
@@ -124,7 +124,7 @@ def run_import(
             raise CliError(f"--robot: {problem}")
         frames = _parse_tf(pose_from_tf, pose_topic)
         if tool is not None:
-            from pipeline.tool_file import load_tool  # noqa: PLC0415
+            from cprim.pipeline.tool_file import load_tool  # noqa: PLC0415
 
             load_tool(tool)  # a bad tool file is bad input: one line before anything is read
         options = ReadOptions(wrench_topic, pose_topic, frames, decode_limits_from_env())

@@ -13,7 +13,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from services.errors import ConfigError
+from cprim.services.errors import ConfigError
 
 #: Suffixes of the log files a folder import takes (compared case-insensitively).
 LOG_SUFFIXES = (".mcap", ".bag", ".csv", ".dat")

@@ -33,14 +33,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from pipeline.errors import LogTooLargeError, PipelineError
-from pipeline.logs import DecodeLimits, write_demonstration_mcap
-from pipeline.logs.recording import read_recording
-from pipeline.tool_file import load_tool
-from schemas.robot import robot_dirname, robot_name_problem
-from services.errors import ConfigError
-from services.limits import limit_message
-from services.registry.catalog import Catalog, TeachEvent
+from cprim.pipeline.errors import LogTooLargeError, PipelineError
+from cprim.pipeline.logs import DecodeLimits, write_demonstration_mcap
+from cprim.pipeline.logs.recording import read_recording
+from cprim.pipeline.tool_file import load_tool
+from cprim.schemas.robot import robot_dirname, robot_name_problem
+from cprim.services.errors import ConfigError
+from cprim.services.limits import limit_message
+from cprim.services.registry.catalog import Catalog, TeachEvent
 
 Status = Literal["imported", "duplicate", "refused"]
 

@@ -23,8 +23,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Literal
 
-from schemas.robot import robot_name_problem
-from services.errors import BadKeyError
+from cprim.schemas.robot import robot_name_problem
+from cprim.services.errors import BadKeyError
 
 Layout = Literal["rmw_zenoh", "bridge"]
 

@@ -23,7 +23,7 @@ from typing import Protocol
 
 from mcap.writer import CompressionType, IndexType, Writer
 
-from pipeline.logs import ros2
+from cprim.pipeline.logs import ros2
 
 #: Index types of every file: with a metadata record, this set passes ``pymcap-cli doctor``.
 INDEX_TYPES = IndexType.CHUNK | IndexType.MESSAGE | IndexType.METADATA

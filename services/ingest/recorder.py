@@ -24,17 +24,17 @@ from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
 
-from pipeline.logs import ros2
-from services.errors import CatalogError
-from services.ingest.executing import ExecutionWatch
-from services.ingest.keys import KeyParser
-from services.ingest.logfile import LogFile, Opener, OsFile, error_kind
-from services.ingest.routes import Rejection, RobotState, Route, Router
-from services.ingest.settings import IngestSettings
-from services.ingest.status import Problems
-from services.registry.catalog import Catalog, TeachEvent
-from services.registry.models import TEACH_EVENTS
-from services.robotbus.attachment import decode_fields
+from cprim.pipeline.logs import ros2
+from cprim.services.errors import CatalogError
+from cprim.services.ingest.executing import ExecutionWatch
+from cprim.services.ingest.keys import KeyParser
+from cprim.services.ingest.logfile import LogFile, Opener, OsFile, error_kind
+from cprim.services.ingest.routes import Rejection, RobotState, Route, Router
+from cprim.services.ingest.settings import IngestSettings
+from cprim.services.ingest.status import Problems
+from cprim.services.registry.catalog import Catalog, TeachEvent
+from cprim.services.registry.models import TEACH_EVENTS
+from cprim.services.robotbus.attachment import decode_fields
 
 _NS_PER_S = 1_000_000_000
 _UINT32_MASK = 0xFFFFFFFF

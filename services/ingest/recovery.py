@@ -35,14 +35,14 @@ from mcap.records import Channel, Header, Message, Metadata, Schema
 from mcap.stream_reader import CRCValidationError
 from mcap.writer import IndexType, Writer
 
-from pipeline.errors import CorruptLogError, LogTooLargeError
-from pipeline.logs import DecodeLimits, ros2
-from pipeline.logs.mcap_stream import iter_record_groups
-from services.errors import CatalogError, RecoveryError
-from services.ingest.logfile import COMPRESSION, INDEX_TYPES, METADATA_NAME, RECORDER_NAME
-from services.ingest.recorder import data_files, teach_event
-from services.limits import limit_message
-from services.registry.catalog import Catalog, TeachEvent
+from cprim.pipeline.errors import CorruptLogError, LogTooLargeError
+from cprim.pipeline.logs import DecodeLimits, ros2
+from cprim.pipeline.logs.mcap_stream import iter_record_groups
+from cprim.services.errors import CatalogError, RecoveryError
+from cprim.services.ingest.logfile import COMPRESSION, INDEX_TYPES, METADATA_NAME, RECORDER_NAME
+from cprim.services.ingest.recorder import data_files, teach_event
+from cprim.services.limits import limit_message
+from cprim.services.registry.catalog import Catalog, TeachEvent
 
 _MAGIC = b"\x89MCAP0\r\n"
 #: The crash point: a record cut short, a chunk torn (it fails to decompress or its CRC).

@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 
 from rosbags.typesys import TypesysError
 
-from pipeline.logs import ros2
-from services.errors import BadKeyError
-from services.ingest.cdr_check import CdrCheck, UnsupportedTypeError, compile_plan
-from services.ingest.keys import KeyParser, TopicKey
-from services.ingest.logfile import LogFile
+from cprim.pipeline.logs import ros2
+from cprim.services.errors import BadKeyError
+from cprim.services.ingest.cdr_check import CdrCheck, UnsupportedTypeError, compile_plan
+from cprim.services.ingest.keys import KeyParser, TopicKey
+from cprim.services.ingest.logfile import LogFile
 
 _MAX_CACHED_KEYS = 10_000
 

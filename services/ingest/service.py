@@ -22,15 +22,21 @@ from typing import Any
 
 import zenoh
 
-from services.errors import CatalogError, ConfigError
-from services.ingest.logfile import Opener, OsFile
-from services.ingest.recorder import Recorder
-from services.ingest.recovery import Recovered, recover_unfinished
-from services.ingest.routes import known_type
-from services.ingest.session import Handoff, open_session, sample_callback, subscribe, writer_loop
-from services.ingest.settings import IngestSettings
-from services.ingest.status import DROPPED, REJECTED, IngestStats
-from services.registry.catalog import Catalog
+from cprim.services.errors import CatalogError, ConfigError
+from cprim.services.ingest.logfile import Opener, OsFile
+from cprim.services.ingest.recorder import Recorder
+from cprim.services.ingest.recovery import Recovered, recover_unfinished
+from cprim.services.ingest.routes import known_type
+from cprim.services.ingest.session import (
+    Handoff,
+    open_session,
+    sample_callback,
+    subscribe,
+    writer_loop,
+)
+from cprim.services.ingest.settings import IngestSettings
+from cprim.services.ingest.status import DROPPED, REJECTED, IngestStats
+from cprim.services.registry.catalog import Catalog
 
 logger = logging.getLogger("cprim.ingest")
 

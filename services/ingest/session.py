@@ -23,10 +23,10 @@ from typing import Any
 
 import zenoh
 
-from services.errors import ConfigError
-from services.ingest.settings import IngestSettings
-from services.robotbus.session import open_config, zenoh_message
-from services.robotbus.session import zenoh_config as bus_config
+from cprim.services.errors import ConfigError
+from cprim.services.ingest.settings import IngestSettings
+from cprim.services.robotbus.session import open_config, zenoh_message
+from cprim.services.robotbus.session import zenoh_config as bus_config
 
 #: ``(key, payload, attachment, receive_ns)`` -> whether it was taken.
 SampleSink = Callable[[str, bytes, bytes | None, int], object]

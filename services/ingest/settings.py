@@ -28,11 +28,11 @@ from pydantic_settings import (
     SettingsConfigDict,
 )
 
-from services.errors import ConfigError
-from services.ingest.executing import DEFAULT_COMMAND_KEYS
-from services.ingest.keys import DEFAULT_KEYS, DEFAULT_TOPIC_TYPES
-from services.limits import DecodeSettings
-from services.robotbus.security import BusSecurity, security_error
+from cprim.services.errors import ConfigError
+from cprim.services.ingest.executing import DEFAULT_COMMAND_KEYS
+from cprim.services.ingest.keys import DEFAULT_KEYS, DEFAULT_TOPIC_TYPES
+from cprim.services.limits import DecodeSettings
+from cprim.services.robotbus.security import BusSecurity, security_error
 
 _MIB = 1024 * 1024
 _ENDPOINT = re.compile(r"[a-z][a-z0-9-]*/\S+\Z")

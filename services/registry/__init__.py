@@ -4,6 +4,6 @@
 :mod:`services.registry.models`.
 """
 
-from services.registry.catalog import Catalog, LogRecord, TeachEvent
+from cprim.services.registry.catalog import Catalog, LogRecord, TeachEvent
 
 __all__ = ["Catalog", "LogRecord", "TeachEvent"]

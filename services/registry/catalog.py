@@ -32,9 +32,9 @@ from sqlalchemy.engine import Engine
 from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session, sessionmaker
 
-from services.errors import CatalogError, ConfigError, LogNotFoundError, StorageFullError
-from services.registry.database import describe, is_disk_full, make_engine
-from services.registry.models import LOG_STATUSES, TEACH_EVENTS, Base, LogRow, TeachEventRow
+from cprim.services.errors import CatalogError, ConfigError, LogNotFoundError, StorageFullError
+from cprim.services.registry.database import describe, is_disk_full, make_engine
+from cprim.services.registry.models import LOG_STATUSES, TEACH_EVENTS, Base, LogRow, TeachEventRow
 
 _UPDATABLE = frozenset(
     {"path", "status", "start_ns", "end_ns", "topics", "message_counts", "sha256", "size_bytes"}

@@ -14,10 +14,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from services.errors import ConfigError, DatabaseUnavailableError
-from services.registry.catalog import Catalog
-from services.registry.database import Database, default_url
-from services.registry.migrate import upgrade
+from cprim.services.errors import ConfigError, DatabaseUnavailableError
+from cprim.services.registry.catalog import Catalog
+from cprim.services.registry.database import Database, default_url
+from cprim.services.registry.migrate import upgrade
 
 logger = logging.getLogger("cprim.registry")
 

@@ -29,7 +29,7 @@ from sqlalchemy.exc import DBAPIError, InterfaceError, OperationalError
 from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 from sqlalchemy.pool import StaticPool
 
-from services.errors import ConfigError, DatabaseUnavailableError, StorageFullError
+from cprim.services.errors import ConfigError, DatabaseUnavailableError, StorageFullError
 
 #: File name of the embedded database under the data directory (shared with the catalog).
 DATABASE_FILE = "catalog.sqlite"

@@ -21,9 +21,15 @@ from sqlalchemy import Select
 from sqlalchemy.exc import DBAPIError
 from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 
-from services.errors import DatabaseUnavailableError
-from services.registry.database import Database, aware
-from services.registry.versions import ALIAS_QUERY, NUMBER_QUERY, VersionKey, resolve, version_key
+from cprim.services.errors import DatabaseUnavailableError
+from cprim.services.registry.database import Database, aware
+from cprim.services.registry.versions import (
+    ALIAS_QUERY,
+    NUMBER_QUERY,
+    VersionKey,
+    resolve,
+    version_key,
+)
 
 
 def _compile(statement: Select[Any], database: Database) -> tuple[str, tuple[str, ...] | None]:

@@ -23,10 +23,10 @@ from sqlalchemy.dialects.postgresql import insert as postgres_insert
 from sqlalchemy.dialects.sqlite import insert as sqlite_insert
 from sqlalchemy.engine import RowMapping
 
-from services.errors import LeaseLostError, NotFoundError
-from services.registry.database import Database, aware
-from services.registry.models import utc_now
-from services.registry.primitives import LATEST, AliasRow, JobRow, PrimitiveRow, VersionRow
+from cprim.services.errors import LeaseLostError, NotFoundError
+from cprim.services.registry.database import Database, aware
+from cprim.services.registry.models import utc_now
+from cprim.services.registry.primitives import LATEST, AliasRow, JobRow, PrimitiveRow, VersionRow
 
 _JOBS = cast("Table", JobRow.__table__)
 _VERSIONS = cast("Table", VersionRow.__table__)

@@ -12,7 +12,7 @@ those two tables only if they are missing.
 The environment is ``services/registry/migrations`` (``env.py``, ``versions/``). To write a
 new revision, autogenerate it against a scratch SQLite file that is at ``head``::
 
-    python -m services.registry.migrate revision "what changed" --url sqlite:////tmp/x.sqlite
+    python -m cprim.services.registry.migrate revision "what changed" --url sqlite:////tmp/x.sqlite
 
 and review it by hand.
 """
@@ -31,8 +31,8 @@ from alembic.runtime.migration import MigrationContext
 from alembic.script import ScriptDirectory
 from sqlalchemy import text
 
-from services.errors import DatabaseUnavailableError
-from services.registry.database import UNAVAILABLE, Database, describe, is_unavailable
+from cprim.services.errors import DatabaseUnavailableError
+from cprim.services.registry.database import UNAVAILABLE, Database, describe, is_unavailable
 
 #: The Alembic environment.
 MIGRATIONS_DIR = Path(__file__).resolve().parent / "migrations"
@@ -110,7 +110,7 @@ def current_revision(database: Database) -> str | None:
 
 
 def _main(argv: list[str]) -> int:
-    """``python -m services.registry.migrate revision MESSAGE --url URL`` (autogenerate)."""
+    """``python -m cprim.services.registry.migrate revision MESSAGE --url URL`` (autogenerate)."""
     if len(argv) != 4 or argv[0] != "revision" or argv[2] != "--url":
         print(__doc__, file=sys.stderr)
         return 2

@@ -34,7 +34,7 @@ from sqlalchemy import (
 )
 from sqlalchemy.orm import Mapped, mapped_column
 
-from services.registry.models import Base, utc_now
+from cprim.services.registry.models import Base, utc_now
 
 #: States of a job: waiting, claimed by a worker, finished with a version, failed for good.
 JOB_STATES = ("queued", "running", "done", "failed")

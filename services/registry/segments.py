@@ -19,13 +19,13 @@ from typing import TYPE_CHECKING, Any, cast
 from sqlalchemy import Table, select
 from sqlalchemy.exc import IntegrityError
 
-from services.errors import NotFoundError
-from services.registry.database import Database
-from services.registry.models import utc_now
-from services.registry.primitives import SegmentRow
+from cprim.services.errors import NotFoundError
+from cprim.services.registry.database import Database
+from cprim.services.registry.models import utc_now
+from cprim.services.registry.primitives import SegmentRow
 
 if TYPE_CHECKING:
-    from pipeline.logs import DecodeLimits
+    from cprim.pipeline.logs import DecodeLimits
 
 _S = cast("Table", SegmentRow.__table__)
 
@@ -75,8 +75,8 @@ def compute_segments(
         If the log cannot be read (``LogTooLargeError`` past ``limits``) or its events
         cannot be interpreted.
     """
-    from pipeline.logs import read_recording  # noqa: PLC0415 - numpy/scipy only when needed
-    from pipeline.segmentation import segment  # noqa: PLC0415
+    from cprim.pipeline.logs import read_recording  # noqa: PLC0415 - numpy/scipy only when needed
+    from cprim.pipeline.segmentation import segment  # noqa: PLC0415
 
     recording = read_recording(path, limits=limits)
     return [

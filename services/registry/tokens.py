@@ -25,10 +25,10 @@ from typing import Any, cast
 from sqlalchemy import Table, select, update
 from sqlalchemy.exc import IntegrityError
 
-from services.errors import ConfigError, NotFoundError
-from services.registry.database import Database, aware
-from services.registry.models import utc_now
-from services.registry.primitives import TokenRow
+from cprim.services.errors import ConfigError, NotFoundError
+from cprim.services.registry.database import Database, aware
+from cprim.services.registry.models import utc_now
+from cprim.services.registry.primitives import TokenRow
 
 _T = cast("Table", TokenRow.__table__)
 #: Every scope a token may hold.

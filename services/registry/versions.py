@@ -17,10 +17,10 @@ from sqlalchemy import Connection, Table, bindparam, case, delete, func, select
 from sqlalchemy.dialects.postgresql import insert as postgres_insert
 from sqlalchemy.dialects.sqlite import insert as sqlite_insert
 
-from services.errors import ConflictError, NotFoundError
-from services.registry.database import Database, aware
-from services.registry.models import utc_now
-from services.registry.primitives import (
+from cprim.services.errors import ConflictError, NotFoundError
+from cprim.services.registry.database import Database, aware
+from cprim.services.registry.models import utc_now
+from cprim.services.registry.primitives import (
     LATEST,
     AliasRow,
     ExecutionRow,

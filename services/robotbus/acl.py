@@ -35,8 +35,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from services.errors import ConfigError, InvalidParameterError
-from services.robotbus import keys
+from cprim.services.errors import ConfigError, InvalidParameterError
+from cprim.services.robotbus import keys
 
 #: The per-role router file, the template of :func:`router_config`.
 ROUTER_TEMPLATE = Path(__file__).resolve().parents[2] / "deploy" / "zenohd" / "router.json5"

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import re
 
-from pipeline.logs import ros2
-from services.errors import InvalidParameterError
+from cprim.pipeline.logs import ros2
+from cprim.services.errors import InvalidParameterError
 
 #: Topics, relative to the robot's namespace.
 WRENCH = "ft_sensor/wrench"

@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.errors import CorruptLogError
-from pipeline.logs import ros2
-from services.errors import BadMessageError
+from cprim.pipeline.errors import CorruptLogError
+from cprim.pipeline.logs import ros2
+from cprim.services.errors import BadMessageError
 
 _NS_PER_S = 1_000_000_000
 

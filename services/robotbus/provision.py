@@ -1,6 +1,6 @@
 """Credentials for a secured fleet: the router's users and config, passwords, TLS files.
 
-``python -m services.robotbus.provision DIR --robot NAME ... [--executor NAME=ROBOT,...]
+``python -m cprim.services.robotbus.provision DIR --robot NAME ... [--executor NAME=ROBOT,...]
 [--router-host NAME ...] [--days N] [--mtls]`` writes, every file readable by its owner
 only (the directories too, when it makes them):
 
@@ -43,8 +43,8 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
-from services.errors import ConfigError
-from services.robotbus.acl import (
+from cprim.services.errors import ConfigError
+from cprim.services.robotbus.acl import (
     DEFAULT_EXECUTOR,
     INGEST,
     ROUTER_TEMPLATE,
@@ -188,7 +188,7 @@ def provision(
     robots: Sequence[str] = (),
     executors: dict[str, list[str]] | None = None,
     template: Path = ROUTER_TEMPLATE,
-    command: str = "python -m services.robotbus.provision",
+    command: str = "python -m cprim.services.robotbus.provision",
 ) -> list[Path]:
     """Write every file of the module docstring into ``out``; return their paths.
 
@@ -237,7 +237,7 @@ def _executor(value: str) -> tuple[str, list[str]]:
 def main(argv: Sequence[str] | None = None) -> int:
     """The command line (module docstring); the exit status."""
     parser = argparse.ArgumentParser(
-        prog="python -m services.robotbus.provision",
+        prog="python -m cprim.services.robotbus.provision",
         description="Write the secured fleet's Zenoh users, passwords and TLS files.",
     )
     parser.add_argument("out", type=Path, help="directory for the files (created)")
@@ -275,7 +275,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     if not args.robot and not executors:
         print(PER_ROLE_WARNING, file=sys.stderr)
-    command = " ".join(["python -m services.robotbus.provision", *map(str, argv or sys.argv[1:])])
+    command = " ".join(
+        ["python -m cprim.services.robotbus.provision", *map(str, argv or sys.argv[1:])]
+    )
     try:
         paths = provision(
             args.out,

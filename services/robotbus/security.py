@@ -27,7 +27,7 @@ import zenoh
 from pydantic import BaseModel, ConfigDict, Field, SecretStr, ValidationError, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from services.errors import ConfigError
+from cprim.services.errors import ConfigError
 
 #: The flag of each field, for messages.
 FLAGS = {

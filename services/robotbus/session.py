@@ -18,10 +18,10 @@ from typing import Any, Literal
 
 import zenoh
 
-from services.errors import ConfigError, InvalidParameterError
-from services.robotbus.attachment import GID_SIZE
-from services.robotbus.attachment import encode as rmw_attachment
-from services.robotbus.security import BusSecurity
+from cprim.services.errors import ConfigError, InvalidParameterError
+from cprim.services.robotbus.attachment import GID_SIZE
+from cprim.services.robotbus.attachment import encode as rmw_attachment
+from cprim.services.robotbus.security import BusSecurity
 
 Mode = Literal["peer", "client"]
 _ENDPOINT = re.compile(r"[a-z][a-z0-9-]*/\S+\Z")

@@ -25,12 +25,12 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from schemas.arrays import FloatArray, Vec3
-from services.errors import InvalidParameterError
-from services.sim.cell import Cell
-from services.sim.params import CellParams
-from services.sim.scene import GoalKind, Scene
-from services.sim.scenes import build_scene
+from cprim.schemas.arrays import FloatArray, Vec3
+from cprim.services.errors import InvalidParameterError
+from cprim.services.sim.cell import Cell
+from cprim.services.sim.params import CellParams
+from cprim.services.sim.scene import GoalKind, Scene
+from cprim.services.sim.scenes import build_scene
 
 
 @dataclass

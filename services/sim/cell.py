@@ -21,10 +21,10 @@ import mujoco  # type: ignore[import-untyped]
 import numpy as np
 import numpy.typing as npt
 
-from schemas.arrays import FloatArray
-from services.errors import SimulationError
-from services.sim.params import CellParams
-from services.sim.scene import Scene
+from cprim.schemas.arrays import FloatArray
+from cprim.services.errors import SimulationError
+from cprim.services.sim.params import CellParams
+from cprim.services.sim.scene import Scene
 
 
 def cell_xml(scene: Scene, params: CellParams) -> str:

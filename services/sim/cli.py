@@ -23,8 +23,8 @@ from typing import Annotated
 import typer
 from rich.console import Console
 
-from services.cli_errors import one_line_errors
-from services.robotbus.cli_options import (
+from cprim.services.cli_errors import one_line_errors
+from cprim.services.robotbus.cli_options import (
     ZenohPassword,
     ZenohPasswordFile,
     ZenohTlsCert,
@@ -64,7 +64,7 @@ StartOption = Annotated[
 @sim_app.command("scenes")
 def scenes() -> None:
     """List the scenes of the robot cell."""
-    from services.sim.commands import list_scenes  # noqa: PLC0415
+    from cprim.services.sim.commands import list_scenes  # noqa: PLC0415
 
     list_scenes(Console())
 
@@ -114,7 +114,7 @@ def demonstrate(
 ) -> None:
     """Let the simulated teacher demonstrate in a scene; write one MCAP file each."""
     with one_line_errors():
-        from services.sim.commands import run_demonstrate  # noqa: PLC0415
+        from cprim.services.sim.commands import run_demonstrate  # noqa: PLC0415
 
         run_demonstrate(
             scene=scene,
@@ -208,7 +208,7 @@ def robot(
 ) -> None:
     """Run the cell as a simulated robot on Zenoh until SIGINT or SIGTERM."""
     with one_line_errors():
-        from services.sim.robot_run import run_robot  # noqa: PLC0415
+        from cprim.services.sim.robot_run import run_robot  # noqa: PLC0415
 
         run_robot(
             robot=robot,

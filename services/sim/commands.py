@@ -15,11 +15,11 @@ from rich import box
 from rich.console import Console
 from rich.table import Table
 
-from schemas.arrays import FloatArray
-from services.cli_errors import parse_point
-from services.sim.params import CellParams, choose_teacher, make_params
-from services.sim.scenes import SCENES, build_scene
-from services.sim.session import record_demonstrations
+from cprim.schemas.arrays import FloatArray
+from cprim.services.cli_errors import parse_point
+from cprim.services.sim.params import CellParams, choose_teacher, make_params
+from cprim.services.sim.scenes import SCENES, build_scene
+from cprim.services.sim.session import record_demonstrations
 
 
 def _vector_mm(vector: FloatArray) -> str:

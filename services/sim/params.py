@@ -15,8 +15,8 @@ from typing import Annotated, Any, Self, TypeVar
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from pipeline.synthetic.person import STYLES, TeachingDraw, TeachingStyle
-from services.errors import InvalidParameterError
+from cprim.pipeline.synthetic.person import STYLES, TeachingDraw, TeachingStyle
+from cprim.services.errors import InvalidParameterError
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 Vector3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]

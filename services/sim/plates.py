@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from schemas.arrays import FloatArray
+from cprim.schemas.arrays import FloatArray
 
 #: Thickness of every plate, metres.
 PLATE_THICKNESS_M = 0.01

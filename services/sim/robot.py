@@ -44,22 +44,22 @@ from typing import Any
 
 import numpy as np
 
-from schemas.arrays import FloatArray
-from services.errors import InvalidParameterError, ServiceError, SimulationError
-from services.robotbus import keys
-from services.robotbus.messages import CommandMode, serialize_teach_event
-from services.robotbus.security import BusSecurity
-from services.robotbus.session import Mode
-from services.sim.cell import Cell
-from services.sim.params import (
+from cprim.schemas.arrays import FloatArray
+from cprim.services.errors import InvalidParameterError, ServiceError, SimulationError
+from cprim.services.robotbus import keys
+from cprim.services.robotbus.messages import CommandMode, serialize_teach_event
+from cprim.services.robotbus.security import BusSecurity
+from cprim.services.robotbus.session import Mode
+from cprim.services.sim.cell import Cell
+from cprim.services.sim.params import (
     CellParams,
     RobotParams,
     SensorParams,
     StyledTeacher,
     TeacherParams,
 )
-from services.sim.robot_bus import RobotBus
-from services.sim.robot_control import (
+from cprim.services.sim.robot_bus import RobotBus
+from cprim.services.sim.robot_control import (
     CommandAges,
     CommandInbox,
     ImpedanceLaw,
@@ -67,11 +67,11 @@ from services.sim.robot_control import (
     coast,
     hold_law,
 )
-from services.sim.robot_services import LoopRequest, ResetTarget, teaching_refusal
-from services.sim.robot_teach import TaughtDemonstration, TeachSession
-from services.sim.scene import Scene
-from services.sim.scenes import build_scene
-from services.sim.streaming import SensorStream
+from cprim.services.sim.robot_services import LoopRequest, ResetTarget, teaching_refusal
+from cprim.services.sim.robot_teach import TaughtDemonstration, TeachSession
+from cprim.services.sim.scene import Scene
+from cprim.services.sim.scenes import build_scene
+from cprim.services.sim.streaming import SensorStream
 
 logger = logging.getLogger("cprim.sim.robot")
 

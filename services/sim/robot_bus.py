@@ -26,12 +26,12 @@ from collections.abc import Callable
 
 import zenoh
 
-from services.robotbus import keys
-from services.robotbus.security import BusSecurity
-from services.robotbus.session import Mode, RmwPublisher, check_endpoints, open_session
-from services.sim.robot_control import CommandInbox
-from services.sim.robot_services import RobotServices, ServedRobot
-from services.sim.streaming import StateMessages
+from cprim.services.robotbus import keys
+from cprim.services.robotbus.security import BusSecurity
+from cprim.services.robotbus.session import Mode, RmwPublisher, check_endpoints, open_session
+from cprim.services.sim.robot_control import CommandInbox
+from cprim.services.sim.robot_services import RobotServices, ServedRobot
+from cprim.services.sim.streaming import StateMessages
 
 logger = logging.getLogger("cprim.sim.robot")
 

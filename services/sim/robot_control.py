@@ -27,9 +27,9 @@ from enum import StrEnum
 
 import numpy as np
 
-from services.errors import BadMessageError
-from services.robotbus.messages import CommandMode, ImpedanceCommand, deserialize_command
-from services.sim.cell import Cell
+from cprim.services.errors import BadMessageError
+from cprim.services.robotbus.messages import CommandMode, ImpedanceCommand, deserialize_command
+from cprim.services.sim.cell import Cell
 
 logger = logging.getLogger("cprim.sim.robot")
 

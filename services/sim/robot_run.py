@@ -16,11 +16,17 @@ import sys
 from types import FrameType
 from typing import Any, cast
 
-from services.robotbus.security import load_security
-from services.robotbus.session import Mode
-from services.sim.params import CellParams, RobotParams, SensorParams, choose_teacher, make_params
-from services.sim.robot import SimRobot
-from services.sim.robot_teach import TaughtDemonstration
+from cprim.services.robotbus.security import load_security
+from cprim.services.robotbus.session import Mode
+from cprim.services.sim.params import (
+    CellParams,
+    RobotParams,
+    SensorParams,
+    choose_teacher,
+    make_params,
+)
+from cprim.services.sim.robot import SimRobot
+from cprim.services.sim.robot_teach import TaughtDemonstration
 
 
 def _say(line: str) -> None:

@@ -49,13 +49,13 @@ import numpy as np
 import zenoh
 from pydantic import BaseModel, ConfigDict, Field, Strict, StrictInt, ValidationError
 
-from schemas.arrays import FloatArray
-from services.errors import ServiceError
-from services.robotbus import keys
-from services.sim.cell import Cell
-from services.sim.params import CellParams
-from services.sim.scene import Scene
-from services.sim.scenes import build_scene
+from cprim.schemas.arrays import FloatArray
+from cprim.services.errors import ServiceError
+from cprim.services.robotbus import keys
+from cprim.services.sim.cell import Cell
+from cprim.services.sim.params import CellParams
+from cprim.services.sim.scene import Scene
+from cprim.services.sim.scenes import build_scene
 
 logger = logging.getLogger("cprim.sim.robot")
 

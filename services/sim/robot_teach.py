@@ -28,10 +28,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from schemas.arrays import FloatArray
-from services.sim.cell import Cell
-from services.sim.params import SensorParams, StyledTeacher, TeacherParams
-from services.sim.teacher import DemonstrationEnd, Lesson
+from cprim.schemas.arrays import FloatArray
+from cprim.services.sim.cell import Cell
+from cprim.services.sim.params import SensorParams, StyledTeacher, TeacherParams
+from cprim.services.sim.teacher import DemonstrationEnd, Lesson
 
 
 @dataclass(frozen=True)

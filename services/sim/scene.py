@@ -18,9 +18,9 @@ from enum import StrEnum
 import numpy as np
 import numpy.typing as npt
 
-from schemas.arrays import FloatArray
-from services.errors import StartOffSurfaceError
-from services.sim.plates import Plate, Pose
+from cprim.schemas.arrays import FloatArray
+from cprim.services.errors import StartOffSurfaceError
+from cprim.services.sim.plates import Plate, Pose
 
 #: A chosen start point is on a surface when it is this close to a plate's top face, metres.
 ON_SURFACE_TOLERANCE_M = 0.001

@@ -35,11 +35,18 @@ from collections.abc import Callable
 
 import numpy as np
 
-from pipeline.synthetic.sets import WALL_PUSH
-from schemas.arrays import FloatArray
-from services.errors import UnknownSceneError
-from services.sim.plates import Plate, Pose, groove_plates, ring
-from services.sim.scene import Goal, GoalKind, LocalSampler, LocalSpread, Scene, envelope_point
+from cprim.pipeline.synthetic.sets import WALL_PUSH
+from cprim.schemas.arrays import FloatArray
+from cprim.services.errors import UnknownSceneError
+from cprim.services.sim.plates import Plate, Pose, groove_plates, ring
+from cprim.services.sim.scene import (
+    Goal,
+    GoalKind,
+    LocalSampler,
+    LocalSpread,
+    Scene,
+    envelope_point,
+)
 
 #: A scene builder: tool radius (metres) -> scene.
 SceneBuilder = Callable[[float], Scene]

@@ -19,12 +19,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.synthetic.hand import drift_step_std_n, drift_walk_n, gravity_residual_vector_n
-from schemas import Demonstration
-from schemas.arrays import FloatArray
-from services.errors import InvalidParameterError
-from services.sim.cell import Cell
-from services.sim.params import SensorParams
+from cprim.pipeline.synthetic.hand import drift_step_std_n, drift_walk_n, gravity_residual_vector_n
+from cprim.schemas import Demonstration
+from cprim.schemas.arrays import FloatArray
+from cprim.services.errors import InvalidParameterError
+from cprim.services.sim.cell import Cell
+from cprim.services.sim.params import SensorParams
 
 
 def steps_per_sample(rate_hz: float, timestep_s: float) -> int:

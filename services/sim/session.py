@@ -16,14 +16,14 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from pipeline.logs import write_demonstration_mcap
-from schemas.arrays import FloatArray
-from services.errors import InvalidParameterError
-from services.sim.cell import Cell
-from services.sim.params import CellParams, SensorParams, StyledTeacher, TeacherParams
-from services.sim.scene import Scene
-from services.sim.scenes import build_scene
-from services.sim.teacher import DemonstrationRun, demonstrate
+from cprim.pipeline.logs import write_demonstration_mcap
+from cprim.schemas.arrays import FloatArray
+from cprim.services.errors import InvalidParameterError
+from cprim.services.sim.cell import Cell
+from cprim.services.sim.params import CellParams, SensorParams, StyledTeacher, TeacherParams
+from cprim.services.sim.scene import Scene
+from cprim.services.sim.scenes import build_scene
+from cprim.services.sim.teacher import DemonstrationRun, demonstrate
 
 
 @dataclass(frozen=True)

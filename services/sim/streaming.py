@@ -20,12 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.logs.ros2 import serialize_pose_stamped, serialize_wrench_stamped
-from schemas.arrays import FloatArray
-from services.errors import InvalidParameterError
-from services.sim.cell import Cell
-from services.sim.params import SensorParams
-from services.sim.sensor import Drift, ForceAverage, add_noise, steps_per_sample
+from cprim.pipeline.logs.ros2 import serialize_pose_stamped, serialize_wrench_stamped
+from cprim.schemas.arrays import FloatArray
+from cprim.services.errors import InvalidParameterError
+from cprim.services.sim.cell import Cell
+from cprim.services.sim.params import SensorParams
+from cprim.services.sim.sensor import Drift, ForceAverage, add_noise, steps_per_sample
 
 _ZERO_TORQUE_NM = np.zeros(3)
 _IDENTITY_XYZW = np.array([0.0, 0.0, 0.0, 1.0])

@@ -36,13 +36,13 @@ from enum import StrEnum
 import numpy as np
 import numpy.typing as npt
 
-from pipeline.synthetic import Teacher
-from schemas import Demonstration
-from schemas.arrays import FloatArray
-from services.errors import InvalidParameterError, InvalidStartError
-from services.sim.cell import Cell
-from services.sim.params import SensorParams, TeacherParams
-from services.sim.sensor import FtSensor, mean_force_n, steps_per_sample
+from cprim.pipeline.synthetic import Teacher
+from cprim.schemas import Demonstration
+from cprim.schemas.arrays import FloatArray
+from cprim.services.errors import InvalidParameterError, InvalidStartError
+from cprim.services.sim.cell import Cell
+from cprim.services.sim.params import SensorParams, TeacherParams
+from cprim.services.sim.sensor import FtSensor, mean_force_n, steps_per_sample
 
 #: The hand's damping ``c`` is applied as an explicit force while ``c dt / m`` is at most
 #: this (accurate to a few percent per step), as MuJoCo joint damping (implicit) above.

@@ -29,10 +29,10 @@ from typing import Any, cast
 
 from sqlalchemy import Table, and_, func, or_, select, update
 
-from services.registry.database import Database
-from services.registry.jobs import Claim
-from services.registry.models import utc_now
-from services.registry.primitives import JobRow
+from cprim.services.registry.database import Database
+from cprim.services.registry.jobs import Claim
+from cprim.services.registry.models import utc_now
+from cprim.services.registry.primitives import JobRow
 
 _JOBS = cast("Table", JobRow.__table__)
 #: A job claimed this many times without finishing (its workers died) fails for good.

@@ -21,8 +21,8 @@ import typer
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from services.cli_errors import CliError, one_line_errors
-from services.limits import DecodeSettings
+from cprim.services.cli_errors import CliError, one_line_errors
+from cprim.services.limits import DecodeSettings
 
 
 class WorkerSettings(DecodeSettings, BaseSettings):
@@ -44,8 +44,8 @@ class WorkerSettings(DecodeSettings, BaseSettings):
 def _run_worker(overrides: dict[str, Any], once: bool) -> None:
     from pydantic import ValidationError  # noqa: PLC0415 - keep `cprim --help` fast
 
-    from services.registry.connect import open_registry  # noqa: PLC0415
-    from services.worker.run import Worker, WorkerOptions  # noqa: PLC0415
+    from cprim.services.registry.connect import open_registry  # noqa: PLC0415
+    from cprim.services.worker.run import Worker, WorkerOptions  # noqa: PLC0415
 
     logging.basicConfig(
         level=logging.INFO, stream=sys.stderr, format="%(asctime)s %(levelname)s %(message)s"

@@ -19,12 +19,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from pipeline.compensation import compensate_demonstration
-from pipeline.logs import DecodeLimits, read_demonstration
-from pipeline.segmentation import cut_span
-from schemas import Demonstration
-from schemas.tool import ToolModel
-from services.registry.catalog import Catalog
+from cprim.pipeline.compensation import compensate_demonstration
+from cprim.pipeline.logs import DecodeLimits, read_demonstration
+from cprim.pipeline.segmentation import cut_span
+from cprim.schemas import Demonstration
+from cprim.schemas.tool import ToolModel
+from cprim.services.registry.catalog import Catalog
 
 
 @dataclass(frozen=True)

@@ -30,11 +30,11 @@ from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import TYPE_CHECKING, Any
 
-from services.errors import LearningLimitError
+from cprim.services.errors import LearningLimitError
 
 if TYPE_CHECKING:
-    from pipeline.logs import DecodeLimits
-    from services.registry.jobs import NewVersion
+    from cprim.pipeline.logs import DecodeLimits
+    from cprim.services.registry.jobs import NewVersion
 
 _PR_SET_PDEATHSIG = 1
 #: Threads of the numeric libraries in the child (each reserves address space).
@@ -65,8 +65,8 @@ def _learn_in_child(
     # Arguments are plain values: unpickling them imports nothing, so that a MemoryError of
     # the (capped) imports below is raised here, and comes back to the parent as such.
     try:
-        from pipeline.logs import DecodeLimits  # noqa: PLC0415 - imported in the child
-        from services.worker.run import learn_version  # noqa: PLC0415
+        from cprim.pipeline.logs import DecodeLimits  # noqa: PLC0415 - imported in the child
+        from cprim.services.worker.run import learn_version  # noqa: PLC0415
 
         decode = DecodeLimits(max_chunk_bytes=decode_bytes[0], max_total_bytes=decode_bytes[1])
         return learn_version(paths, request, figures, decode)

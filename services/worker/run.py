@@ -36,22 +36,27 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from schemas import LearningParams, LearningWarning, PrimitiveRecord
-from services.errors import (
+from cprim.schemas import LearningParams, LearningWarning, PrimitiveRecord
+from cprim.services.errors import (
     CatalogError,
     DatabaseUnavailableError,
     LearningLimitError,
     LeaseLostError,
     LogNotFoundError,
 )
-from services.registry.catalog import Catalog
-from services.registry.database import Database
-from services.registry.jobs import Claim, NewVersion, VersionRef, complete_job, fail_job
-from services.worker.claim import DEFAULT_MAX_ATTEMPTS, abandon_exhausted, claim_job, renew_lease
-from services.worker.isolate import Learner
+from cprim.services.registry.catalog import Catalog
+from cprim.services.registry.database import Database
+from cprim.services.registry.jobs import Claim, NewVersion, VersionRef, complete_job, fail_job
+from cprim.services.worker.claim import (
+    DEFAULT_MAX_ATTEMPTS,
+    abandon_exhausted,
+    claim_job,
+    renew_lease,
+)
+from cprim.services.worker.isolate import Learner
 
 if TYPE_CHECKING:
-    from pipeline.logs import DecodeLimits
+    from cprim.pipeline.logs import DecodeLimits
 
 logger = logging.getLogger("cprim.worker")
 #: Called when a job ends: (state ``done`` / ``failed``, seconds from claim to end).
@@ -102,7 +107,7 @@ def _one_line(exc: BaseException) -> str:
 
 
 def _figure_png(result: object) -> bytes | None:
-    from pipeline.figures import plot_learning  # noqa: PLC0415 - matplotlib only when drawing
+    from cprim.pipeline.figures import plot_learning  # noqa: PLC0415 - matplotlib only when drawing
 
     with tempfile.TemporaryDirectory(prefix="cprim-figure-") as folder:
         path = Path(folder) / "figure.png"
@@ -138,8 +143,8 @@ def learn_version(
     PipelineError
         If the job cannot succeed as asked.
     """
-    from pipeline import analyse  # noqa: PLC0415 - the learning stack loads once, on demand
-    from services.worker.inputs import load_inputs  # noqa: PLC0415
+    from cprim.pipeline import analyse  # noqa: PLC0415 - the learning stack loads once, on demand
+    from cprim.services.worker.inputs import load_inputs  # noqa: PLC0415
 
     inputs = load_inputs(paths, request, decode)
     params = LearningParams.model_validate(request.get("params") or {})
@@ -254,7 +259,7 @@ class Worker:
         return outcome
 
     def _run(self, claim: Claim) -> VersionRef | str:
-        from pipeline.errors import PipelineError  # noqa: PLC0415 - loaded with the pipeline
+        from cprim.pipeline.errors import PipelineError  # noqa: PLC0415 - loaded with the pipeline
 
         try:
             try:
@@ -281,13 +286,13 @@ class Worker:
         return ref
 
     def _learn(self, claim: Claim) -> NewVersion:
-        from services.worker.inputs import log_paths  # noqa: PLC0415
+        from cprim.services.worker.inputs import log_paths  # noqa: PLC0415
 
         paths = log_paths(self.catalog, claim.request)
         decode = self.options.decode
         if self._learner is None:
             return learn_version(paths, claim.request, self.options.figures, decode)
-        from pipeline.logs import DecodeLimits  # noqa: PLC0415
+        from cprim.pipeline.logs import DecodeLimits  # noqa: PLC0415
 
         return self._learner.learn(
             paths, claim.request, self.options.figures, decode or DecodeLimits()

@@ -18,7 +18,7 @@ from types import TracebackType
 
 import httpx
 
-from services.demo.processes import CPRIM, ChildProcess, free_port
+from cprim.services.demo.processes import CPRIM, ChildProcess, free_port
 
 #: A ``cprim`` child imports for seconds of CPU before it answers; on a loaded machine (a
 #: CPU hog on the same core, other test runs) that is minutes. A child that fails exits,

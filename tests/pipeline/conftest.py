@@ -7,7 +7,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pytest
 
-from schemas import Demonstration
+from cprim.schemas import Demonstration
 
 #: One piece of a path: (duration_s, velocity_m_s (3,), force_n (3,)).
 Piece = tuple[float, Sequence[float], Sequence[float]]

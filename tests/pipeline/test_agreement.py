@@ -1,12 +1,12 @@
 import numpy as np
 import pytest
 
-from pipeline import analyse
-from pipeline.agreement import agreed_direction
-from pipeline.direction import halfplanes
-from pipeline.geometry import angle_between_deg, angles_to_vectors, vectors_to_angles
-from pipeline.synthetic import Cone, Teacher, demonstrate
-from pipeline.synthetic.sets import DOWN
+from cprim.pipeline import analyse
+from cprim.pipeline.agreement import agreed_direction
+from cprim.pipeline.direction import halfplanes
+from cprim.pipeline.geometry import angle_between_deg, angles_to_vectors, vectors_to_angles
+from cprim.pipeline.synthetic import Cone, Teacher, demonstrate
+from cprim.pipeline.synthetic.sets import DOWN
 
 SQUARE = np.radians([[-20.0, -20.0], [20.0, -20.0], [20.0, 20.0], [-20.0, 20.0]])
 

@@ -3,8 +3,8 @@ import pytest
 from hypothesis import given, seed, settings
 from hypothesis import strategies as st
 
-from pipeline.compliance import bic_scores, contact_deflections, fit_compliance, fit_line
-from pipeline.geometry import angles_to_vectors, rotation_to_z, vectors_to_angles
+from cprim.pipeline.compliance import bic_scores, contact_deflections, fit_compliance, fit_line
+from cprim.pipeline.geometry import angles_to_vectors, rotation_to_z, vectors_to_angles
 
 SIGMA = 0.03
 

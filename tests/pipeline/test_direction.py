@@ -4,9 +4,9 @@ import shapely
 from hypothesis import given, seed, settings
 from hypothesis import strategies as st
 
-from pipeline.constraints import Polygons
-from pipeline.direction import chebyshev_center, intersection, vector_median_cell, vote
-from pipeline.errors import EmptyIntersectionError
+from cprim.pipeline.constraints import Polygons
+from cprim.pipeline.direction import chebyshev_center, intersection, vector_median_cell, vote
+from cprim.pipeline.errors import EmptyIntersectionError
 
 
 def convex_polygons(rng, count):

@@ -6,10 +6,10 @@ import re
 
 import numpy as np
 
-from pipeline import learn
-from pipeline.synthetic import Teacher
-from pipeline.synthetic.sets import free_space_set, funnel_set, wall_slide_set
-from schemas import LearningParams
+from cprim.pipeline import learn
+from cprim.pipeline.synthetic import Teacher
+from cprim.pipeline.synthetic.sets import free_space_set, funnel_set, wall_slide_set
+from cprim.schemas import LearningParams
 
 DOWN_3CM = (0.0, 0.0, -0.03)
 #: A return stroke: back up and out, about 110 degrees from the motion. (An exact reversal,

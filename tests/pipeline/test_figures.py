@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
-from pipeline import analyse
-from pipeline.figures import DPI, FIGSIZE_IN, learning_figure, plot_learning
-from schemas import Demonstration
+from cprim.pipeline import analyse
+from cprim.pipeline.figures import DPI, FIGSIZE_IN, learning_figure, plot_learning
+from cprim.schemas import Demonstration
 
 RATE_HZ = 100.0
 SPEED_M_S = 0.03

@@ -15,15 +15,15 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from pipeline.compensation import (
+from cprim.pipeline.compensation import (
     apply_tool,
     compensate_demonstration,
     estimate_bias,
     gravity_wrench,
     wrench_at_tool,
 )
-from pipeline.errors import InvalidDemonstrationError, ToolConfigError
-from pipeline.frames import (
+from cprim.pipeline.errors import InvalidDemonstrationError, ToolConfigError
+from cprim.pipeline.frames import (
     check_quaternions,
     check_vectors,
     compose_poses,
@@ -36,9 +36,9 @@ from pipeline.frames import (
     rotate_vectors,
     transform_points,
 )
-from pipeline.tool_file import load_tool
-from schemas import Demonstration
-from schemas.tool import ToolModel, quaternion_from_axes
+from cprim.pipeline.tool_file import load_tool
+from cprim.schemas import Demonstration
+from cprim.schemas.tool import ToolModel, quaternion_from_axes
 
 G = 9.81
 # A tool with every frame non-trivial: y-up world, tracker offset, tilted sensor, bias.

@@ -4,7 +4,7 @@ from hypothesis import given, seed, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from pipeline.geometry import (
+from cprim.pipeline.geometry import (
     angle_between_deg,
     angles_to_vectors,
     great_circle_points,

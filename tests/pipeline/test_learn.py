@@ -13,16 +13,16 @@ from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from pipeline import analyse, learn
-from pipeline.errors import EmptyIntersectionError, InvalidDemonstrationError
-from pipeline.geometry import angle_between_deg, normalize
-from pipeline.synthetic import Teacher, rotate_demonstration
-from pipeline.synthetic.sets import DOWN, WALL_PUSH
-from pipeline.synthetic.sets import free_space_set as free_space
-from pipeline.synthetic.sets import funnel_set as funnel
-from pipeline.synthetic.sets import groove_set as groove
-from pipeline.synthetic.sets import wall_slide_set as wall_slide
-from schemas import LearningParams, PolygonMode
+from cprim.pipeline import analyse, learn
+from cprim.pipeline.errors import EmptyIntersectionError, InvalidDemonstrationError
+from cprim.pipeline.geometry import angle_between_deg, normalize
+from cprim.pipeline.synthetic import Teacher, rotate_demonstration
+from cprim.pipeline.synthetic.sets import DOWN, WALL_PUSH
+from cprim.pipeline.synthetic.sets import free_space_set as free_space
+from cprim.pipeline.synthetic.sets import funnel_set as funnel
+from cprim.pipeline.synthetic.sets import groove_set as groove
+from cprim.pipeline.synthetic.sets import wall_slide_set as wall_slide
+from cprim.schemas import LearningParams, PolygonMode
 
 QUIET = Teacher(deviation_deg=0.0, force_noise_n=0.0, position_noise_m=0.0)
 

@@ -8,13 +8,13 @@ tool presses into while sliding along +x, then lets go of; free space around it.
 import numpy as np
 import pytest
 
-from pipeline import analyse
-from pipeline.errors import AmbiguousPhasesError, EmptyIntersectionError
-from pipeline.geometry import angle_between_deg
-from pipeline.phases import choose_primitive, split_phases
-from pipeline.synthetic.sets import free_space_set, funnel_set
-from pipeline.windows import make_windows
-from schemas import Demonstration, LearningParams
+from cprim.pipeline import analyse
+from cprim.pipeline.errors import AmbiguousPhasesError, EmptyIntersectionError
+from cprim.pipeline.geometry import angle_between_deg
+from cprim.pipeline.phases import choose_primitive, split_phases
+from cprim.pipeline.synthetic.sets import free_space_set, funnel_set
+from cprim.pipeline.windows import make_windows
+from cprim.schemas import Demonstration, LearningParams
 
 RATE_HZ = 100.0
 STIFFNESS_N_M = 800.0

@@ -13,13 +13,13 @@ from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from pipeline import analyse, learn
-from pipeline.errors import DirectionAgainstMotionError, ImplausibleForceError
-from pipeline.sanity import POSITIVE_WORK_DEG, check_direction, positive_work
-from pipeline.synthetic import rotate_demonstration
-from pipeline.synthetic.sets import funnel_set, groove_set, wall_slide_set
-from pipeline.windows import make_windows
-from schemas import Demonstration, LearningParams
+from cprim.pipeline import analyse, learn
+from cprim.pipeline.errors import DirectionAgainstMotionError, ImplausibleForceError
+from cprim.pipeline.sanity import POSITIVE_WORK_DEG, check_direction, positive_work
+from cprim.pipeline.synthetic import rotate_demonstration
+from cprim.pipeline.synthetic.sets import funnel_set, groove_set, wall_slide_set
+from cprim.pipeline.windows import make_windows
+from cprim.schemas import Demonstration, LearningParams
 
 RESIDUAL_N = LearningParams().force_residual_n
 

@@ -21,12 +21,12 @@ import pytest
 from helpers import shared_data, shared_data_path
 from scipy.spatial.transform import Rotation
 
-from pipeline import analyse
-from pipeline.errors import ImplausibleForceError, PipelineError
-from pipeline.frames import interpolate_rotations, rotations
-from pipeline.logs import read_demonstration
-from pipeline.logs.invariants import INVARIANTS_TOOLS, configuration_of
-from schemas import Demonstration
+from cprim.pipeline import analyse
+from cprim.pipeline.errors import ImplausibleForceError, PipelineError
+from cprim.pipeline.frames import interpolate_rotations, rotations
+from cprim.pipeline.logs import read_demonstration
+from cprim.pipeline.logs.invariants import INVARIANTS_TOOLS, configuration_of
+from cprim.schemas import Demonstration
 
 DATA = shared_data_path("invariants_mat")
 CONTOUR = [f"contour/data_demo_{letter}_{n}.dat" for letter in "abcdef" for n in (1, 2)]

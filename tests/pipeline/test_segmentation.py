@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from pipeline.errors import InvalidDemonstrationError
-from pipeline.segmentation import (
+from cprim.pipeline.errors import InvalidDemonstrationError
+from cprim.pipeline.segmentation import (
     cut_demonstration,
     fill_short_runs,
     hysteresis,
@@ -17,8 +17,8 @@ from pipeline.segmentation import (
     segment_by_events,
     split_recording,
 )
-from schemas import Demonstration
-from schemas.segmentation import (
+from cprim.schemas import Demonstration
+from cprim.schemas.segmentation import (
     Segment,
     SegmentationParams,
     SegmentReason,

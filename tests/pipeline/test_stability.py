@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pipeline import learn
-from pipeline.errors import NoUsableWindowsError
-from pipeline.stability import stability_warning, window_stability
-from pipeline.synthetic.sets import funnel_set
-from schemas import LearningParams, PrimitiveRecord
-from schemas.params import STABILITY_WINDOWS_S
+from cprim.pipeline import learn
+from cprim.pipeline.errors import NoUsableWindowsError
+from cprim.pipeline.stability import stability_warning, window_stability
+from cprim.pipeline.synthetic.sets import funnel_set
+from cprim.schemas import LearningParams, PrimitiveRecord
+from cprim.schemas.params import STABILITY_WINDOWS_S
 
 DOWN = (0.0, 0.0, -1.0)
 FREE = (0.0, 0.0, 0.0)

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from pipeline.synthetic import (
+from cprim.pipeline.synthetic import (
     Cone,
     FreeSpace,
     Teacher,
@@ -19,7 +19,7 @@ from pipeline.synthetic import (
     demonstrate,
     rotate_demonstration,
 )
-from schemas.demonstration import Demonstration
+from cprim.schemas.demonstration import Demonstration
 
 MU = 0.25
 FRICTION_ANGLE_DEG = math.degrees(math.atan(MU))

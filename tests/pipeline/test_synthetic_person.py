@@ -22,11 +22,11 @@ from person_checks import (
     window_speeds_m_s,
 )
 
-from pipeline.synthetic import Cone, FreeSpace, Teacher, demonstrate
-from pipeline.synthetic.hand import pause_levels, push_magnitudes_n
-from pipeline.synthetic.person import HUMAN, PRECISE
-from pipeline.synthetic.sets import DOWN, funnel_set
-from schemas import Demonstration
+from cprim.pipeline.synthetic import Cone, FreeSpace, Teacher, demonstrate
+from cprim.pipeline.synthetic.hand import pause_levels, push_magnitudes_n
+from cprim.pipeline.synthetic.person import HUMAN, PRECISE
+from cprim.pipeline.synthetic.sets import DOWN, funnel_set
+from cprim.schemas import Demonstration
 
 CONE = Cone(slope_deg=45.0)
 #: A sample is on the cone within this (5e-5 m pose noise per axis), free beyond 1 mm.

@@ -7,11 +7,11 @@ import pytest
 from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 
-from pipeline import learn
-from pipeline.errors import NoMotionError, NoUsableWindowsError
-from pipeline.geometry import angle_between_deg
-from pipeline.windows import make_windows
-from schemas import LearningParams
+from cprim.pipeline import learn
+from cprim.pipeline.errors import NoMotionError, NoUsableWindowsError
+from cprim.pipeline.geometry import angle_between_deg
+from cprim.pipeline.windows import make_windows
+from cprim.schemas import LearningParams
 
 S = 1_000_000_000
 X = (1.0, 0.0, 0.0)

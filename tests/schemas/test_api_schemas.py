@@ -1,7 +1,7 @@
 import pytest
 from pydantic import ValidationError
 
-from schemas.api import DemonstrationRef
+from cprim.schemas.api import DemonstrationRef
 
 
 def test_span_accepts_the_issue_names_and_the_unit_names():

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import json
 
-from pipeline import learn
-from pipeline.synthetic.sets import groove_set
-from schemas import LearningParams, PrimitiveRecord
-from schemas.params import STABILITY_WINDOWS_S
+from cprim.pipeline import learn
+from cprim.pipeline.synthetic.sets import groove_set
+from cprim.schemas import LearningParams, PrimitiveRecord
+from cprim.schemas.params import STABILITY_WINDOWS_S
 
 
 def test_a_record_without_the_new_fields_validates() -> None:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from schemas import Demonstration, LearningParams, PrimitiveRecord
+from cprim.schemas import Demonstration, LearningParams, PrimitiveRecord
 
 
 def demo(**changes):

@@ -10,11 +10,11 @@ import pytest
 from helpers import assert_one_line_error
 from mcap.writer import Writer
 
-from pipeline.logs import write_demonstration_csv, write_demonstration_mcap
-from pipeline.synthetic.sets import free_space_set, funnel_set, groove_set
-from schemas import Demonstration
-from services.cli import cut_seconds, parse_span, split_file_span
-from services.cli_errors import CliError
+from cprim.pipeline.logs import write_demonstration_csv, write_demonstration_mcap
+from cprim.pipeline.synthetic.sets import free_space_set, funnel_set, groove_set
+from cprim.schemas import Demonstration
+from cprim.services.cli import cut_seconds, parse_span, split_file_span
+from cprim.services.cli_errors import CliError
 
 CPRIM = str(Path(sys.executable).parent / "cprim")
 

@@ -11,9 +11,9 @@ from __future__ import annotations
 from alembic import context
 from sqlalchemy import Connection
 
-import services.registry.primitives  # noqa: F401 - registers the registry's tables
-from services.registry.database import make_engine
-from services.registry.models import Base
+import cprim.services.registry.primitives  # noqa: F401 - registers the registry's tables
+from cprim.services.registry.database import make_engine
+from cprim.services.registry.models import Base
 
 target_metadata = Base.metadata
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from bench.paper.e1_direction import bias_limit_deg
-from pipeline.synthetic.person import HUMAN
+from cprim.pipeline.synthetic.person import HUMAN
 
 
 def test_one_demonstration_keeps_its_whole_bias():

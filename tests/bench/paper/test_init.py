@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from bench.paper import demonstration_params
-from pipeline.synthetic.person import HUMAN, PRECISE
-from services.sim.params import SensorParams, TeacherParams
+from cprim.pipeline.synthetic.person import HUMAN, PRECISE
+from cprim.services.sim.params import SensorParams, TeacherParams
 
 
 @pytest.mark.parametrize("style", [HUMAN, PRECISE], ids=lambda s: s.name)

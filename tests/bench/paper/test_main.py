@@ -6,7 +6,7 @@ from rich.console import Console
 
 from bench.paper import Claim, Outcome
 from bench.paper.__main__ import check, teachers
-from pipeline.synthetic.person import HUMAN, PRECISE
+from cprim.pipeline.synthetic.person import HUMAN, PRECISE
 
 
 def test_the_chosen_teacher_comes_first_and_compare_adds_the_other():

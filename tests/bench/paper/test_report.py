@@ -2,7 +2,7 @@
 
 from bench.paper import Claim, Outcome
 from bench.paper.report import missed, ordered_claims, teacher_table
-from pipeline.synthetic.person import HUMAN, PRECISE
+from cprim.pipeline.synthetic.person import HUMAN, PRECISE
 
 
 def _claim(experiment: str, text: str, met: bool | None, teacher: str = "") -> Claim:

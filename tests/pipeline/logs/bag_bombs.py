@@ -19,7 +19,7 @@ import zstandard
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin
 from rosbags.rosbag2 import Writer as BagWriter
 
-from pipeline.logs import ros2
+from cprim.pipeline.logs import ros2
 
 T0_NS = 1_700_000_000_000_000_000
 STORAGES = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.errors import LogTooLargeError
-from pipeline.logs import DecodeLimits, read_demonstration, read_recording
+from cprim.pipeline.errors import LogTooLargeError
+from cprim.pipeline.logs import DecodeLimits, read_demonstration, read_recording
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -81,8 +81,8 @@ def test_the_ratio_limit_holds_for_bags_too(tmp_path):
 
 _PEAK = """
 import json, resource, sys
-from pipeline.errors import LogReadError
-from pipeline.logs import read_recording
+from cprim.pipeline.errors import LogReadError
+from cprim.pipeline.logs import read_recording
 try:
     read_recording(sys.argv[1])
     outcome = "read"

@@ -9,9 +9,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pipeline.errors import CsvFormatError, InvalidDemonstrationError
-from pipeline.logs import read_demonstration, write_demonstration_csv
-from schemas import Demonstration
+from cprim.pipeline.errors import CsvFormatError, InvalidDemonstrationError
+from cprim.pipeline.logs import read_demonstration, write_demonstration_csv
+from cprim.schemas import Demonstration
 
 T0_NS = 1_700_000_000_123_456_789
 HEADER = "t,px,py,pz,fx,fy,fz"

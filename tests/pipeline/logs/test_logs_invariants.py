@@ -16,9 +16,9 @@ import pytest
 from helpers import shared_data, shared_data_path
 from scipy.spatial.transform import Rotation, Slerp
 
-from pipeline.errors import DatFormatError, ToolConfigError
-from pipeline.logs import read_demonstration, read_recording
-from pipeline.logs.invariants import (
+from cprim.pipeline.errors import DatFormatError, ToolConfigError
+from cprim.pipeline.logs import read_demonstration, read_recording
+from cprim.pipeline.logs.invariants import (
     COLUMNS,
     INVARIANTS_TOOLS,
     InvariantsStreams,
@@ -26,7 +26,7 @@ from pipeline.logs.invariants import (
     read_demonstration_invariants,
     read_invariants_streams,
 )
-from schemas import Demonstration
+from cprim.schemas import Demonstration
 
 DATA = shared_data_path("invariants_mat")
 G = 9.81

@@ -14,14 +14,14 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import IndexType, Writer
 from rosbags.highlevel import AnyReader
 
-from pipeline.errors import (
+from cprim.pipeline.errors import (
     CorruptLogError,
     InvalidDemonstrationError,
     LogReadError,
     MissingChannelError,
 )
-from pipeline.logs import read_demonstration, ros2, write_demonstration_mcap
-from schemas import Demonstration
+from cprim.pipeline.logs import read_demonstration, ros2, write_demonstration_mcap
+from cprim.schemas import Demonstration
 
 T0_NS = 1_700_000_000_000_000_000
 STEP_NS = 10_000_000  # 100 Hz

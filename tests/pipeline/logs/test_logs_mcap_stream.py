@@ -7,10 +7,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.errors import CorruptLogError, LogTooLargeError
-from pipeline.logs import DecodeLimits, read_demonstration, read_recording, write_demonstration_mcap
-from pipeline.synthetic.sets import funnel_set
-from schemas import Demonstration
+from cprim.pipeline.errors import CorruptLogError, LogTooLargeError
+from cprim.pipeline.logs import (
+    DecodeLimits,
+    read_demonstration,
+    read_recording,
+    write_demonstration_mcap,
+)
+from cprim.pipeline.synthetic.sets import funnel_set
+from cprim.schemas import Demonstration
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 

@@ -11,9 +11,9 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from ros1_bags import QUARTER_TURN_Z, T0_NS, TOOL_OFFSET_M, position, write_ros1_bag
 
-from pipeline.errors import CorruptLogError, LogTooLargeError, MissingChannelError
-from pipeline.logs import DecodeLimits, read_demonstration, read_recording
-from pipeline.logs.bag_limits import check_rosbag1
+from cprim.pipeline.errors import CorruptLogError, LogTooLargeError, MissingChannelError
+from cprim.pipeline.logs import DecodeLimits, read_demonstration, read_recording
+from cprim.pipeline.logs.bag_limits import check_rosbag1
 
 N = 200
 

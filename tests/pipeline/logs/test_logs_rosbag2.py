@@ -11,12 +11,12 @@ from rosbags.rosbag2 import StoragePlugin
 from rosbags.rosbag2 import Writer as BagWriter
 from scipy.spatial.transform import Rotation
 
-from pipeline.errors import CorruptLogError, LogReadError, MissingChannelError
-from pipeline.logs import read_demonstration, read_recording, ros2, write_demonstration_mcap
-from pipeline.segmentation import cut_demonstration, segment
-from schemas import Demonstration
-from schemas.segmentation import TeachEventKind
-from schemas.tool import ToolModel
+from cprim.pipeline.errors import CorruptLogError, LogReadError, MissingChannelError
+from cprim.pipeline.logs import read_demonstration, read_recording, ros2, write_demonstration_mcap
+from cprim.pipeline.segmentation import cut_demonstration, segment
+from cprim.schemas import Demonstration
+from cprim.schemas.segmentation import TeachEventKind
+from cprim.schemas.tool import ToolModel
 
 T0_NS = 1_700_000_000_000_000_000
 N = 120

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from mcap.writer import IndexType, Writer
 
-from pipeline.errors import MissingChannelError
-from pipeline.logs import read_recording, ros2
-from pipeline.logs.tf import parse_frame_pair
+from cprim.pipeline.errors import MissingChannelError
+from cprim.pipeline.logs import read_recording, ros2
+from cprim.pipeline.logs.tf import parse_frame_pair
 
 T0_NS = 1_700_000_000_000_000_000
 N = 50

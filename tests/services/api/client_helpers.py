@@ -8,8 +8,8 @@ import numpy as np
 from harness.launch import CPRIM, free_port
 from mcap.writer import CompressionType, Writer
 
-from pipeline.logs import ros2
-from services.robotbus.messages import serialize_teach_event
+from cprim.pipeline.logs import ros2
+from cprim.services.robotbus.messages import serialize_teach_event
 
 #: 2026-01-01T00:00:00Z: the teaching sessions' clock starts here (ns since the epoch).
 T0_NS = 1_767_225_600 * 10**9

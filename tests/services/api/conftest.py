@@ -12,8 +12,8 @@ import httpx
 import pytest
 from harness.scratch import scratch_database
 
-from pipeline.logs import write_demonstration_mcap
-from pipeline.synthetic.sets import funnel_set, groove_set
+from cprim.pipeline.logs import write_demonstration_mcap
+from cprim.pipeline.synthetic.sets import funnel_set, groove_set
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # api_helpers, for the test modules
 

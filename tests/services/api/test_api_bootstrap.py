@@ -18,9 +18,9 @@ from api_helpers import assert_error
 from harness.launch import CPRIM, ServerProcess
 from helpers import STARTUP_TIMEOUT_S, wait_until
 
-from services.registry.database import Database
-from services.registry.migrate import upgrade
-from services.registry.tokens import bootstrap_token
+from cprim.services.registry.database import Database
+from cprim.services.registry.migrate import upgrade
+from cprim.services.registry.tokens import bootstrap_token
 
 
 def _secret() -> str:

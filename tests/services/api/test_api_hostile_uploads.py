@@ -16,8 +16,8 @@ import httpx
 import pytest
 from api_helpers import ADMIN, assert_error, peak_rss_bytes, reset_peak_rss, start_server
 
-from pipeline.logs import write_demonstration_mcap
-from pipeline.synthetic.sets import funnel_set
+from cprim.pipeline.logs import write_demonstration_mcap
+from cprim.pipeline.synthetic.sets import funnel_set
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "pipeline" / "logs"))
 

@@ -3,7 +3,7 @@
 from api_helpers import assert_error, unique
 from helpers import wait_until
 
-from schemas import PrimitiveRecord
+from cprim.schemas import PrimitiveRecord
 
 
 def learn(client, name, demonstrations, wait=60, **extra):

@@ -7,10 +7,10 @@ import pytest
 from api_helpers import ADMIN_TOKEN, unique
 from client_helpers import HOUR_NS, T0_NS, write_taught_mcap
 
-from pipeline.synthetic.sets import funnel_set
-from schemas import LearningParams, PrimitiveRecord
-from schemas.api import DemonstrationRef, ExecutionReport
-from services.client import (
+from cprim.pipeline.synthetic.sets import funnel_set
+from cprim.schemas import LearningParams, PrimitiveRecord
+from cprim.schemas.api import DemonstrationRef, ExecutionReport
+from cprim.services.client import (
     Client,
     ForbiddenError,
     NotFoundError,

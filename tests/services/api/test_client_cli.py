@@ -11,9 +11,9 @@ from api_helpers import ADMIN, ADMIN_TOKEN, unique
 from client_helpers import HOUR_NS, T0_NS, cprim, dead_url, write_taught_mcap
 from helpers import assert_one_line_error
 
-from pipeline.synthetic.sets import funnel_set
-from services.client.cli_primitives import parse_time
-from services.errors import InvalidParameterError
+from cprim.pipeline.synthetic.sets import funnel_set
+from cprim.services.client.cli_primitives import parse_time
+from cprim.services.errors import InvalidParameterError
 
 
 @pytest.fixture(scope="module")
@@ -172,7 +172,7 @@ def test_times_ago_and_iso_times():
 def test_the_commands_load_no_http_stack_for_help():
     probe = (
         "import sys, services.cli; "
-        "print([m for m in ('httpx', 'services.client.client') if m in sys.modules])"
+        "print([m for m in ('httpx', 'cprim.services.client.client') if m in sys.modules])"
     )
     loaded = subprocess.run(
         [sys.executable, "-c", probe], capture_output=True, text=True, check=True

@@ -6,8 +6,8 @@ import pytest
 from api_helpers import ADMIN, ADMIN_TOKEN, start_server, unique, upload
 from client_helpers import dead_url
 
-from schemas.api import DemonstrationRef
-from services.client import (
+from cprim.schemas.api import DemonstrationRef
+from cprim.services.client import (
     ApiError,
     Client,
     ConflictError,
@@ -18,7 +18,7 @@ from services.client import (
     UnauthorizedError,
     UnreachableError,
 )
-from services.client.errors import ServerError, error_for
+from cprim.services.client.errors import ServerError, error_for
 
 
 @pytest.fixture

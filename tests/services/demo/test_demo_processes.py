@@ -8,7 +8,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from services.demo.processes import free_port
+from cprim.services.demo.processes import free_port
 
 RESERVE_AND_WAIT = (
     "import sys; from services.demo.processes import free_port; "

@@ -5,7 +5,7 @@ import secrets
 
 import psutil
 
-from services.demo.stack import Stack
+from cprim.services.demo.stack import Stack
 
 
 def test_children_get_no_cprim_variable_of_the_shell(tmp_path, monkeypatch):

@@ -18,7 +18,7 @@ sys.path.insert(0, str(HERE.parent / "api"))  # api_helpers
 from api_helpers import ADMIN, start_server, unique  # noqa: E402
 from executor_helpers import Api, free_endpoint, sim_learn, sim_robot  # noqa: E402
 
-from services.sim.session import record_demonstrations  # noqa: E402
+from cprim.services.sim.session import record_demonstrations  # noqa: E402
 
 
 @pytest.fixture(scope="session")

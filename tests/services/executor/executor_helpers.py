@@ -13,16 +13,23 @@ import numpy as np
 from harness.launch import CPRIM, ServerProcess, free_port
 from helpers import wait_until
 
-from pipeline.learn import learn
-from pipeline.logs.ros2 import serialize_pose_stamped, serialize_wrench_stamped
-from services.robotbus.keys import COMMAND, POSE, WRENCH, publish_key, status_key, subscribe_key
-from services.robotbus.messages import CommandMode, deserialize_command
-from services.robotbus.session import RmwPublisher, open_session
-from services.sim.cell import Cell
-from services.sim.params import CellParams
-from services.sim.robot import RobotParams, SimRobot
-from services.sim.scenes import build_scene
-from services.sim.teacher import demonstrate
+from cprim.pipeline.learn import learn
+from cprim.pipeline.logs.ros2 import serialize_pose_stamped, serialize_wrench_stamped
+from cprim.services.robotbus.keys import (
+    COMMAND,
+    POSE,
+    WRENCH,
+    publish_key,
+    status_key,
+    subscribe_key,
+)
+from cprim.services.robotbus.messages import CommandMode, deserialize_command
+from cprim.services.robotbus.session import RmwPublisher, open_session
+from cprim.services.sim.cell import Cell
+from cprim.services.sim.params import CellParams
+from cprim.services.sim.robot import RobotParams, SimRobot
+from cprim.services.sim.scenes import build_scene
+from cprim.services.sim.teacher import demonstrate
 
 ROBOT = "sim_robot"
 

@@ -7,9 +7,9 @@ import pytest
 from executor_helpers import ROBOT, Observer, cprim, error_line, free_endpoint
 from typer.testing import CliRunner
 
-from schemas import PrimitiveRecord
-from services.cli import app
-from services.executor.pull import pull
+from cprim.schemas import PrimitiveRecord
+from cprim.services.cli import app
+from cprim.services.executor.pull import pull
 
 DOWN_RECORD = PrimitiveRecord(
     frame_id="base", direction=(0.0, 0.0, -1.0), compliant_axes=[(1.0, 0.0, 0.0), (0.0, 1.0, 0.0)]

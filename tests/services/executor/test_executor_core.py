@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from executor_helpers import FakeState
 
-from schemas import ExecutionParams, PrimitiveRecord
-from services.executor.backend import execute
-from services.executor.control import (
+from cprim.schemas import ExecutionParams, PrimitiveRecord
+from cprim.services.executor.backend import execute
+from cprim.services.executor.control import (
     ControllerOptions,
     ImpedanceController,
     StopReason,

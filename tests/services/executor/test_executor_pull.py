@@ -6,16 +6,16 @@ import re
 import pytest
 from executor_helpers import cprim, dead_url, error_line
 
-from schemas import PrimitiveRecord
-from services.errors import (
+from cprim.schemas import PrimitiveRecord
+from cprim.services.errors import (
     ApiRefusedError,
     ApiUnreachableError,
     InvalidParameterError,
     InvalidRecordError,
 )
-from services.executor.cache import PrimitiveCache
-from services.executor.pull import pull
-from services.executor.refs import PrimitiveRef, parse_ref
+from cprim.services.executor.cache import PrimitiveCache
+from cprim.services.executor.pull import pull
+from cprim.services.executor.refs import PrimitiveRef, parse_ref
 
 BAD_TOKEN = "not-a-" + "token"
 

@@ -8,11 +8,11 @@ import numpy as np
 from api_helpers import ADMIN, start_server, unique
 from executor_helpers import cprim, dead_url
 
-from services.cell_run import reproduce
-from services.executor.pull import pull
-from services.executor.reports import post_reports
-from services.executor.run import reports_of
-from services.sim.scenes import build_scene
+from cprim.services.cell_run import reproduce
+from cprim.services.executor.pull import pull
+from cprim.services.executor.reports import post_reports
+from cprim.services.executor.run import reports_of
+from cprim.services.sim.scenes import build_scene
 
 EXPIRED = "expired-" + "token"
 

@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 from executor_helpers import sim_learn
 
-from schemas import ExecutionParams, PrimitiveRecord
-from services.cell_run import reproduce
-from services.errors import InvalidRecordError, StartOffSurfaceError, UnknownSceneError
-from services.executor.control import StopReason
-from services.executor.records import check_record, load_record, with_axes
-from services.executor.results import SUCCESS_RADIUS_M, summarize
-from services.sim.params import CellParams
-from services.sim.scenes import build_scene
+from cprim.schemas import ExecutionParams, PrimitiveRecord
+from cprim.services.cell_run import reproduce
+from cprim.services.errors import InvalidRecordError, StartOffSurfaceError, UnknownSceneError
+from cprim.services.executor.control import StopReason
+from cprim.services.executor.records import check_record, load_record, with_axes
+from cprim.services.executor.results import SUCCESS_RADIUS_M, summarize
+from cprim.services.sim.params import CellParams
+from cprim.services.sim.scenes import build_scene
 
 
 def test_two_axes_reach_the_bottom_of_a_shifted_funnel(funnel_record):

@@ -11,13 +11,13 @@ import pytest
 from executor_helpers import FakeState
 from pydantic import ValidationError
 
-from schemas import ExecutionParams, PrimitiveRecord
-from services.cell_run import reproduce
-from services.executor.backend import execute
-from services.executor.control import ControllerOptions, ImpedanceController, StopReason
-from services.executor.results import judge
-from services.executor.robot_state import velocity_fit
-from services.executor.run import StopSignal
+from cprim.schemas import ExecutionParams, PrimitiveRecord
+from cprim.services.cell_run import reproduce
+from cprim.services.executor.backend import execute
+from cprim.services.executor.control import ControllerOptions, ImpedanceController, StopReason
+from cprim.services.executor.results import judge
+from cprim.services.executor.robot_state import velocity_fit
+from cprim.services.executor.run import StopSignal
 
 DOWN = (0.0, 0.0, -1.0)
 ZERO = np.zeros(3)

@@ -13,14 +13,14 @@ from executor_helpers import sim_learn
 from hypothesis import given
 from hypothesis import strategies as st
 
-from schemas import ExecutionParams, PrimitiveRecord
-from services.cell_run import reproduce
-from services.executor.control import StopReason
-from services.executor.results import NORMAL_STOPS, SUCCESS_RADIUS_M
-from services.executor.travel import TravelRule
-from services.sim.plates import Pose, rotation_about
-from services.sim.scene import envelope_point
-from services.sim.scenes import (
+from cprim.schemas import ExecutionParams, PrimitiveRecord
+from cprim.services.cell_run import reproduce
+from cprim.services.executor.control import StopReason
+from cprim.services.executor.results import NORMAL_STOPS, SUCCESS_RADIUS_M
+from cprim.services.executor.travel import TravelRule
+from cprim.services.sim.plates import Pose, rotation_about
+from cprim.services.sim.scene import envelope_point
+from cprim.services.sim.scenes import (
     FUNNEL_RIM_M,
     GROOVE_SLANT_M,
     GROOVE_WALL_DEG,

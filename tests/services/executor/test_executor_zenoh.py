@@ -22,16 +22,16 @@ from executor_helpers import (
     wait_until,
 )
 
-from services.errors import RobotLinkError
-from services.executor.control import ControllerOptions, StopReason
-from services.executor.pull import pull
-from services.executor.results import NORMAL_STOPS
-from services.executor.run import run_zenoh
-from services.executor.zenoh_backend import ZenohRobot
-from services.robotbus.keys import POSE, publish_key
-from services.robotbus.messages import CommandMode
-from services.robotbus.session import open_session
-from services.sim.scenes import build_scene
+from cprim.services.errors import RobotLinkError
+from cprim.services.executor.control import ControllerOptions, StopReason
+from cprim.services.executor.pull import pull
+from cprim.services.executor.results import NORMAL_STOPS
+from cprim.services.executor.run import run_zenoh
+from cprim.services.executor.zenoh_backend import ZenohRobot
+from cprim.services.robotbus.keys import POSE, publish_key
+from cprim.services.robotbus.messages import CommandMode
+from cprim.services.robotbus.session import open_session
+from cprim.services.sim.scenes import build_scene
 
 
 @pytest.fixture

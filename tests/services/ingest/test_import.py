@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 from helpers import assert_one_line_error, shared_data
 
-from pipeline.logs import read_demonstration, write_demonstration_csv
-from pipeline.synthetic.sets import funnel_set
-from services.registry.catalog import Catalog
+from cprim.pipeline.logs import read_demonstration, write_demonstration_csv
+from cprim.pipeline.synthetic.sets import funnel_set
+from cprim.services.registry.catalog import Catalog
 
 CPRIM = str(Path(sys.executable).parent / "cprim")
 

@@ -12,9 +12,9 @@ import pytest
 from helpers import assert_one_line_error
 from mcap.reader import make_reader
 
-from pipeline.logs import read_recording, write_demonstration_csv, write_demonstration_mcap
-from pipeline.synthetic.sets import funnel_set
-from services.registry.catalog import Catalog
+from cprim.pipeline.logs import read_recording, write_demonstration_csv, write_demonstration_mcap
+from cprim.pipeline.synthetic.sets import funnel_set
+from cprim.services.registry.catalog import Catalog
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "pipeline" / "logs"))
 from bag_bombs import write_bag
@@ -31,7 +31,7 @@ def cprim(*args, cwd=None):
 
 def header_frames(path: Path) -> dict[str, set[str]]:
     """The header frame ids of each topic of an MCAP file (read with mcap's own reader)."""
-    from pipeline.logs import ros2  # noqa: PLC0415
+    from cprim.pipeline.logs import ros2  # noqa: PLC0415
 
     frames: dict[str, set[str]] = {}
     with path.open("rb") as stream:

@@ -18,11 +18,11 @@ import pytest
 from rosbags.typesys import Stores, get_typestore
 from zenoh.ext import Int64, UInt8, z_serialize
 
-from services.ingest.logfile import OsFile
-from services.ingest.recorder import Recorder
-from services.ingest.service import Ingest
-from services.ingest.settings import load_settings
-from services.registry import Catalog
+from cprim.services.ingest.logfile import OsFile
+from cprim.services.ingest.recorder import Recorder
+from cprim.services.ingest.service import Ingest
+from cprim.services.ingest.settings import load_settings
+from cprim.services.registry import Catalog
 
 STORE = get_typestore(Stores.ROS2_HUMBLE)
 HASH = "RIHS01_" + "cd" * 32

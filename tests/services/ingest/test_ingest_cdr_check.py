@@ -9,7 +9,7 @@ import pytest
 from rosbags.interfaces import Nodetype
 from rosbags.typesys import Stores, get_typestore
 
-from services.ingest.cdr_check import CdrCheck, compile_plan
+from cprim.services.ingest.cdr_check import CdrCheck, compile_plan
 
 STORE = get_typestore(Stores.ROS2_HUMBLE)
 NUMPY = {

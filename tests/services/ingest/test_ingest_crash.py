@@ -14,8 +14,8 @@ from pathlib import Path
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
-from pipeline.logs import ros2
-from services.registry import Catalog
+from cprim.pipeline.logs import ros2
+from cprim.services.registry import Catalog
 
 FLUSH_INTERVAL_S = 1.0
 STAMP = re.compile(r'"ts": (\d+)')

@@ -6,13 +6,13 @@ import time
 
 import pytest
 
-from pipeline.logs import ros2
-from services.ingest.recorder import Recorder
-from services.ingest.service import Ingest
-from services.ingest.settings import load_settings
-from services.registry import Catalog
-from services.robotbus import keys
-from services.robotbus.messages import (
+from cprim.pipeline.logs import ros2
+from cprim.services.ingest.recorder import Recorder
+from cprim.services.ingest.service import Ingest
+from cprim.services.ingest.settings import load_settings
+from cprim.services.registry import Catalog
+from cprim.services.robotbus import keys
+from cprim.services.robotbus.messages import (
     CommandMode,
     ImpedanceCommand,
     serialize_command,

@@ -9,8 +9,8 @@ import time
 from helpers import wait_until
 from rich.console import Console
 
-from services.ingest.session import Handoff, writer_loop
-from services.ingest.status import IngestStats, StatusReporter, status_line
+from cprim.services.ingest.session import Handoff, writer_loop
+from cprim.services.ingest.status import IngestStats, StatusReporter, status_line
 
 
 def test_a_full_queue_blocks_the_producer_until_the_writer_takes():

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from services.errors import BadKeyError
-from services.ingest.keys import (
+from cprim.services.errors import BadKeyError
+from cprim.services.ingest.keys import (
     DEFAULT_TOPIC_TYPES,
     KeyParser,
     TopicKey,

@@ -20,7 +20,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from zenoh.ext import Int64, UInt8, z_serialize
 
-from services.registry import Catalog
+from cprim.services.registry import Catalog
 
 ROOT = Path(__file__).resolve().parents[3]
 FILE_NAME = re.compile(r"(robot_\d)_\d{8}T\d{6}Z_[0-9a-f]{8}_000\.mcap")

@@ -12,13 +12,13 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from pipeline.logs import DecodeLimits, ros2
-from services.errors import RecoveryError
-from services.ingest.recorder import Recorder
-from services.ingest.recovery import is_complete, recover_file, recover_unfinished
-from services.ingest.service import Ingest
-from services.ingest.settings import load_settings
-from services.registry import Catalog, TeachEvent
+from cprim.pipeline.logs import DecodeLimits, ros2
+from cprim.services.errors import RecoveryError
+from cprim.services.ingest.recorder import Recorder
+from cprim.services.ingest.recovery import is_complete, recover_file, recover_unfinished
+from cprim.services.ingest.service import Ingest
+from cprim.services.ingest.settings import load_settings
+from cprim.services.registry import Catalog, TeachEvent
 
 KEY = "0/robot_4/ft_sensor/wrench/geometry_msgs::msg::dds_::WrenchStamped_/RIHS01_x"
 TEACH = "0/robot_4/teach/events/cprim_msgs::msg::dds_::TeachEvent_/RIHS01_x"

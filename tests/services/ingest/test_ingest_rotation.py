@@ -8,10 +8,10 @@ import pytest
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
-from pipeline.logs import ros2
-from services.ingest.recorder import Recorder
-from services.ingest.settings import load_settings
-from services.registry import Catalog
+from cprim.pipeline.logs import ros2
+from cprim.services.ingest.recorder import Recorder
+from cprim.services.ingest.settings import load_settings
+from cprim.services.registry import Catalog
 
 KEY = "0/robot_3/ft_sensor/wrench/geometry_msgs::msg::dds_::WrenchStamped_/RIHS01_x"
 POSE_KEY = "0/robot_3/tcp_pose/geometry_msgs::msg::dds_::PoseStamped_/RIHS01_x"

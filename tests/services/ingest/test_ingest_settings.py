@@ -11,11 +11,11 @@ from pathlib import Path
 
 import pytest
 
-from services.errors import ConfigError
-from services.ingest.keys import DEFAULT_KEYS
-from services.ingest.service import Ingest
-from services.ingest.session import zenoh_config
-from services.ingest.settings import load_settings
+from cprim.services.errors import ConfigError
+from cprim.services.ingest.keys import DEFAULT_KEYS
+from cprim.services.ingest.service import Ingest
+from cprim.services.ingest.session import zenoh_config
+from cprim.services.ingest.settings import load_settings
 
 CPRIM = str(Path(sys.executable).parent / "cprim")
 

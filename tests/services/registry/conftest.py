@@ -6,8 +6,8 @@ cannot be reached the PostgreSQL tests are skipped, except under ``CI=true``, wh
 
 import pytest
 
-from services.registry.database import Database
-from services.registry.migrate import upgrade
+from cprim.services.registry.database import Database
+from cprim.services.registry.migrate import upgrade
 
 
 @pytest.fixture(params=["sqlite", "postgresql"])

@@ -8,8 +8,8 @@ import uuid
 
 import pytest
 
-from services.errors import CatalogError, LogNotFoundError
-from services.registry import Catalog, TeachEvent
+from cprim.services.errors import CatalogError, LogNotFoundError
+from cprim.services.registry import Catalog, TeachEvent
 
 POSTGRES_URL = "postgresql://postgres@127.0.0.1:5432/test"
 HAVE_PSYCOPG = importlib.util.find_spec("psycopg") is not None

@@ -7,12 +7,12 @@ import pytest
 from sqlalchemy import insert, select
 from sqlalchemy.exc import IntegrityError
 
-from services.errors import ConflictError, LeaseLostError, NotFoundError
-from services.registry.jobs import NewVersion, complete_job, fail_job, get_job, submit_job
-from services.registry.models import utc_now
-from services.registry.primitives import VersionRow
-from services.registry.versions import get_primitive, resolve, set_alias, version_key
-from services.worker.claim import abandon_exhausted, claim_job, renew_lease
+from cprim.services.errors import ConflictError, LeaseLostError, NotFoundError
+from cprim.services.registry.jobs import NewVersion, complete_job, fail_job, get_job, submit_job
+from cprim.services.registry.models import utc_now
+from cprim.services.registry.primitives import VersionRow
+from cprim.services.registry.versions import get_primitive, resolve, set_alias, version_key
+from cprim.services.worker.claim import abandon_exhausted, claim_job, renew_lease
 
 
 def new_version(tag="a"):

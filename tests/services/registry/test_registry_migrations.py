@@ -7,12 +7,12 @@ from alembic.autogenerate import compare_metadata
 from alembic.runtime.migration import MigrationContext
 from sqlalchemy import inspect
 
-import services.registry.primitives  # noqa: F401 - the registry's tables on Base.metadata
-from services.registry import Catalog
-from services.registry.database import Database
-from services.registry.migrate import current_revision, head_revision, upgrade
-from services.registry.models import Base
-from services.registry.tokens import create_token, list_tokens, lookup_token, revoke_token
+import cprim.services.registry.primitives  # noqa: F401 - the registry's tables on Base.metadata
+from cprim.services.registry import Catalog
+from cprim.services.registry.database import Database
+from cprim.services.registry.migrate import current_revision, head_revision, upgrade
+from cprim.services.registry.models import Base
+from cprim.services.registry.tokens import create_token, list_tokens, lookup_token, revoke_token
 
 TABLES = {
     "logs",

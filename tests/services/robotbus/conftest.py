@@ -22,8 +22,8 @@ sys.path.insert(0, str(HERE))  # router_helpers, for the test modules
 
 from router_helpers import FleetSecrets, Router, start_router  # noqa: E402
 
-from services.robotbus.acl import ROUTER_TEMPLATE, access_control, router_config  # noqa: E402
-from services.robotbus.provision import ROLES, issue, make_ca, write_users  # noqa: E402
+from cprim.services.robotbus.acl import ROUTER_TEMPLATE, access_control, router_config  # noqa: E402
+from cprim.services.robotbus.provision import ROLES, issue, make_ca, write_users  # noqa: E402
 
 #: The per-robot fleet: two robots, the default executor (both) and a cell's (robot_7 only).
 ROBOTS = ("robot_7", "robot_8")

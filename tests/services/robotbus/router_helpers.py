@@ -14,7 +14,7 @@ from pathlib import Path
 
 import zenoh
 
-from services.robotbus.security import BusSecurity
+from cprim.services.robotbus.security import BusSecurity
 
 ROOT = Path(__file__).resolve().parents[3]
 ROUTER_CONFIG = ROOT / "deploy" / "zenohd" / "router.json5"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from zenoh.ext import Int64, UInt8, z_serialize
 
-from services.robotbus import attachment
+from cprim.services.robotbus import attachment
 
 GID = bytes(range(100, 116))
 

@@ -8,12 +8,12 @@ import shutil
 import pytest
 import zenoh
 
-from services.errors import ConfigError
-from services.ingest.settings import load_settings
-from services.robotbus.acl import ROUTER_TEMPLATE
-from services.robotbus.provision import PER_ROLE_WARNING, ROLES, main
-from services.robotbus.security import BusSecurity, load_security
-from services.robotbus.session import open_session, zenoh_config
+from cprim.services.errors import ConfigError
+from cprim.services.ingest.settings import load_settings
+from cprim.services.robotbus.acl import ROUTER_TEMPLATE
+from cprim.services.robotbus.provision import PER_ROLE_WARNING, ROLES, main
+from cprim.services.robotbus.security import BusSecurity, load_security
+from cprim.services.robotbus.session import open_session, zenoh_config
 
 SECRET = "correct-horse-battery"  # noqa: S105 - a test value
 

@@ -24,19 +24,19 @@ import zenoh
 from helpers import wait_until
 from mcap.reader import make_reader
 
-from pipeline.logs import ros2
-from schemas import PrimitiveRecord
-from services.ingest.service import Ingest
-from services.ingest.settings import load_settings
-from services.robotbus import keys
-from services.robotbus.messages import (
+from cprim.pipeline.logs import ros2
+from cprim.schemas import PrimitiveRecord
+from cprim.services.ingest.service import Ingest
+from cprim.services.ingest.settings import load_settings
+from cprim.services.robotbus import keys
+from cprim.services.robotbus.messages import (
     CommandMode,
     ImpedanceCommand,
     decode_wrench,
     deserialize_command,
     serialize_command,
 )
-from services.robotbus.session import RmwPublisher, open_session
+from cprim.services.robotbus.session import RmwPublisher, open_session
 
 R7, R8 = "robot_7", "robot_8"
 CPRIM = str(Path(sys.executable).parent / "cprim")

@@ -17,16 +17,16 @@ import psutil
 import pytest
 from helpers import wait_until
 
-from services.errors import ConfigError
-from services.robotbus import keys
-from services.robotbus.messages import (
+from cprim.services.errors import ConfigError
+from cprim.services.robotbus import keys
+from cprim.services.robotbus.messages import (
     CommandMode,
     ImpedanceCommand,
     deserialize_command,
     serialize_command,
 )
-from services.robotbus.security import BusSecurity
-from services.robotbus.session import RmwPublisher, open_session
+from cprim.services.robotbus.security import BusSecurity
+from cprim.services.robotbus.session import RmwPublisher, open_session
 
 HERE = Path(__file__).resolve().parent
 ROBOT = "robot_7"

@@ -14,9 +14,9 @@ from pathlib import Path
 from helpers import STARTUP_TIMEOUT_S, wait_until
 from mcap.reader import make_reader
 
-from schemas import PrimitiveRecord
-from services.executor.zenoh_backend import HOLD_REPEATS, ZenohRobot
-from services.robotbus.messages import decode_wrench
+from cprim.schemas import PrimitiveRecord
+from cprim.services.executor.zenoh_backend import HOLD_REPEATS, ZenohRobot
+from cprim.services.robotbus.messages import decode_wrench
 
 CPRIM = str(Path(sys.executable).parent / "cprim")
 ROBOT = "robot_a1"

@@ -10,15 +10,15 @@ import pytest
 from helpers import wait_until
 from mcap.reader import make_reader
 
-from services.errors import ConfigError
-from services.executor.zenoh_backend import ZenohRobot
-from services.ingest.service import Ingest
-from services.ingest.settings import load_settings
-from services.robotbus.messages import decode_wrench
-from services.robotbus.security import BusSecurity
-from services.robotbus.session import open_session
-from services.sim.params import RobotParams
-from services.sim.robot import SimRobot
+from cprim.services.errors import ConfigError
+from cprim.services.executor.zenoh_backend import ZenohRobot
+from cprim.services.ingest.service import Ingest
+from cprim.services.ingest.settings import load_settings
+from cprim.services.robotbus.messages import decode_wrench
+from cprim.services.robotbus.security import BusSecurity
+from cprim.services.robotbus.session import open_session
+from cprim.services.sim.params import RobotParams
+from cprim.services.sim.robot import SimRobot
 
 ROBOT = "robot_b1"
 

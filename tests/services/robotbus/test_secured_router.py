@@ -20,20 +20,20 @@ import zenoh
 from helpers import wait_until
 from mcap.reader import make_reader
 
-from pipeline.logs import ros2
-from services.errors import ConfigError
-from services.ingest.service import Ingest
-from services.ingest.settings import load_settings
-from services.robotbus import keys
-from services.robotbus.messages import (
+from cprim.pipeline.logs import ros2
+from cprim.services.errors import ConfigError
+from cprim.services.ingest.service import Ingest
+from cprim.services.ingest.settings import load_settings
+from cprim.services.robotbus import keys
+from cprim.services.robotbus.messages import (
     CommandMode,
     ImpedanceCommand,
     decode_wrench,
     deserialize_command,
     serialize_command,
 )
-from services.robotbus.security import BusSecurity
-from services.robotbus.session import RmwPublisher, open_session
+from cprim.services.robotbus.security import BusSecurity
+from cprim.services.robotbus.session import RmwPublisher, open_session
 
 ROBOT = "robot_7"
 OTHER = "robot_8"

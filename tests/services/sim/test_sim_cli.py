@@ -15,10 +15,10 @@ import pytest
 from helpers import assert_one_line_error
 from mcap.reader import make_reader
 
-from pipeline import learn
-from pipeline.logs import read_demonstration
-from services.cell_run import DEPRECATION
-from services.sim.session import record_demonstrations
+from cprim.pipeline import learn
+from cprim.pipeline.logs import read_demonstration
+from cprim.services.cell_run import DEPRECATION
+from cprim.services.sim.session import record_demonstrations
 
 CPRIM = str(Path(sys.executable).parent / "cprim")
 

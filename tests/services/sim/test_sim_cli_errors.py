@@ -10,8 +10,8 @@ import pytest
 from helpers import assert_one_line_error
 from typer.testing import CliRunner
 
-from schemas import PrimitiveRecord
-from services.cli import app
+from cprim.schemas import PrimitiveRecord
+from cprim.services.cli import app
 
 
 @pytest.fixture

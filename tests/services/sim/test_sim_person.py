@@ -28,13 +28,13 @@ from person_checks import (
 from pydantic import ValidationError
 from typer.testing import CliRunner
 
-from pipeline.logs import read_demonstration
-from pipeline.synthetic.person import HUMAN, PRECISE
-from schemas import Demonstration
-from services.cli import app
-from services.errors import InvalidParameterError
-from services.sim.cell import Cell
-from services.sim.params import (
+from cprim.pipeline.logs import read_demonstration
+from cprim.pipeline.synthetic.person import HUMAN, PRECISE
+from cprim.schemas import Demonstration
+from cprim.services.cli import app
+from cprim.services.errors import InvalidParameterError
+from cprim.services.sim.cell import Cell
+from cprim.services.sim.params import (
     STYLED_MAX_DURATION_S,
     CellParams,
     RobotParams,
@@ -43,10 +43,10 @@ from services.sim.params import (
     TeacherParams,
     choose_teacher,
 )
-from services.sim.robot import SimRobot
-from services.sim.scenes import build_scene
-from services.sim.session import record_demonstrations
-from services.sim.teacher import DemonstrationRun, Lesson, demonstrate
+from cprim.services.sim.robot import SimRobot
+from cprim.services.sim.scenes import build_scene
+from cprim.services.sim.session import record_demonstrations
+from cprim.services.sim.teacher import DemonstrationRun, Lesson, demonstrate
 
 QUIET = SensorParams(force_noise_n=0.0, position_noise_m=0.0)
 #: A sample is in contact when the tool penetrates (MuJoCo's soft contact: 0.05-0.7 mm

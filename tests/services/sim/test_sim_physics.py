@@ -5,13 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from pipeline import learn
-from pipeline.synthetic.sets import WALL_PUSH
-from services.errors import InvalidStartError
-from services.sim.cell import Cell
-from services.sim.params import CellParams, SensorParams, TeacherParams
-from services.sim.scenes import build_scene
-from services.sim.teacher import DemonstrationEnd, demonstrate
+from cprim.pipeline import learn
+from cprim.pipeline.synthetic.sets import WALL_PUSH
+from cprim.services.errors import InvalidStartError
+from cprim.services.sim.cell import Cell
+from cprim.services.sim.params import CellParams, SensorParams, TeacherParams
+from cprim.services.sim.scenes import build_scene
+from cprim.services.sim.teacher import DemonstrationEnd, demonstrate
 
 QUIET = SensorParams(force_noise_n=0.0, position_noise_m=0.0)
 

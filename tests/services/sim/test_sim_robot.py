@@ -20,18 +20,18 @@ from harness.launch import ChildProcess, free_port
 from helpers import STARTUP_TIMEOUT_S, wait_until
 from typer.testing import CliRunner
 
-from pipeline.logs import ros2
-from services.cli import app
-from services.robotbus import keys
-from services.robotbus.attachment import decode as decode_attachment
-from services.robotbus.messages import CommandMode, ImpedanceCommand, serialize_command
-from services.robotbus.session import open_session
-from services.sim.params import RobotParams, SensorParams, TeacherParams
-from services.sim.robot import SimRobot
-from services.sim.robot_bus import publisher_gid
-from services.sim.scenes import build_scene
-from services.sim.session import record_demonstrations
-from services.sim.teacher import DemonstrationEnd
+from cprim.pipeline.logs import ros2
+from cprim.services.cli import app
+from cprim.services.robotbus import keys
+from cprim.services.robotbus.attachment import decode as decode_attachment
+from cprim.services.robotbus.messages import CommandMode, ImpedanceCommand, serialize_command
+from cprim.services.robotbus.session import open_session
+from cprim.services.sim.params import RobotParams, SensorParams, TeacherParams
+from cprim.services.sim.robot import SimRobot
+from cprim.services.sim.robot_bus import publisher_gid
+from cprim.services.sim.scenes import build_scene
+from cprim.services.sim.session import record_demonstrations
+from cprim.services.sim.teacher import DemonstrationEnd
 
 ROBOT = "sim_robot"
 QUIET = SensorParams(force_noise_n=0.0, position_noise_m=0.0)

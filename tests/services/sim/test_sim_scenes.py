@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from services.errors import InvalidParameterError, StartOffSurfaceError, UnknownSceneError
-from services.sim.cell import Cell, cell_xml
-from services.sim.params import CellParams, SensorParams, make_params
-from services.sim.scene import GoalKind
-from services.sim.scenes import SCENES, build_scene
-from services.sim.sensor import steps_per_sample
+from cprim.services.errors import InvalidParameterError, StartOffSurfaceError, UnknownSceneError
+from cprim.services.sim.cell import Cell, cell_xml
+from cprim.services.sim.params import CellParams, SensorParams, make_params
+from cprim.services.sim.scene import GoalKind
+from cprim.services.sim.scenes import SCENES, build_scene
+from cprim.services.sim.sensor import steps_per_sample
 
 EXPECTED = {
     "free": (0, GoalKind.NONE),

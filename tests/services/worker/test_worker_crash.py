@@ -10,8 +10,8 @@ import pytest
 from harness.launch import ServerProcess, worker_process
 from helpers import STARTUP_TIMEOUT_S, wait_until
 
-from pipeline.logs import write_demonstration_mcap
-from pipeline.synthetic.sets import funnel_set
+from cprim.pipeline.logs import write_demonstration_mcap
+from cprim.pipeline.synthetic.sets import funnel_set
 
 TOKEN = "worker-test-admin-token-0123456789"  # noqa: S105 - a test server's
 HEADERS = {"Authorization": f"Bearer {TOKEN}"}

@@ -15,8 +15,8 @@ import pytest
 from harness.launch import ServerProcess
 from helpers import STARTUP_TIMEOUT_S
 
-from pipeline.logs import write_demonstration_mcap
-from pipeline.synthetic.sets import funnel_set
+from cprim.pipeline.logs import write_demonstration_mcap
+from cprim.pipeline.synthetic.sets import funnel_set
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "api"))
 

@@ -9,8 +9,8 @@ import numpy as np
 from harness.launch import ServerProcess
 from helpers import STARTUP_TIMEOUT_S
 
-from pipeline.logs import write_demonstration_mcap
-from pipeline.synthetic.sets import funnel_set
+from cprim.pipeline.logs import write_demonstration_mcap
+from cprim.pipeline.synthetic.sets import funnel_set
 
 TOKEN = "worker-sanity-admin-token-0123456789"  # noqa: S105 - a test server's
 HEADERS = {"Authorization": f"Bearer {TOKEN}"}
