@@ -33,6 +33,7 @@ def _run_ingest(
     database_url: str | None,
     mode: str | None,
     rotate_on_teach_stop: bool | None,
+    record_executing: bool | None,
     credentials: dict[str, object],
 ) -> None:
     from cprim.services.ingest.service import Ingest  # noqa: PLC0415 - keep `cprim --help` fast
@@ -53,6 +54,7 @@ def _run_ingest(
             database_url=database_url,
             mode=mode,
             rotate_on_teach_stop=rotate_on_teach_stop,
+            record_executing=record_executing,
             **{f"zenoh_{name}": value for name, value in credentials.items()},
         )
         ingest = Ingest(settings)
@@ -69,8 +71,12 @@ def _run_ingest(
         ingest.stop()
     stats = ingest.stats()
     problems = ", ".join(f"{kind} {count}" for kind, count in sorted(stats.problems.items()))
+    skipped = ", ".join(f"{robot} {n}" for robot, n in sorted(stats.executing_skipped.items()))
     logging.getLogger("cprim.ingest").info(
-        "ingest: stopped; %d messages recorded%s", stats.total, f"; {problems}" if problems else ""
+        "ingest: stopped; %d messages recorded%s%s",
+        stats.total,
+        f"; {problems}" if problems else "",
+        f"; not recorded while executing: {skipped}" if skipped else "",
     )
 
 
@@ -105,6 +111,13 @@ def register(app: typer.Typer) -> None:
                 help="Close the file after each teach 'stop' (each demonstration learnable).",
             ),
         ] = None,
+        record_executing: Annotated[
+            bool | None,
+            typer.Option(
+                "--record-executing/--no-record-executing",
+                help="Also record robots while they execute (follow impedance commands).",
+            ),
+        ] = None,
         zenoh_user: ZenohUser = None,
         zenoh_password: ZenohPassword = None,
         zenoh_password_file: ZenohPasswordFile = None,
@@ -122,6 +135,7 @@ def register(app: typer.Typer) -> None:
             database_url=database_url,
             mode=mode,
             rotate_on_teach_stop=rotate_on_teach_stop,
+            record_executing=record_executing,
             credentials=credential_flags(
                 zenoh_user,
                 zenoh_password,
@@ -132,26 +146,6 @@ def register(app: typer.Typer) -> None:
             ),
         )
 
-    @app.command("import")
-    def import_command(
-        path: Annotated[Path, typer.Argument(help="MCAP or CSV file, rosbag2 folder, .dat file.")],
-        *,
-        data_dir: Annotated[Path, typer.Option(help="Directory of the logs and the catalog.")],
-        tool: Annotated[
-            Path | None, typer.Option(help="Tool file (JSON or TOML) for compensation.")
-        ] = None,
-        robot: Annotated[
-            str, typer.Option(help="Robot the logs belong to (a ROS namespace: robot_7).")
-        ] = "imported",
-    ) -> None:
-        """Import logs recorded elsewhere; print the new log ids."""
-        from cprim.services.ingest.importer import import_logs  # noqa: PLC0415
-        from cprim.services.limits import decode_limits_from_env  # noqa: PLC0415
+    from cprim.services.ingest.import_cli import register as register_import  # noqa: PLC0415
 
-        with one_line_errors():
-            limits = decode_limits_from_env()
-            imported = import_logs(path, data_dir, robot=robot, tool_file=tool, limits=limits)
-        for item in imported:
-            for warning in item.warnings:
-                print(f"warning: {warning}", file=sys.stderr)
-            print(item.log_id)
+    register_import(app)

@@ -11,7 +11,8 @@ policies, default deny):
 - an executor (user of its own name) for robots ``S``: put commands to the robots of ``S``
   only, subscribe to their state, query their ``sim/``;
 - ``ingest``: subscribe to every robot's state (compose's partition keys,
-  ``*/robot_a$*/...``, lie within ``*/*/<topic>/**``), and watch the ROS graph.
+  ``*/robot_a$*/...``, lie within ``*/*/<topic>/**``) and commands (it leaves out the state
+  of a robot while it executes), put nothing, and watch the ROS graph.
 
 The ROS graph (rmw_zenoh's liveliness tokens, :data:`GRAPH`): robot ``R`` may declare the
 tokens of its own nodes (namespace ``/R``) and of their publishers, subscriptions and
@@ -208,7 +209,8 @@ def access_control(
         grant(executor, own, ["subscribers-seen", "state-forge"])
     watch = ["declare_liveliness_subscriber", "liveliness_query"]
     ingest = [
-        *_grants(INGEST, receive=every_state),
+        # Commands too: the ingest leaves out an executing robot's state (issue 13).
+        *_grants(INGEST, receive=every_state + every_command),
         _rule(f"{INGEST}-graph", ["ingress"], watch, [f"{GRAPH}/**"]),
         _rule(f"{INGEST}-graph-deliver", ["egress"], ["liveliness_token"], [f"{GRAPH}/**"]),
     ]
