@@ -58,7 +58,7 @@ def test_runs_on_the_simulated_robot_and_reports(api, funnel, robot, observer, t
     rows = [json.loads(line) for line in result.stdout.splitlines()]
     assert len(rows) == 2
     for row in rows:
-        assert row["success"] is True, row
+        assert row["success"] is True, json.dumps(row)
         # Which normal stop ends a run over Zenoh depends on when the robot's states
         # arrive: at the funnel's bottom the tool comes to rest (stall) or, past the
         # learned bound, its last state still moves along the direction (travel).

@@ -75,8 +75,16 @@ def test_a_robot_declares_its_own_graph_tokens_and_no_other_robots(fleet):
         wait_until(lambda: set(own) <= set(watched), what="the ingest to see robot_7's tokens")
         assert sorted(watched) == sorted(own)
         assert sorted(witnessed) == sorted(own)  # what passed the router's ingress
-        alive = [str(reply.ok.key_expr) for reply in ingest.liveliness().get(f"{GRAPH}/**")]
-        assert sorted(alive) == sorted(own)
+
+        def alive() -> list[str]:
+            # A liveliness query that times out on a loaded machine answers nothing: ask
+            # again until the router's answer is in; no forged token may ever be in it.
+            replies = ingest.liveliness().get(f"{GRAPH}/**")
+            found = sorted(str(reply.ok.key_expr) for reply in replies if reply.ok)
+            assert not set(found) & set(forged), found
+            return found
+
+        wait_until(lambda: alive() == sorted(own), what="the liveliness query to answer own")
         for token in tokens:
             token.undeclare()
     finally:
