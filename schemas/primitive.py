@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Annotated
 
 import numpy as np
@@ -23,6 +24,29 @@ def _unit(value: Vector3) -> Vector3:
 
 
 UnitVector3 = Annotated[Vector3, AfterValidator(_unit)]
+
+
+def check_axes(
+    direction: Vector3 | None, axes: Sequence[Vector3], name: str = "compliant_axes"
+) -> None:
+    """Check that ``axes`` are orthonormal and orthogonal to ``direction`` (if any).
+
+    Raises
+    ------
+    ValueError
+        Naming the axis and the dot product that is off by more than ``ORTHOGONAL_TOLERANCE``.
+    """
+    vectors = [np.asarray(axis) for axis in axes]
+    if direction is not None:
+        for index, axis in enumerate(vectors):
+            dot = float(axis @ np.asarray(direction))
+            if abs(dot) > ORTHOGONAL_TOLERANCE:
+                raise ValueError(f"{name}[{index}] is not orthogonal to direction (dot {dot:.3g})")
+    for i, first in enumerate(vectors):
+        for second in vectors[i + 1 :]:
+            dot = float(first @ second)
+            if abs(dot) > ORTHOGONAL_TOLERANCE:
+                raise ValueError(f"{name} are not orthogonal to each other (dot {dot:.3g})")
 
 
 class ExecutionParams(BaseModel):
@@ -205,18 +229,7 @@ class PrimitiveRecord(BaseModel):
 
     @model_validator(mode="after")
     def _check_axes(self) -> PrimitiveRecord:
-        direction = np.asarray(self.direction)
-        axes = [np.asarray(axis) for axis in self.compliant_axes]
-        for index, axis in enumerate(axes):
-            dot = float(axis @ direction)
-            if abs(dot) > ORTHOGONAL_TOLERANCE:
-                raise ValueError(
-                    f"compliant_axes[{index}] is not orthogonal to direction (dot {dot:.3g})"
-                )
-        if len(axes) == 2:
-            dot = float(axes[0] @ axes[1])
-            if abs(dot) > ORTHOGONAL_TOLERANCE:
-                raise ValueError(f"compliant_axes are not orthogonal to each other (dot {dot:.3g})")
+        check_axes(self.direction, self.compliant_axes)
         return self
 
     @property
