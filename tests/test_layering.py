@@ -30,6 +30,7 @@ below show that each rule catches what it forbids.
 from __future__ import annotations
 
 import ast
+import re
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -234,11 +235,30 @@ def private_violations(graph: dict[str, list[Edge]], files: dict[str, Path]) -> 
     return sorted(set(problems))
 
 
+SELF = "tests.test_layering"
+#: An import of a product package written as code inside a string (``python -c`` programs,
+#: doctests): ``from services.x import y``, ``import pipeline.logs``.
+_CODE_IN_TEXT = re.compile(rf"(?:^|[;\s>])(?:from|import) ({'|'.join(PRODUCT)})(?=[.\s])")
+
+
 def bare_imports(files: dict[str, Path]) -> list[str]:
-    """Rule 8: absolute imports of the product packages go through ``cprim``."""
+    """Rule 8: absolute imports of the product packages go through ``cprim``.
+
+    In code and in code held by strings (a child's ``-c`` program, a doctest), which a
+    checkout runs from its root but the wheel cannot.
+    """
     problems = []
     for source, path in files.items():
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+            if isinstance(node, ast.Constant) and isinstance(node.value, str):
+                if source == SELF:  # the synthetic trees below are forbidden code on purpose
+                    continue
+                problems.extend(
+                    f"{source} imports {match[1]} without {NAMESPACE}. in a string "
+                    f"(line {node.lineno})"
+                    for match in _CODE_IN_TEXT.finditer(node.value)
+                )
+                continue
             if isinstance(node, ast.Import):
                 written = [alias.name for alias in node.names]
             elif isinstance(node, ast.ImportFrom) and not node.level:
@@ -333,6 +353,10 @@ def write_tree(root: Path, modules: dict[str, str]) -> Path:
         (
             {"bench/a.py": "from pipeline import learn\n"},
             "bench.a imports pipeline without cprim.",
+        ),
+        (
+            {"services/a.py": 'CMD = ["python", "-c", "from services.cli import main; main()"]\n'},
+            "services.a imports services without cprim. in a string",
         ),
     ],
 )

@@ -28,7 +28,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 #: The ``cprim`` entry point of the running interpreter's environment.
-CPRIM = [sys.executable, "-c", "from services.cli import main; main()"]
+CPRIM = [sys.executable, "-c", "from cprim.services.cli import main; main()"]
 
 
 def free_port() -> int:

@@ -1,7 +1,7 @@
 """The running ingest: recovery, the recorder, the Zenoh subscribers and the flusher.
 
->>> from services.ingest.service import Ingest
->>> from services.ingest.settings import load_settings
+>>> from cprim.services.ingest.service import Ingest
+>>> from cprim.services.ingest.settings import load_settings
 >>> with Ingest(load_settings(data_dir="data", listen=["tcp/127.0.0.1:7447"])) as ingest:
 ...     ...                      # recording; ingest.stats() for counters
 >>> # leaving the block stops: subscribers undeclared, every file finished and catalogued

@@ -28,12 +28,12 @@ def loaded_after(code: str, heavy: tuple[str, ...] = HEAVY) -> list[str]:
 
 
 def test_the_api_app_imports_no_learning_stack():
-    assert loaded_after("import services.api.app") == []
+    assert loaded_after("import cprim.services.api.app") == []
 
 
 def test_pipeline_logs_loads_a_reader_on_first_use():
-    assert loaded_after("from pipeline.logs import DecodeLimits") == []
-    assert "rosbags" in loaded_after("from pipeline.logs import read_demonstration_mcap")
+    assert loaded_after("from cprim.pipeline.logs import DecodeLimits") == []
+    assert "rosbags" in loaded_after("from cprim.pipeline.logs import read_demonstration_mcap")
 
 
 def refused(*argv: str) -> str:
@@ -41,7 +41,7 @@ def refused(*argv: str) -> str:
     return (
         "import sys\n"
         f"sys.argv = ['cprim', *{list(argv)!r}]\n"
-        "from services.cli import main\n"
+        "from cprim.services.cli import main\n"
         "try:\n    main()\nexcept SystemExit as exit:\n    assert exit.code == 2, exit.code\n"
     )
 

@@ -11,7 +11,7 @@ from pathlib import Path
 from cprim.services.demo.processes import free_port
 
 RESERVE_AND_WAIT = (
-    "import sys; from services.demo.processes import free_port; "
+    "import sys; from cprim.services.demo.processes import free_port; "
     "print(free_port(), flush=True); sys.stdin.read()"
 )
 
