@@ -14,6 +14,7 @@ is drawn on an Agg canvas of its own, so no global ``pyplot`` state is touched.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +29,7 @@ from matplotlib.patches import Circle, Patch
 from matplotlib.patches import Polygon as PolygonPatch
 
 from cprim.pipeline.compliance import BIC_PARAMETERS
+from cprim.pipeline.figure_labels import place_labels
 from cprim.pipeline.learn import LearningResult
 from cprim.schemas.arrays import FloatArray
 
@@ -41,17 +43,40 @@ _MAX_NAMED = 8
 _PANELS = ("polygons", "votes", "compliance", "bic")
 
 
-def _labels(result: LearningResult) -> list[str]:
+#: File suffixes of logs, left out of a demonstration's name (its file's stem).
+_LOG_SUFFIXES = (".mcap", ".csv", ".dat", ".bag", ".db3", ".json", ".npz")
+#: The registry's sources name logs and segments by id (``log:<uuid>/segment:<uuid>``).
+_REGISTRY_SOURCE = "log:"
+
+
+def source_name(source: str, index: int) -> str:
+    """How a figure names demonstration ``index`` (0-based) learned from ``source``.
+
+    A file's stem (``trial_03`` for ``/data/trial_03.mcap``); ``demonstration <k>`` for a
+    registry source (``log:<uuid>...``: ids say nothing to a reader, and the worker gives
+    the robot and label instead, :func:`learning_figure`'s ``labels``) or an empty one; any
+    other text as it is.
+    """
+    if not source or source.startswith(_REGISTRY_SOURCE):
+        return f"demonstration {index + 1}"
+    path = Path(source)
+    if path.suffix.lower() in _LOG_SUFFIXES:
+        return path.stem
+    return path.name or source
+
+
+def _labels(result: LearningResult, labels: Sequence[str] | None) -> list[str]:
+    count = len(result.windows)
+    if labels is not None:
+        if len(labels) != count:
+            raise ValueError(f"{len(labels)} labels given for {count} demonstrations")
+        return [_short(str(label)) for label in labels]
     evidence = result.record.evidence
     sources = [d.source for d in evidence.demonstrations] if evidence else []
-    # File names, not paths, and ids cut short: the figure has no room for more.
-    return [
-        (_short(Path(sources[i]).name) if i < len(sources) and sources[i] else f"demo {i + 1}")
-        for i in range(len(result.windows))
-    ]
+    return [_short(source_name(sources[i] if i < len(sources) else "", i)) for i in range(count)]
 
 
-def _short(label: str, width: int = 28) -> str:
+def _short(label: str, width: int = 40) -> str:
     return label if len(label) <= width else label[: width - 1] + "…"
 
 
@@ -148,8 +173,11 @@ def _draw_votes(fig: Figure, ax: Axes, result: LearningResult) -> None:
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize=10)
 
 
-def _draw_compliance(ax: Axes, result: LearningResult, labels: list[str]) -> None:
-    """Panel (c), Fig. 9: ``phi_a``, the line ``u`` and the compliant direction."""
+def _draw_compliance(ax: Axes, result: LearningResult) -> None:
+    """Panel (c), Fig. 9: ``phi_a``, the line ``u`` and the compliant direction.
+
+    The names of the demonstrations are put in after the layout (:func:`_label_compliance`).
+    """
     model = result.compliance
     phi = np.degrees(model.phi_rad)
     turn = np.linspace(0.0, 2.0 * np.pi, 361)
@@ -165,17 +193,44 @@ def _draw_compliance(ax: Axes, result: LearningResult, labels: list[str]) -> Non
     _mark(ax, psi[used], "o blue", 6, r"$\psi$: the part contact explains (fitted)")
     if not used.all():
         _mark(ax, phi[~used], "x 0.5", 11, r"$\phi_a$ left out (disagrees)")
-    if len(labels) <= 2 * _MAX_NAMED:
-        for (x, y), label in zip(phi, labels, strict=True):
-            ax.annotate(label, (x, y), (6, 6), textcoords="offset points", color="darkgreen")
     if model.n_axes == 1:
         _mark(ax, line, "x red", 16, "compliant direction")
-    view = np.array([-105.0, 105.0])
+    half = _compliance_half_width(phi, psi)
+    view = np.array([-half, half])
     _angular_axes(ax, r"\phi", (view, view))
-    ax.set_xticks(np.arange(-90, 91, 45))
-    ax.set_yticks(np.arange(-90, 91, 45))
+    ticks = np.arange(-45.0 * np.floor(half / 45.0), half + 1e-9, 45.0)
+    ax.set_xticks(ticks)
+    ax.set_yticks(ticks)
     ax.set_title(f"(c) compliance plane: {_axes_text(model.n_axes)} chosen")
     _legend_right(ax)
+
+
+def _compliance_half_width(*points_deg: FloatArray) -> float:
+    """Half the side of panel (c), degrees: the 90-degree circle and every point, padded.
+
+    A demonstration may lie past the circle (it moved more than 90 degrees away from the
+    learned direction, e.g. up a wall): the panel grows to show it rather than clip it.
+    """
+    stacked = np.vstack([np.reshape(p, (-1, 2)) for p in points_deg])
+    finite = np.abs(stacked[np.isfinite(stacked).all(axis=1)])
+    reach = max(90.0, float(finite.max())) if finite.size else 90.0
+    return reach * 7.0 / 6.0  # 105 degrees around the circle alone, as the paper's Fig. 9
+
+
+def _label_compliance(ax: Axes, result: LearningResult, labels: list[str]) -> None:
+    """Name each demonstration's ``phi_a`` in panel (c), the names apart (after layout)."""
+    if len(labels) > 2 * _MAX_NAMED:
+        return
+    model = result.compliance
+    phi = np.degrees(model.phi_rad)
+    shown = np.asarray(np.isfinite(phi).all(axis=1), dtype=bool)
+    texts = [label for label, keep in zip(labels, shown.tolist(), strict=True) if keep]
+    # Off the origin, the fitted points and the compliant direction too.
+    avoid = np.vstack([np.zeros((1, 2)), np.degrees(model.psi_rad), 90.0 * model.line_rad])
+    backing = {"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.75}
+    place_labels(
+        ax, phi[shown], texts, marker_pt=11.0, avoid=avoid, color="darkgreen", bbox=backing
+    )
 
 
 def _axes_text(n_axes: int) -> str:
@@ -201,7 +256,9 @@ def _draw_bic(ax: Axes, result: LearningResult) -> None:
     ax.set_title(f"(d) model choice, n = {n}: lowest BIC wins ({_axes_text(chosen)})")
 
 
-def learning_figure(result: LearningResult, *, title: str | None = None) -> Figure:
+def learning_figure(
+    result: LearningResult, *, title: str | None = None, labels: Sequence[str] | None = None
+) -> Figure:
     """Build the four-panel figure of one learning run.
 
     Parameters
@@ -210,6 +267,9 @@ def learning_figure(result: LearningResult, *, title: str | None = None) -> Figu
         What :func:`pipeline.learn.analyse` returned.
     title
         First line of the suptitle (e.g. the scene); the second states the result.
+    labels
+        A name per demonstration for the legends and labels (e.g. ``robot_7 · funnel 2``,
+        the robot and the teach label); default: :func:`source_name` of each source.
 
     Returns
     -------
@@ -222,23 +282,32 @@ def learning_figure(result: LearningResult, *, title: str | None = None) -> Figu
     axes = fig.subplots(2, 2).ravel()
     for ax, name in zip(axes, _PANELS, strict=True):
         ax.set_label(name)
-    labels = _labels(result)
-    _draw_polygons(axes[0], result, labels)
+    names = _labels(result, labels)
+    _draw_polygons(axes[0], result, names)
     _draw_votes(fig, axes[1], result)
-    _draw_compliance(axes[2], result, labels)
+    _draw_compliance(axes[2], result)
     _draw_bic(axes[3], result)
     x, y, z = result.record.direction
     summary = (
         f"direction ({x:+.3f}, {y:+.3f}, {z:+.3f}) in '{result.record.frame_id}'   "
         f"{_axes_text(result.compliance.n_axes)}   "
         f"margin {np.degrees(result.margin_rad):.2f}°   "
-        f"{len(labels)} demonstrations, {len(result.polygons)} windows"
+        f"{len(names)} demonstrations, {len(result.polygons)} windows"
     )
     fig.suptitle(f"{title}\n{summary}" if title else summary, fontsize=15)
+    fig.draw_without_rendering()  # lay out, so that the labels are placed as drawn
+    _label_compliance(axes[2], result, names)
+    fig.set_layout_engine("none")  # keep that layout: the labels were placed for it
     return fig
 
 
-def plot_learning(result: LearningResult, path: Path, *, title: str | None = None) -> Path:
+def plot_learning(
+    result: LearningResult,
+    path: Path,
+    *,
+    title: str | None = None,
+    labels: Sequence[str] | None = None,
+) -> Path:
     """Write the figure of :func:`learning_figure` to ``path`` as a PNG.
 
     Parameters
@@ -249,6 +318,8 @@ def plot_learning(result: LearningResult, path: Path, *, title: str | None = Non
         The PNG to write; its parent directory is created.
     title
         First line of the suptitle.
+    labels
+        A name per demonstration (:func:`learning_figure`).
 
     Returns
     -------
@@ -257,5 +328,5 @@ def plot_learning(result: LearningResult, path: Path, *, title: str | None = Non
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    learning_figure(result, title=title).savefig(path, format="png", dpi=DPI)
+    learning_figure(result, title=title, labels=labels).savefig(path, format="png", dpi=DPI)
     return path

@@ -63,6 +63,9 @@ class Row:
         Shape (N, 3): where each run started and stopped, metres.
     goal_m
         Shape (3,): a point of the goal (for the figure), metres.
+    goal_direction
+        Shape (3,): the goal line's unit direction (the groove's rest line), base frame;
+        zeros for a point goal (the funnel's rest point), as ``services.sim.scene.Goal``.
     """
 
     primitive: str
@@ -78,6 +81,7 @@ class Row:
     starts_m: FloatArray = field(repr=False)
     finals_m: FloatArray = field(repr=False)
     goal_m: FloatArray = field(repr=False)
+    goal_direction: FloatArray = field(default_factory=lambda: np.zeros(3), repr=False)
 
     @property
     def ok(self) -> bool:
@@ -113,38 +117,16 @@ def table(rows: Sequence[Row], title: str) -> Table:
 
 
 def plot_executions(rows: Sequence[Row], path: Path) -> None:
-    """Every run from its start (o) to its stop (x), top and side view, one column per row."""
-    import matplotlib  # noqa: PLC0415 - heavy, only when drawing
+    """Every run from its start to its stop, top and side view, one column per row (PNG).
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    Drawn by :func:`services.demo.executions_figure.executions_figure`; ``path``'s parents
+    are created.
+    """
+    from cprim.services.demo.executions_figure import executions_figure  # noqa: PLC0415 - heavy
 
-    figure, axes = plt.subplots(2, len(rows), figsize=(3.6 * len(rows), 6.4), squeeze=False)
-    for column, row in enumerate(rows):
-        for line, (i, j, name) in enumerate(((0, 1, "y"), (0, 2, "z"))):
-            ax = axes[line][column]
-            for start, final, good in zip(row.starts_m, row.finals_m, row.successes, strict=True):
-                colour = "tab:green" if good else "tab:red"
-                ax.plot(
-                    1e3 * np.array([start[i], final[i]]),
-                    1e3 * np.array([start[j], final[j]]),
-                    color=colour,
-                    linewidth=0.8,
-                )
-                ax.plot(1e3 * start[i], 1e3 * start[j], "o", color=colour, markersize=3)
-                ax.plot(1e3 * final[i], 1e3 * final[j], "x", color="black", markersize=4)
-            ax.plot(1e3 * row.goal_m[i], 1e3 * row.goal_m[j], "*", color="tab:blue", markersize=9)
-            ax.set_xlabel("x (mm)")
-            ax.set_ylabel(f"{name} (mm)")
-            ax.set_aspect("equal", adjustable="datalim")
-            ax.grid(alpha=0.3)
-            if line == 0:
-                ax.set_title(f"{row.primitive} v{row.version} on {row.scene}", fontsize=9)
-    figure.suptitle("executions: start (o) to stop (x), goal (*)", fontsize=10)
-    figure.tight_layout()
+    figure = executions_figure(rows)
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=110)
-    plt.close(figure)
 
 
 def write_report(
@@ -177,4 +159,11 @@ def write_report(
     return path
 
 
-__all__ = ["COLUMNS", "LEGEND", "Row", "plot_executions", "table", "write_report"]
+__all__ = [
+    "COLUMNS",
+    "LEGEND",
+    "Row",
+    "plot_executions",
+    "table",
+    "write_report",
+]

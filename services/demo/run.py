@@ -294,6 +294,7 @@ def _row(  # noqa: PLR0917 - one call site, names in order
         starts_m=np.array([result.start_m for result in results]).reshape(-1, 3),
         finals_m=np.array([result.final_m for result in results]).reshape(-1, 3),
         goal_m=goal.point_m,
+        goal_direction=goal.direction,
     )
 
 

@@ -16,6 +16,7 @@ takes its files, and :func:`compensate` returns the demonstration unchanged.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from contextlib import suppress
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,7 +25,10 @@ from cprim.pipeline.logs import DecodeLimits, read_demonstration
 from cprim.pipeline.segmentation import cut_span
 from cprim.schemas import Demonstration
 from cprim.schemas.tool import ToolModel
+from cprim.services.errors import NotFoundError
 from cprim.services.registry.catalog import Catalog
+from cprim.services.registry.database import Database
+from cprim.services.registry.segments import get_segment
 
 
 @dataclass(frozen=True)
@@ -82,6 +86,38 @@ def log_paths(catalog: Catalog, request: dict[str, Any]) -> dict[str, str]:
     return {log_id: catalog.get(log_id).path for log_id in sorted(ids)}
 
 
+def demonstration_labels(
+    catalog: Catalog, database: Database, request: dict[str, Any]
+) -> list[str]:
+    """A reader's name for each demonstration of a job ``request``, for its figures.
+
+    The log's robot and the segment's label, numbered per robot and label in the request's
+    order (``robot_7 · funnel 1``, ``robot_7 · funnel 2``); a whole log or a span of one is
+    ``<robot> · demo <k>``. Ids are left to the record's sources: they say nothing on a
+    figure. A segment no longer stored is named as a span.
+
+    Raises
+    ------
+    services.errors.LogNotFoundError
+        If a log is no longer in the catalog.
+    """
+    robots: dict[str, str] = {}
+    counts: dict[tuple[str, str], int] = {}
+    labels = []
+    for item in request.get("demonstrations", []):
+        log_id = str(item["log_id"])
+        if log_id not in robots:
+            robots[log_id] = catalog.get(log_id).robot
+        kind = "demo"
+        if item.get("segment_id"):
+            with suppress(NotFoundError):
+                kind = get_segment(database, str(item["segment_id"])).label or kind
+        key = (robots[log_id], kind)
+        counts[key] = counts.get(key, 0) + 1
+        labels.append(f"{key[0]} · {kind} {counts[key]}")
+    return labels
+
+
 def load_inputs(
     paths: Mapping[str, str], request: dict[str, Any], limits: DecodeLimits | None = None
 ) -> JobInputs:
@@ -130,4 +166,4 @@ def load_inputs(
     return JobInputs(demonstrations, warnings, sources)
 
 
-__all__ = ["JobInputs", "compensate", "cut", "load_inputs", "log_paths"]
+__all__ = ["JobInputs", "compensate", "cut", "demonstration_labels", "load_inputs", "log_paths"]

@@ -60,7 +60,11 @@ def _start_child(memory_bytes: int) -> None:
 
 
 def _learn_in_child(
-    paths: dict[str, str], request: dict[str, Any], figures: bool, decode_bytes: tuple[int, int]
+    paths: dict[str, str],
+    request: dict[str, Any],
+    figures: bool,
+    decode_bytes: tuple[int, int],
+    labels: list[str] | None = None,
 ) -> NewVersion:
     # Arguments are plain values: unpickling them imports nothing, so that a MemoryError of
     # the (capped) imports below is raised here, and comes back to the parent as such.
@@ -69,7 +73,7 @@ def _learn_in_child(
         from cprim.services.worker.run import learn_version  # noqa: PLC0415
 
         decode = DecodeLimits(max_chunk_bytes=decode_bytes[0], max_total_bytes=decode_bytes[1])
-        return learn_version(paths, request, figures, decode)
+        return learn_version(paths, request, figures, decode, labels)
     except (MemoryError, ImportError) as exc:
         if isinstance(exc, MemoryError) or _NO_MAPPING in str(exc):  # the cap (see learn)
             while _reserve:  # room to send the error back (the parent then ends this child)
@@ -106,8 +110,9 @@ class Learner:
         request: dict[str, Any],
         figures: bool,
         decode: DecodeLimits,
+        labels: list[str] | None = None,
     ) -> NewVersion:
-        """Learn a job in the child; its version.
+        """Learn a job in the child; its version (``labels``: the figures' names).
 
         Raises
         ------
@@ -117,7 +122,9 @@ class Learner:
             The child ran out of its memory, or died.
         """
         decode_bytes = (decode.max_chunk_bytes, decode.max_total_bytes)
-        future = self._executor().submit(_learn_in_child, paths, request, figures, decode_bytes)
+        future = self._executor().submit(
+            _learn_in_child, paths, request, figures, decode_bytes, labels
+        )
         try:
             return future.result()
         except (MemoryError, ImportError) as exc:

@@ -106,13 +106,13 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
-def _figure_png(result: object) -> bytes | None:
+def _figure_png(result: object, labels: list[str] | None = None) -> bytes | None:
     from cprim.pipeline.figures import plot_learning  # noqa: PLC0415 - matplotlib only when drawing
 
     with tempfile.TemporaryDirectory(prefix="cprim-figure-") as folder:
         path = Path(folder) / "figure.png"
         try:
-            plot_learning(result, path)  # type: ignore[arg-type]
+            plot_learning(result, path, labels=labels)  # type: ignore[arg-type]
         except Exception:
             logger.exception("worker: cannot draw the figures; the version has none")
             return None
@@ -124,6 +124,7 @@ def learn_version(
     request: dict[str, Any],
     figures: bool = True,
     decode: DecodeLimits | None = None,
+    labels: list[str] | None = None,
 ) -> NewVersion:
     """Everything a job writes, computed from its request (no database access).
 
@@ -137,6 +138,9 @@ def learn_version(
         Draw the learning figures.
     decode
         How much an MCAP log may decompress to.
+    labels
+        A name per demonstration for the figures
+        (:func:`services.worker.inputs.demonstration_labels`); default: from the sources.
 
     Raises
     ------
@@ -165,7 +169,7 @@ def learn_version(
         sources=inputs.sources,
         params=params.model_dump(mode="json"),
         package_version=record.provenance.package_version if record.provenance else "unknown",
-        figure_png=_figure_png(result) if figures else None,
+        figure_png=_figure_png(result, labels) if figures else None,
     )
 
 
@@ -286,17 +290,19 @@ class Worker:
         return ref
 
     def _learn(self, claim: Claim) -> NewVersion:
-        from cprim.services.worker.inputs import log_paths  # noqa: PLC0415
+        from cprim.services.worker.inputs import demonstration_labels, log_paths  # noqa: PLC0415
 
         paths = log_paths(self.catalog, claim.request)
+        figures = self.options.figures
+        labels = (
+            demonstration_labels(self.catalog, self.database, claim.request) if figures else None
+        )
         decode = self.options.decode
         if self._learner is None:
-            return learn_version(paths, claim.request, self.options.figures, decode)
+            return learn_version(paths, claim.request, figures, decode, labels)
         from cprim.pipeline.logs import DecodeLimits  # noqa: PLC0415
 
-        return self._learner.learn(
-            paths, claim.request, self.options.figures, decode or DecodeLimits()
-        )
+        return self._learner.learn(paths, claim.request, figures, decode or DecodeLimits(), labels)
 
     def close(self) -> None:
         """Stop the learning child process, if any."""
