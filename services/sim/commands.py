@@ -18,6 +18,7 @@ from rich.table import Table
 from cprim.schemas.arrays import FloatArray
 from cprim.services.cli_errors import parse_point
 from cprim.services.sim.params import CellParams, choose_teacher, make_params
+from cprim.services.sim.peg_scenes import PEG_SCENES
 from cprim.services.sim.scenes import SCENES, build_scene
 from cprim.services.sim.session import record_demonstrations
 
@@ -35,6 +36,10 @@ def list_scenes(console: Console) -> None:
     for name in SCENES:
         scene = build_scene(name)
         table.add_row(name, scene.description, str(scene.goal.kind))
+    for name, builder in PEG_SCENES.items():
+        peg = builder()
+        goal = "seated" if peg.goal_tip_m is not None else "aligned"
+        table.add_row(name, peg.description, goal)
     console.print(table)
 
 

@@ -21,6 +21,7 @@ from cprim.schemas.arrays import FloatArray
 from cprim.services.errors import InvalidParameterError
 from cprim.services.sim.cell import Cell
 from cprim.services.sim.params import CellParams, SensorParams, StyledTeacher, TeacherParams
+from cprim.services.sim.peg_scenes import PEG_SCENES
 from cprim.services.sim.scene import Scene
 from cprim.services.sim.scenes import build_scene
 from cprim.services.sim.teacher import DemonstrationRun, demonstrate
@@ -97,7 +98,10 @@ def record_demonstrations(
     Parameters
     ----------
     scene_name
-        A name of :data:`services.sim.scenes.SCENES`.
+        A name of :data:`services.sim.scenes.SCENES`, or of
+        :data:`services.sim.peg_scenes.PEG_SCENES` (the cell with orientation,
+        :mod:`services.sim.peg_session`: the peg's own shape; ``mu`` and ``timestep_s``
+        are taken from ``cell_params``; no chosen starts or direction).
     out_dir
         Directory for the files (created if missing; files of the same name are replaced).
     count
@@ -132,6 +136,19 @@ def record_demonstrations(
     if not robot or "/" in robot:
         raise InvalidParameterError(f"invalid robot={robot!r}: a non-empty name without '/'")
     params = cell_params or CellParams()
+    if scene_name in PEG_SCENES:
+        return _peg_session(
+            scene_name,
+            out_dir,
+            count=count,
+            seed=seed,
+            cell_params=params,
+            teacher=teacher,
+            sensor=sensor,
+            given=bool(surface_points_m) or direction is not None,
+            random_starts=random_starts,
+            robot=robot,
+        )
     scene = build_scene(scene_name, params.tool_radius_m)
     cell = Cell(scene, params)
     seeds = np.random.SeedSequence(seed).spawn(count + 1)
@@ -172,3 +189,42 @@ def record_demonstrations(
         )
         written.append(WrittenDemonstration(path, run))
     return written
+
+
+def _peg_session(
+    scene_name: str,
+    out_dir: str | Path,
+    *,
+    count: int,
+    seed: int,
+    cell_params: CellParams,
+    teacher: TeacherParams | StyledTeacher | None,
+    sensor: SensorParams | None,
+    given: bool,
+    random_starts: bool,
+    robot: str,
+) -> list[WrittenDemonstration]:
+    """A session of a scene with orientation (:mod:`services.sim.peg_session`)."""
+    from cprim.services.sim.peg import PegCellParams  # noqa: PLC0415 - MuJoCo model on use
+    from cprim.services.sim.peg_session import record_peg_demonstrations  # noqa: PLC0415
+
+    if given:
+        raise InvalidParameterError(
+            f"scene {scene_name!r} has its own starts and push: --start and --direction "
+            "are for the scenes of the spherical tool"
+        )
+    peg_params = PegCellParams(
+        mu=cell_params.mu, timestep_s=cell_params.timestep_s, frame_id=cell_params.frame_id
+    )
+    written = record_peg_demonstrations(
+        scene_name,
+        out_dir,
+        count=count,
+        seed=seed,
+        cell_params=peg_params,
+        teacher=teacher,
+        sensor=sensor,
+        random_starts=random_starts,
+        robot=robot,
+    )
+    return [WrittenDemonstration(path, run) for path, run in written]
