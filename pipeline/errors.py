@@ -1,6 +1,27 @@
 """The pipeline's error hierarchy: every failure on bad input is a ``PipelineError``.
 
-Messages say what is wrong and where (file, channel, sample index), in one line.
+Messages say what is wrong and where (file, channel, sample index), in one line. The
+services' errors are rooted in ``ServiceError`` (``services/errors.py``); no name is used in
+both trees (``tests/test_errors.py``)::
+
+    PipelineError
+    |-- InvalidParameterError             a learning parameter out of range or unknown
+    |-- InvalidDemonstrationError         empty, one sample, not finite, time not increasing
+    |   '-- NoOverlapError                  the pose and wrench streams do not overlap
+    |-- NoMotionError                     never moves enough for a constraint
+    |-- NoUsableWindowsError              every window was rejected
+    |-- EmptyIntersectionError            the constraints agree on no direction
+    |-- LogReadError                      a demonstration file cannot be read
+    |   |-- MissingChannelError             no wrench or pose channel, or ambiguous
+    |   |-- CorruptLogError                 not a readable log
+    |   |-- LogTooLargeError                decompresses past a limit
+    |   |-- CsvFormatError                  a CSV without columns or numbers
+    |   '-- DatFormatError                  a .dat without columns or numbers
+    |-- ToolConfigError                   a tool file or configuration
+    |-- SegmentationError                 teach events cannot be interpreted
+    |-- ImplausibleForceError             the force breaks passivity
+    |   '-- DirectionAgainstMotionError     the direction points against the motion
+    '-- AmbiguousPhasesError              opposite motions, none clearly the primitive
 """
 
 from __future__ import annotations

@@ -39,8 +39,9 @@ from rich.table import Table
 from cprim.schemas import PrimitiveRecord
 from cprim.schemas.arrays import FloatArray
 from cprim.services.cli_errors import parse_point
-from cprim.services.errors import InvalidParameterError, InvalidRecordError
+from cprim.services.errors import InvalidArgumentError
 from cprim.services.executor.control import ControllerOptions
+from cprim.services.executor.errors import InvalidRecordError
 from cprim.services.executor.records import load_record, with_axes
 from cprim.services.executor.results import SUCCESS_RADIUS_M, RunResult, summarize
 from cprim.services.executor.run import StopSignal, run_local
@@ -150,9 +151,9 @@ def sim_reproduce_command(
     run; the deprecation line follows the output.
     """
     if axes is not None and axes not in (0, 1, 2):
-        raise InvalidParameterError(f"--axes {axes}: must be 0, 1 or 2")
+        raise InvalidArgumentError(f"--axes {axes}: must be 0, 1 or 2")
     if starts < 1:
-        raise InvalidParameterError(f"--starts {starts}: must be at least 1")
+        raise InvalidArgumentError(f"--starts {starts}: must be at least 1")
     cell = make_params(CellParams, cell_values, "cell parameter")
     record = load_record(record_path)
     built = build_scene(scene, cell.tool_radius_m)

@@ -7,7 +7,9 @@ bodies they import) uses this module:
 - :func:`one_line_errors`: a ``with`` block that turns a :class:`CliError`, a
   :class:`~services.errors.ServiceError` or a :class:`~pipeline.errors.PipelineError` into
   that line and ``typer.Exit(2)``;
-- :class:`CliError`: a usage error found by a command itself;
+- :class:`~services.errors.CliError`: a usage error found by a command itself (a
+  :class:`~services.errors.ServiceError`, defined with the root of the services' errors and
+  importable from here as before);
 - :func:`parse_point`: ``X,Y,Z`` given to a flag (``--start``, ``--direction``,
   ``--workspace-min``), the one parser the executor's and the sim's commands share.
 
@@ -26,11 +28,7 @@ import typer
 
 from cprim.pipeline.errors import LogTooLargeError, PipelineError
 from cprim.schemas.arrays import FloatArray
-from cprim.services.errors import InvalidParameterError, ServiceError
-
-
-class CliError(Exception):
-    """A usage error found by the command itself (exit 2, one line)."""
+from cprim.services.errors import CliError, InvalidArgumentError, ServiceError
 
 
 @contextmanager
@@ -38,7 +36,7 @@ def one_line_errors() -> Iterator[None]:
     """End the command with one line and exit status 2 on bad input (module docstring)."""
     try:
         yield
-    except (PipelineError, ServiceError, CliError) as exc:
+    except (PipelineError, ServiceError) as exc:  # CliError is a ServiceError
         message = " ".join(str(exc).split())
         if isinstance(exc, LogTooLargeError):
             from cprim.services.limits import limit_message  # noqa: PLC0415 - pydantic-settings
@@ -53,7 +51,7 @@ def parse_point(text: str, option: str) -> FloatArray:
 
     Raises
     ------
-    InvalidParameterError
+    InvalidArgumentError
         If it is not three comma-separated finite numbers.
     """
     try:
@@ -61,7 +59,7 @@ def parse_point(text: str, option: str) -> FloatArray:
     except ValueError:
         values = []
     if len(values) != 3 or not all(math.isfinite(v) for v in values):
-        raise InvalidParameterError(f"{option} {text!r}: expected X,Y,Z, three finite numbers")
+        raise InvalidArgumentError(f"{option} {text!r}: expected X,Y,Z, three finite numbers")
     return np.array(values)
 
 

@@ -1,18 +1,84 @@
-"""The services' error hierarchy: every failure on bad input is a ``ServiceError``.
+"""The root of the services' errors, and the few that several service packages share.
 
-Messages say what is wrong and name the offending value, in one line; ``cprim`` prints them
-as ``cprim: error: ...`` and exits with status 2.
+Every failure a service raises on bad input is a :class:`ServiceError`; messages say what
+is wrong and name the offending value, in one line; ``cprim`` prints them as ``cprim:
+error: ...`` and exits with status 2 (``services/cli_errors.py``). Each service package
+keeps its own classes in its ``errors.py`` (as rosbags does), all rooted here; the
+pipeline's are rooted in :class:`~pipeline.errors.PipelineError` (``pipeline/errors.py``).
+The whole tree of the services (``tests/test_errors.py`` keeps it true)::
+
+    ServiceError                          services/errors.py (this module)
+    |-- CliError                            a usage error found by a command itself
+    |-- InvalidArgumentError                a value given to a service is out of range
+    |-- ConfigError                         a flag, CPRIM_* variable or config file
+    |-- UnknownSceneError                   a scene name the cell does not know
+    |-- InvalidStartError                   a start a motion cannot begin from
+    |   '-- StartOffSurfaceError              not on the scene's surfaces
+    |-- SimulationError                     the physics diverged
+    |-- BadMessageError                   services/robotbus/errors.py
+    |-- IngestError                       services/ingest/errors.py
+    |   |-- BadKeyError
+    |   |-- RecoveryError
+    |   '-- UnsupportedTypeError
+    |-- RegistryError                     services/registry/errors.py
+    |   |-- DatabaseUnavailableError
+    |   |-- RegistryNotFoundError
+    |   |-- RegistryConflictError
+    |   '-- LeaseLostError
+    |-- CatalogError                      services/registry/errors.py
+    |   '-- LogNotFoundError
+    |-- StorageFullError                  services/registry/errors.py
+    |-- LearningLimitError                services/worker/errors.py
+    |-- RouteError                        services/api/errors.py
+    |-- UploadError                       services/api/errors.py
+    |   '-- UploadTooLargeError
+    |-- ClientError                       services/client/errors.py (public: cprim.*)
+    |   |-- UnreachableError
+    |   |-- InvalidResponseError
+    |   |-- JobTimeoutError
+    |   '-- ApiError
+    |       |-- BadRequestError, UnauthorizedError, ForbiddenError, NotFoundError
+    |       |-- ConflictError, PayloadTooLargeError, ServerError
+    |       '-- InvalidRequestError
+    |           '-- LearningFailedError
+    |-- ApiClientError                    services/executor/errors.py
+    |   |-- ApiUnreachableError
+    |   '-- ApiRefusedError
+    |-- InvalidRecordError                services/executor/errors.py
+    |-- RobotLinkError                    services/executor/errors.py
+    |-- RequestError                      services/sim/errors.py
+    '-- DemoError                         services/demo/errors.py
+
+The classes here are the shared ones: the argument, configuration and usage errors every
+package raises, and the cell's errors that the executor's ``Backend`` protocol names (the
+cell implements it without importing the executor). Old names that lived here still
+import, with a :class:`DeprecationWarning` naming the new place (:data:`MOVED`).
 """
 
 from __future__ import annotations
+
+import warnings
+from importlib import import_module
 
 
 class ServiceError(Exception):
     """Base of every error a service raises on bad input."""
 
 
-class InvalidParameterError(ServiceError):
-    """A service parameter is non-physical or out of range (negative mass, zero time step)."""
+class CliError(ServiceError):
+    """A usage error found by a command itself (exit 2, one line)."""
+
+
+class InvalidArgumentError(ServiceError):
+    """A value given to a service is non-physical or out of range (a flag, a parameter).
+
+    Not the pipeline's :class:`~pipeline.errors.InvalidParameterError` (a learning
+    parameter); this one was called ``InvalidParameterError`` here before.
+    """
+
+
+class ConfigError(ServiceError):
+    """A service setting (flag, ``CPRIM_*`` variable, config file) is invalid."""
 
 
 class UnknownSceneError(ServiceError):
@@ -27,157 +93,84 @@ class StartOffSurfaceError(InvalidStartError):
     """A start point that is not on the scene's surfaces."""
 
 
-class InvalidRecordError(ServiceError):
-    """A primitive record that cannot be read, fails validation or cannot run on this cell."""
-
-
 class SimulationError(ServiceError):
     """The physics diverged (MuJoCo reported a bad acceleration or a non-finite state)."""
 
 
-class ConfigError(ServiceError):
-    """A service setting (flag, ``CPRIM_*`` variable, config file) is invalid."""
+#: Old name here -> (the module it lives in now, its name there). Importing one warns.
+MOVED: dict[str, tuple[str, str]] = {
+    "InvalidParameterError": ("cprim.services.errors", "InvalidArgumentError"),
+    **{
+        name: ("cprim.services.executor.errors", name)
+        for name in (
+            "ApiClientError",
+            "ApiRefusedError",
+            "ApiUnreachableError",
+            "InvalidRecordError",
+            "RobotLinkError",
+        )
+    },
+    **{
+        name: ("cprim.services.ingest.errors", name)
+        for name in ("BadKeyError", "IngestError", "RecoveryError")
+    },
+    "BadMessageError": ("cprim.services.robotbus.errors", "BadMessageError"),
+    **{
+        name: ("cprim.services.registry.errors", name)
+        for name in (
+            "CatalogError",
+            "DatabaseUnavailableError",
+            "LeaseLostError",
+            "LogNotFoundError",
+            "RegistryError",
+            "StorageFullError",
+        )
+    },
+    "NotFoundError": ("cprim.services.registry.errors", "RegistryNotFoundError"),
+    "ConflictError": ("cprim.services.registry.errors", "RegistryConflictError"),
+    "LearningLimitError": ("cprim.services.worker.errors", "LearningLimitError"),
+    "UploadError": ("cprim.services.api.errors", "UploadError"),
+    "UploadTooLargeError": ("cprim.services.api.errors", "UploadTooLargeError"),
+}
 
 
-class IngestError(ServiceError):
-    """The recorder cannot do its work (a file, the Zenoh session)."""
+def moved(module: str, table: dict[str, tuple[str, str]], name: str) -> type[Exception]:
+    """The class an old name of ``module`` stands for now, with a ``DeprecationWarning``.
 
+    A module's ``__getattr__`` calls this for its ``table`` of moved names. The new module
+    is imported by name only when an old name is asked for, so that no product module
+    depends on where the classes moved (``tests/test_layering.py`` reads imports).
 
-class BadKeyError(IngestError):
-    """A Zenoh key expression that does not name a robot's topic and type.
-
-    ``kind`` says which way it is bad (``bad_key``, ``bad_type_name``, ``bad_namespace``,
-    ``untyped_topic``); the recorder counts samples by it.
+    Raises
+    ------
+    AttributeError
+        If ``name`` is not in ``table``.
     """
-
-    def __init__(self, kind: str, message: str) -> None:
-        super().__init__(message)
-        self.kind = kind
-
-
-class RecoveryError(IngestError):
-    """A file left unfinished by a crash cannot be recovered."""
-
-
-class BadMessageError(ServiceError):
-    """A message on the robot bus that does not decode or carries a non-finite value."""
+    if name not in table:
+        raise AttributeError(f"module {module!r} has no attribute {name!r}")
+    where, new_name = table[name]
+    warnings.warn(
+        f"{module}.{name} is deprecated: use {where}.{new_name}",
+        DeprecationWarning,
+        stacklevel=3,
+    )
+    found: type[Exception] = getattr(import_module(where), new_name)
+    return found
 
 
-class RobotLinkError(ServiceError):
-    """The robot bus cannot do what was asked (no robot answers, a service is missing)."""
-
-
-class ApiClientError(ServiceError):
-    """A service's call to the REST API failed (the robot-side executor pulling, reporting)."""
-
-
-class ApiUnreachableError(ApiClientError):
-    """The API cannot be reached (connection refused, timeout, 5xx) and no cached copy helps."""
-
-
-class ApiRefusedError(ApiClientError):
-    """The API answered a request with an error (401/403 token, 404 unknown, other 4xx).
-
-    ``status`` is the HTTP status; the message is the API's own, naming what it refused.
-    """
-
-    def __init__(self, message: str, status: int) -> None:
-        super().__init__(message)
-        self.status = status
-
-
-class CatalogError(ServiceError):
-    """The catalog database cannot be opened or refused an operation."""
-
-
-class LogNotFoundError(CatalogError):
-    """No log with that id (or path) in the catalog."""
-
-
-class RegistryError(ServiceError):
-    """The primitive registry refused an operation (bad reference, conflicting state)."""
-
-
-class DatabaseUnavailableError(RegistryError):
-    """The database cannot be reached, or stays locked: try again later (HTTP 503)."""
-
-
-class NotFoundError(RegistryError):
-    """Something named in a request does not exist; ``field`` says which input named it."""
-
-    def __init__(self, message: str, field: str | None = None) -> None:
-        super().__init__(message)
-        self.field = field
-
-
-class ConflictError(RegistryError):
-    """The request contradicts the registry's state (a reserved alias, a log still recording)."""
-
-    def __init__(self, message: str, field: str | None = None) -> None:
-        super().__init__(message)
-        self.field = field
-
-
-class LeaseLostError(RegistryError):
-    """A worker's claim on a job expired and another worker took the job over."""
-
-
-class LearningLimitError(ServiceError):
-    """Learning hit a resource limit (memory) or its process died; ``code`` says which.
-
-    Deterministic for a given job and limit: the job fails once, it is not retried.
-    """
-
-    def __init__(self, message: str, code: str) -> None:
-        super().__init__(message)
-        self.code = code
-
-
-class StorageFullError(ServiceError):
-    """The disk (or the database's disk) is full: nothing was stored (HTTP 507)."""
-
-
-class UploadError(ServiceError):
-    """An uploaded log is not acceptable (not MCAP, not a demonstration, too large)."""
-
-    def __init__(self, message: str, code: str = "invalid_log") -> None:
-        super().__init__(message)
-        self.code = code
-
-
-class UploadTooLargeError(UploadError):
-    """An upload is larger than the configured limit (HTTP 413)."""
-
-    def __init__(self, message: str) -> None:
-        super().__init__(message, code="payload_too_large")
+def __getattr__(name: str) -> type[Exception]:
+    return moved(__name__, MOVED, name)
 
 
 __all__ = [
-    "ApiClientError",
-    "ApiRefusedError",
-    "ApiUnreachableError",
-    "BadKeyError",
-    "BadMessageError",
-    "CatalogError",
+    "MOVED",
+    "CliError",
     "ConfigError",
-    "ConflictError",
-    "DatabaseUnavailableError",
-    "IngestError",
-    "InvalidParameterError",
-    "InvalidRecordError",
+    "InvalidArgumentError",
     "InvalidStartError",
-    "LearningLimitError",
-    "LeaseLostError",
-    "LogNotFoundError",
-    "NotFoundError",
-    "RecoveryError",
-    "RegistryError",
-    "RobotLinkError",
     "ServiceError",
     "SimulationError",
     "StartOffSurfaceError",
-    "StorageFullError",
     "UnknownSceneError",
-    "UploadError",
-    "UploadTooLargeError",
+    "moved",
 ]

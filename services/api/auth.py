@@ -21,7 +21,7 @@ from typing import Any
 from fastapi import Request
 from starlette.concurrency import run_in_threadpool
 
-from cprim.services.api.errors import ApiError
+from cprim.services.api.errors import RouteError
 from cprim.services.registry.database import Database
 from cprim.services.registry.tokens import granted, lookup_token, token_hash
 
@@ -60,14 +60,14 @@ class Authenticator:
         return entry[0]
 
     def verify(self, token: str) -> Principal:
-        """The principal of ``token``. Raises a 401 :class:`ApiError` if it is not valid."""
+        """The principal of ``token``. Raises a 401 :class:`RouteError` if it is not valid."""
         digest = token_hash(token)
         found = self.cached(digest)
         if found is not None:
             return found
         info = lookup_token(self._database, token)
         if info is None:
-            raise ApiError(401, "unauthorized", "unknown or revoked token", headers=_CHALLENGE)
+            raise RouteError(401, "unauthorized", "unknown or revoked token", headers=_CHALLENGE)
         principal = Principal(info.id, info.scopes, granted(info.scopes), info.robot)
         if self._cache_s > 0:
             with self._lock:
@@ -83,9 +83,9 @@ class Authenticator:
 
 
 def bearer_token(header: str | None) -> str:
-    """The token of an ``Authorization: Bearer`` header; a 401 :class:`ApiError` if none."""
+    """The token of an ``Authorization: Bearer`` header; a 401 :class:`RouteError` if none."""
     if not header:
-        raise ApiError(
+        raise RouteError(
             401,
             "unauthorized",
             "missing bearer token: send 'Authorization: Bearer <token>'",
@@ -94,7 +94,7 @@ def bearer_token(header: str | None) -> str:
     scheme, _, token = header.partition(" ")
     token = token.strip()
     if scheme.lower() != "bearer" or not token or len(token) > _MAX_TOKEN_LENGTH:
-        raise ApiError(
+        raise RouteError(
             401,
             "unauthorized",
             "malformed Authorization header: expected 'Bearer <token>'",
@@ -116,7 +116,7 @@ async def authorize(request: Request, scope: str) -> Principal:
         principal = await run_in_threadpool(authenticator.verify, token)
     if scope not in principal.granted:
         has = ", ".join(principal.scopes) or "none"
-        raise ApiError(403, "forbidden", f"this token lacks the scope {scope!r} (it has: {has})")
+        raise RouteError(403, "forbidden", f"this token lacks the scope {scope!r} (it has: {has})")
     request.state.token_id = principal.token_id
     return principal
 

@@ -7,6 +7,17 @@ what an MCAP file decompresses to) -> 413 naming the limit; a full disk (the dat
 directory's, or the database's) -> 507 ``insufficient_storage``, whatever filled; the
 database unreachable -> 503 with ``Retry-After``; anything else -> 500, still JSON, logged
 without the request's headers (so never with a token).
+
+The API's own classes are :class:`~services.errors.ServiceError` (the tree of every service
+is drawn in ``services/errors.py``)::
+
+    ServiceError
+    |-- RouteError                an answer a route gives: ``status``, ``code``, ``field``
+    '-- UploadError               an uploaded log is not acceptable (400, 415: ``code``)
+        '-- UploadTooLargeError     larger than the configured limit (413)
+
+``RouteError`` was ``ApiError`` here: that name is the client's
+(``services/client/errors.py``: what a caller of the API receives).
 """
 
 from __future__ import annotations
@@ -23,18 +34,16 @@ from fastapi.responses import JSONResponse
 from sqlalchemy.exc import DataError, OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from cprim.services.errors import (
+from cprim.services.errors import ConfigError, ServiceError, moved
+from cprim.services.registry.database import Database, is_disk_full
+from cprim.services.registry.errors import (
     CatalogError,
-    ConfigError,
-    ConflictError,
     DatabaseUnavailableError,
     LogNotFoundError,
-    NotFoundError,
+    RegistryConflictError,
+    RegistryNotFoundError,
     StorageFullError,
-    UploadError,
-    UploadTooLargeError,
 )
-from cprim.services.registry.database import Database, is_disk_full
 
 logger = logging.getLogger("cprim.api")
 
@@ -51,8 +60,8 @@ _HTTP_CODES = {
 }
 
 
-class ApiError(Exception):
-    """An error the API answers with ``status`` and the JSON error body."""
+class RouteError(ServiceError):
+    """An error a route answers with ``status`` and the JSON error body."""
 
     def __init__(
         self,
@@ -68,6 +77,29 @@ class ApiError(Exception):
         self.message = message
         self.field = field
         self.headers = headers or {}
+
+
+class UploadError(ServiceError):
+    """An uploaded log is not acceptable (not MCAP, not a demonstration, too large)."""
+
+    def __init__(self, message: str, code: str = "invalid_log") -> None:
+        super().__init__(message)
+        self.code = code
+
+
+class UploadTooLargeError(UploadError):
+    """An upload is larger than the configured limit (HTTP 413)."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message, code="payload_too_large")
+
+
+#: Old name here -> (where it lives now, its name there): importing it warns.
+MOVED = {"ApiError": ("cprim.services.api.errors", "RouteError")}
+
+
+def __getattr__(name: str) -> type[Exception]:
+    return moved(__name__, MOVED, name)
 
 
 def error_response(
@@ -124,7 +156,7 @@ def _http(request: Request, exc: Exception) -> JSONResponse:
 
 
 def _api(_request: Request, exc: Exception) -> JSONResponse:
-    assert isinstance(exc, ApiError)
+    assert isinstance(exc, RouteError)
     return error_response(exc.status, exc.code, exc.message, exc.field, exc.headers)
 
 
@@ -188,12 +220,12 @@ def install_error_handlers(app: FastAPI, database: Database, retry_after_s: int)
 
     app.add_exception_handler(RequestValidationError, _validation)
     app.add_exception_handler(StarletteHTTPException, _http)
-    app.add_exception_handler(ApiError, _api)
+    app.add_exception_handler(RouteError, _api)
     app.add_exception_handler(DatabaseUnavailableError, unavailable)
     app.add_exception_handler(OperationalError, unavailable)
     app.add_exception_handler(LogNotFoundError, not_found)
-    app.add_exception_handler(NotFoundError, not_found)
-    app.add_exception_handler(ConflictError, conflict)
+    app.add_exception_handler(RegistryNotFoundError, not_found)
+    app.add_exception_handler(RegistryConflictError, conflict)
     app.add_exception_handler(CatalogError, catalog)
     app.add_exception_handler(UploadError, upload)
     app.add_exception_handler(ConfigError, config)
@@ -203,4 +235,12 @@ def install_error_handlers(app: FastAPI, database: Database, retry_after_s: int)
     app.add_exception_handler(Exception, internal)
 
 
-__all__ = ["ApiError", "error_response", "field_path", "install_error_handlers"]
+__all__ = [
+    "MOVED",
+    "RouteError",
+    "UploadError",
+    "UploadTooLargeError",
+    "error_response",
+    "field_path",
+    "install_error_handlers",
+]

@@ -25,8 +25,8 @@ from sqlalchemy.exc import OperationalError
 from starlette.concurrency import run_in_threadpool
 
 from cprim.services.api.auth import Authenticator, bearer_token
-from cprim.services.api.errors import ApiError, error_response
-from cprim.services.errors import DatabaseUnavailableError
+from cprim.services.api.errors import RouteError, error_response
+from cprim.services.registry.errors import DatabaseUnavailableError
 from cprim.services.registry.tokens import token_hash
 
 Scope = MutableMapping[str, Any]
@@ -44,8 +44,8 @@ def _header(scope: Scope, name: bytes) -> str | None:
     return None
 
 
-def _too_large(limit: int, setting: str) -> ApiError:
-    return ApiError(
+def _too_large(limit: int, setting: str) -> RouteError:
+    return RouteError(
         413,
         "payload_too_large",
         f"the request body is larger than the limit of {limit} bytes ({setting})",
@@ -97,7 +97,7 @@ class BodyGuard:
                 raise _too_large(limit, setting)
             if not upload and length is None:
                 receive = await self._buffered(receive, limit, setting)
-        except ApiError as exc:
+        except RouteError as exc:
             response = error_response(exc.status, exc.code, exc.message, exc.field, exc.headers)
             await response(scope, receive, send)
             return

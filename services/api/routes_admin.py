@@ -22,7 +22,7 @@ from cprim.schemas.api import (
     TokenView,
 )
 from cprim.services.api.auth import Principal, require
-from cprim.services.api.errors import ApiError
+from cprim.services.api.errors import RouteError
 from cprim.services.api.responses import ETAG, NOT_MODIFIED, errors
 from cprim.services.api.state import app_state
 from cprim.services.api.views import json_response, token_view
@@ -76,7 +76,7 @@ def remove_alias(
 )
 def post_token(request: Request, body: TokenRequest, _principal: Principal = _ADMIN) -> Response:
     if body.label == BOOTSTRAP_LABEL:
-        raise ApiError(
+        raise RouteError(
             422,
             "invalid_request",
             f"label: {BOOTSTRAP_LABEL!r} is reserved for the token made from CPRIM_ADMIN_TOKEN",

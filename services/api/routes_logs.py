@@ -19,7 +19,7 @@ from starlette.concurrency import run_in_threadpool
 from cprim.schemas.api import ID_PATTERN, LogList, LogView, SegmentList
 from cprim.schemas.robot import MAX_ROBOT_NAME_LENGTH, ROBOT_NAME_PATTERN
 from cprim.services.api.auth import Principal, require
-from cprim.services.api.errors import ApiError
+from cprim.services.api.errors import RouteError
 from cprim.services.api.responses import ETAG, LOCATION, NOT_MODIFIED, errors
 from cprim.services.api.state import app_state
 from cprim.services.api.upload import (
@@ -32,8 +32,8 @@ from cprim.services.api.upload import (
     upload_robot,
 )
 from cprim.services.api.views import json_response, log_view, segment_view
-from cprim.services.errors import LogNotFoundError, NotFoundError
 from cprim.services.registry.catalog import LogRecord
+from cprim.services.registry.errors import LogNotFoundError, RegistryNotFoundError
 from cprim.services.registry.models import LOG_STATUSES
 from cprim.services.registry.segments import ensure_segments
 
@@ -63,11 +63,11 @@ _UPLOAD_BODY = {
 
 def _log(request: Request, log_id: str) -> LogRecord:
     if not _ID.match(log_id):
-        raise NotFoundError(f"no log {log_id!r}", field="log_id")
+        raise RegistryNotFoundError(f"no log {log_id!r}", field="log_id")
     try:
         return app_state(request).catalog.get(log_id)
     except LogNotFoundError:
-        raise NotFoundError(f"no log {log_id!r}", field="log_id") from None
+        raise RegistryNotFoundError(f"no log {log_id!r}", field="log_id") from None
 
 
 @router.get("/logs", response_model=LogList, responses=_LIST, summary="Catalogued logs")
@@ -107,7 +107,7 @@ def get_segments(request: Request, log_id: LogIdParam, _principal: Principal = _
         raise decoded_too_large(exc, f"log {log.id}", Path_(log.path)) from None
     except PipelineError as exc:
         message = " ".join(str(exc).replace(log.path, f"log {log.id}").split())
-        raise ApiError(
+        raise RouteError(
             422, "cannot_segment", f"log {log.id!r} cannot be segmented: {message}", "log_id"
         ) from None
     body = SegmentList(log_id=log.id, segments=[segment_view(s) for s in segments])

@@ -35,7 +35,7 @@ from cprim.schemas.api import (
 from cprim.schemas.params import STABILITY_WINDOWS_S, LearningParams
 from cprim.schemas.primitive import PrimitiveRecord
 from cprim.services.api.auth import Principal, authorize, require
-from cprim.services.api.errors import ApiError
+from cprim.services.api.errors import RouteError
 from cprim.services.api.etag import conditional
 from cprim.services.api.responses import ETAG, LOCATION, NOT_MODIFIED, VERSION_HEADERS, errors
 from cprim.services.api.state import AppState, app_state, on_database
@@ -48,8 +48,12 @@ from cprim.services.api.views import (
     version_response,
     version_url,
 )
-from cprim.services.errors import ConflictError, LogNotFoundError, NotFoundError
 from cprim.services.registry.catalog import LogRecord
+from cprim.services.registry.errors import (
+    LogNotFoundError,
+    RegistryConflictError,
+    RegistryNotFoundError,
+)
 from cprim.services.registry.jobs import JobInfo, get_job, submit_job
 from cprim.services.registry.segments import get_segment
 from cprim.services.registry.versions import figure_png, get_primitive, list_primitives
@@ -88,8 +92,8 @@ def _resolve_demonstrations(state: AppState, body: PrimitiveRequest) -> list[dic
         if item.segment_id is not None:
             try:
                 segment = get_segment(state.database, item.segment_id)
-            except NotFoundError as exc:
-                raise NotFoundError(str(exc), field=f"{where}.segment_id") from None
+            except RegistryNotFoundError as exc:
+                raise RegistryNotFoundError(str(exc), field=f"{where}.segment_id") from None
             log_id = segment.log_id
             start_ns: int | None = segment.start_ns
             end_ns: int | None = segment.end_ns
@@ -98,9 +102,9 @@ def _resolve_demonstrations(state: AppState, body: PrimitiveRequest) -> list[dic
         try:
             log = state.catalog.get(log_id)
         except LogNotFoundError:
-            raise NotFoundError(f"no log {log_id!r}", field=f"{where}.log_id") from None
+            raise RegistryNotFoundError(f"no log {log_id!r}", field=f"{where}.log_id") from None
         if log.status not in _LEARNABLE:
-            raise ConflictError(
+            raise RegistryConflictError(
                 f"log {log_id!r} is {log.status}: only closed or recovered logs can be learned",
                 field=f"{where}.log_id",
             )
@@ -123,14 +127,14 @@ def _check_span(log: LogRecord, start_ns: int | None, end_ns: int | None, where:
         return
     inside = f"log {log.id!r} holds [{log.start_ns}, {log.end_ns}] ns"
     if start_ns is not None and start_ns > log.end_ns:
-        raise ApiError(
+        raise RouteError(
             422,
             "span_out_of_range",
             f"{where}.start_ns: {start_ns} is after the end of the log ({inside})",
             f"{where}.start_ns",
         )
     if end_ns is not None and end_ns < log.start_ns:
-        raise ApiError(
+        raise RouteError(
             422,
             "span_out_of_range",
             f"{where}.end_ns: {end_ns} is before the start of the log ({inside})",
@@ -198,7 +202,7 @@ async def create_primitive(
             version_response, request, state, key, cache_control=IMMUTABLE, status=201
         )
     if job.state == "failed":
-        raise ApiError(
+        raise RouteError(
             422,
             job.error_code or "learning_failed",
             f"learning failed (job {job.id}): {job.error_message}",
@@ -274,12 +278,12 @@ async def get_by_ref(
     state = app_state(request)
     name, at, alias = ref.partition("@")
     if not _NAME.match(name):
-        raise ApiError(422, "invalid_request", f"name {name!r} must match {NAME_PATTERN}", "name")
+        raise RouteError(422, "invalid_request", f"name {name!r} must match {NAME_PATTERN}", "name")
     if not at:
         info = await run_in_threadpool(get_primitive, state.database, name)
         return json_response(request, primitive_view(info).model_dump_json().encode())
     if not _NAME.match(alias):
-        raise ApiError(
+        raise RouteError(
             422, "invalid_request", f"alias {alias!r} must match {NAME_PATTERN}", "alias"
         )
     return await on_database(state, _by_alias, request, state, name, alias)

@@ -27,7 +27,7 @@ from cprim.schemas.api import (
     JobView,
 )
 from cprim.services.api.auth import Principal, require
-from cprim.services.api.errors import ApiError
+from cprim.services.api.errors import RouteError
 from cprim.services.api.responses import ETAG, NOT_MODIFIED, errors
 from cprim.services.api.state import app_state
 from cprim.services.api.views import job_view, json_response
@@ -111,7 +111,7 @@ def post_execution(
     elif body.robot in ("", principal.robot):
         report["robot"] = principal.robot
     else:
-        raise ApiError(
+        raise RouteError(
             403,
             "forbidden",
             f"robot: this token reports for robot {principal.robot!r} only, not {body.robot!r}",

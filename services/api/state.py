@@ -28,10 +28,11 @@ from cprim.services.api.auth import Authenticator
 from cprim.services.api.etag import BodyCache
 from cprim.services.api.metrics import Metrics
 from cprim.services.api.settings import ApiSettings
-from cprim.services.errors import ConfigError, DatabaseUnavailableError
+from cprim.services.errors import ConfigError
 from cprim.services.registry.catalog import Catalog
 from cprim.services.registry.connect import resolve_url
 from cprim.services.registry.database import Database, describe
+from cprim.services.registry.errors import DatabaseUnavailableError
 from cprim.services.registry.hot import HotLookups
 from cprim.services.registry.migrate import upgrade
 from cprim.services.registry.tokens import bootstrap_token

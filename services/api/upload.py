@@ -41,10 +41,11 @@ from starlette.formparsers import MultiPartException, MultiPartParser
 from cprim.pipeline.errors import LogReadError, LogTooLargeError
 from cprim.pipeline.logs.mcap_stream import DecodeLimits, iter_records
 from cprim.schemas.robot import robot_dirname, robot_name_problem
-from cprim.services.errors import StorageFullError, UploadError, UploadTooLargeError
+from cprim.services.api.errors import UploadError, UploadTooLargeError
 from cprim.services.limits import LIMIT_VARIABLES
 from cprim.services.registry.catalog import Catalog, LogRecord, TeachEvent
 from cprim.services.registry.database import is_disk_full
+from cprim.services.registry.errors import StorageFullError
 
 #: The first bytes of every MCAP file.
 MCAP_MAGIC = b"\x89MCAP0\r\n"

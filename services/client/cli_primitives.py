@@ -24,7 +24,7 @@ from cprim.services.client.cli_common import (
     note,
     print_json,
 )
-from cprim.services.errors import InvalidParameterError
+from cprim.services.errors import InvalidArgumentError
 
 if TYPE_CHECKING:
     from cprim.schemas.api import PrimitiveView, SegmentView
@@ -50,7 +50,7 @@ def parse_time(text: str | None, flag: str, now_ns: int) -> int | None:
 
     Raises
     ------
-    InvalidParameterError
+    InvalidArgumentError
         Naming the flag and the forms it takes.
     """
     if text is None:
@@ -61,7 +61,7 @@ def parse_time(text: str | None, flag: str, now_ns: int) -> int | None:
     try:
         moment = datetime.fromisoformat(text.strip())
     except ValueError:
-        raise InvalidParameterError(f"{flag} {text!r}: expected {_TIME_FORMS}") from None
+        raise InvalidArgumentError(f"{flag} {text!r}: expected {_TIME_FORMS}") from None
     return round(moment.astimezone().timestamp() * 1e9)
 
 
@@ -73,7 +73,7 @@ def _taught(
     now_ns = time.time_ns()
     since_ns, until_ns = parse_time(since, "--since", now_ns), parse_time(until, "--until", now_ns)
     if since_ns is not None and until_ns is not None and until_ns <= since_ns:
-        raise InvalidParameterError(f"--until {until!r} is not after --since {since!r}")
+        raise InvalidArgumentError(f"--until {until!r} is not after --since {since!r}")
     found = client.logs.taught_segments(robot, since_ns=since_ns, until_ns=until_ns, label=label)
     start = f" from {stamp(since_ns)}" if since_ns is not None else ""
     end = f" until {stamp(until_ns)}" if until_ns is not None else ""
@@ -82,7 +82,7 @@ def _taught(
         recording = len(client.logs.list(robot=robot, status="recording").logs)
         still = f"; {recording} of its logs still recording" if recording else ""
         labelled = f" labelled {label!r}" if label else ""
-        raise InvalidParameterError(
+        raise InvalidArgumentError(
             f"robot {robot!r} has no demonstrations{labelled} marked by teach events in its "
             f"{where}{still}: see `cprim logs list --robot {robot}`"
         )
@@ -100,7 +100,7 @@ def _by_id(flag: str, key: str, ids: list[str]) -> list[Demonstration]:
         try:
             refs.append(DemonstrationRef.model_validate({key: given}))
         except ValidationError as exc:
-            raise InvalidParameterError(f"{flag} {given!r}: {exc.errors()[0]['msg']}") from None
+            raise InvalidArgumentError(f"{flag} {given!r}: {exc.errors()[0]['msg']}") from None
     return refs
 
 
@@ -147,11 +147,11 @@ def learn(
 
     with failures():
         if robot is None and (since or until or label):
-            raise InvalidParameterError(
+            raise InvalidArgumentError(
                 "--since, --until and --label select among --robot's logs: give --robot"
             )
         if robot is None and not segment and not log:
-            raise InvalidParameterError("give --robot, --segment or --log: what to learn from")
+            raise InvalidArgumentError("give --robot, --segment or --log: what to learn from")
         params = learning_params(param) if param else None
         with connect(url, token) as client:
             demonstrations: list[Demonstration] = []
@@ -279,7 +279,7 @@ def alias(
     """Show the version an alias names; with VERSION, point it there; --delete removes it."""
     with failures():
         if delete and version is not None:
-            raise InvalidParameterError("give VERSION (to set the alias) or --delete, not both")
+            raise InvalidArgumentError("give VERSION (to set the alias) or --delete, not both")
         with connect(url, token) as client:
             if delete:
                 client.primitives.delete_alias(name, alias_name)

@@ -15,8 +15,21 @@
   body, a header missing): the server is not cprim, or not this version of it.
 - :class:`JobTimeoutError`: a job was still queued or running when a wait ended.
 
-Every one is a :class:`~services.errors.ServiceError`, so ``cprim`` prints it as
-``cprim: error: ...`` and exits 2.
+Every one is a :class:`~services.errors.ServiceError` (the tree of every service is drawn
+in ``services/errors.py``), so ``cprim`` prints it as ``cprim: error: ...`` and exits 2.
+These names are public (``cprim.ApiError``, ``cprim.ClientError``); the API's internal
+classes have names of their own (``RouteError``, ``RegistryNotFoundError``)::
+
+    ServiceError
+    '-- ClientError
+        |-- UnreachableError
+        |-- InvalidResponseError
+        |-- JobTimeoutError
+        '-- ApiError
+            |-- BadRequestError, UnauthorizedError, ForbiddenError, NotFoundError
+            |-- ConflictError, PayloadTooLargeError, ServerError
+            '-- InvalidRequestError
+                '-- LearningFailedError
 """
 
 from __future__ import annotations

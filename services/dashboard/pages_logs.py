@@ -26,8 +26,8 @@ from cprim.schemas.robot import ROBOT_NAME_PATTERN
 from cprim.services.api.state import app_state
 from cprim.services.dashboard.render import PageRoute, dashboard
 from cprim.services.dashboard.session import viewer
-from cprim.services.errors import LogNotFoundError, NotFoundError
 from cprim.services.registry.catalog import LogRecord
+from cprim.services.registry.errors import LogNotFoundError, RegistryNotFoundError
 from cprim.services.registry.segments import ensure_segments, stored_segments
 from cprim.services.registry.versions import list_primitives
 
@@ -69,11 +69,11 @@ def robot_rows(logs: list[LogRecord]) -> list[RobotRow]:
 
 def _log(request: Request, log_id: str) -> LogRecord:
     if not _ID.match(log_id):
-        raise NotFoundError(f"no log {log_id!r}", field="log_id")
+        raise RegistryNotFoundError(f"no log {log_id!r}", field="log_id")
     try:
         return app_state(request).catalog.get(log_id)
     except LogNotFoundError:
-        raise NotFoundError(f"no log {log_id!r}", field="log_id") from None
+        raise RegistryNotFoundError(f"no log {log_id!r}", field="log_id") from None
 
 
 @router.get("/ui")
@@ -92,11 +92,11 @@ def home(request: Request) -> Response:
 def robot_page(request: Request, robot: str) -> Response:
     viewer(request, "logs:read")
     if len(robot) > 255 or not _ROBOT.match(robot):
-        raise NotFoundError(f"no robot {robot!r}", field="robot")
+        raise RegistryNotFoundError(f"no robot {robot!r}", field="robot")
     state = app_state(request)
     logs = state.catalog.list(robot=robot)
     if not logs:
-        raise NotFoundError(f"no logs of robot {robot!r}", field="robot")
+        raise RegistryNotFoundError(f"no logs of robot {robot!r}", field="robot")
     newest = sorted(logs, key=lambda log: log.created_at, reverse=True)[:MAX_LOGS]
     rows = [
         {

@@ -29,7 +29,7 @@ from cprim.services.api.etag import conditional
 from cprim.services.api.state import app_state
 from cprim.services.dashboard.render import PageRoute, dashboard
 from cprim.services.dashboard.session import viewer
-from cprim.services.errors import NotFoundError
+from cprim.services.registry.errors import RegistryNotFoundError
 from cprim.services.registry.versions import (
     PrimitiveInfo,
     VersionMeta,
@@ -52,13 +52,13 @@ router = APIRouter(route_class=PageRoute, include_in_schema=False)
 
 def _name(name: str) -> str:
     if len(name) > 64 or not _NAME.match(name):
-        raise NotFoundError(f"no primitive named {name!r}", field="name")
+        raise RegistryNotFoundError(f"no primitive named {name!r}", field="name")
     return name
 
 
 def _number(name: str, number: str) -> int:
     if not _NUMBER.match(number) or int(number) > MAX_VERSION:
-        raise NotFoundError(f"primitive {name!r} has no version {number!r}", field="number")
+        raise RegistryNotFoundError(f"primitive {name!r} has no version {number!r}", field="number")
     return int(number)
 
 
@@ -66,7 +66,7 @@ def _meta(info: PrimitiveInfo, number: int) -> VersionMeta:
     for meta in info.versions:
         if meta.number == number:
             return meta
-    raise NotFoundError(f"primitive {info.name!r} has no version {number}", field="number")
+    raise RegistryNotFoundError(f"primitive {info.name!r} has no version {number}", field="number")
 
 
 def source_logs(meta: VersionMeta) -> dict[str, str]:

@@ -33,7 +33,11 @@ from fastapi.routing import APIRoute
 from jinja2 import Environment, PackageLoader, StrictUndefined, select_autoescape
 from sqlalchemy.exc import OperationalError
 
-from cprim.services.errors import DatabaseUnavailableError, LogNotFoundError, NotFoundError
+from cprim.services.registry.errors import (
+    DatabaseUnavailableError,
+    LogNotFoundError,
+    RegistryNotFoundError,
+)
 
 #: The packaged assets and their media types (``static/README.md`` says where they are from).
 ASSETS = {"htmx.min.js": "text/javascript", "dashboard.css": "text/css"}
@@ -179,7 +183,7 @@ class PageRoute(APIRoute):
                 return await handler(request)
             except PageExit as exc:
                 return exc.response
-            except (NotFoundError, LogNotFoundError) as exc:
+            except (RegistryNotFoundError, LogNotFoundError) as exc:
                 return dashboard(request).error(request, 404, "Not found", str(exc))
             except RequestValidationError:
                 message = f"there is no page {request.url.path}"

@@ -24,7 +24,7 @@ from fastapi import APIRouter, Form, Query, Request, Response
 from fastapi.responses import RedirectResponse
 
 from cprim.services.api.auth import Authenticator, Principal
-from cprim.services.api.errors import ApiError
+from cprim.services.api.errors import RouteError
 from cprim.services.api.state import app_state
 from cprim.services.dashboard.render import PAGE_HEADERS, PageExit, PageRoute, dashboard
 from cprim.services.registry.tokens import token_hash
@@ -74,7 +74,7 @@ def _verify(authenticator: Authenticator, token: str) -> Principal | None:
         return found
     try:
         return authenticator.verify(token)
-    except ApiError:
+    except RouteError:
         return None
 
 

@@ -34,8 +34,9 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from cprim.schemas import PrimitiveRecord
 from cprim.services.cell_run import reproduce
+from cprim.services.demo.errors import DemoError
 from cprim.services.demo.report import LEGEND, Row, plot_executions, table, write_report
-from cprim.services.demo.stack import DemoApi, DemoError, Stack
+from cprim.services.demo.stack import DemoApi, Stack
 from cprim.services.executor.run import (
     RunResult,
     ZenohRobot,

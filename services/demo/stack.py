@@ -26,13 +26,9 @@ from typing import Any
 
 import httpx
 
+from cprim.services.demo.errors import DemoError
 from cprim.services.demo.processes import ChildProcess, free_port
-from cprim.services.errors import ServiceError
 from cprim.services.executor.api_client import ApiClient, api_message
-
-
-class DemoError(ServiceError):
-    """A service of the demo did not start, answer or finish in time (one line)."""
 
 
 def demo_environment(admin_token: str, environ: Mapping[str, str] = os.environ) -> dict[str, str]:

@@ -3,7 +3,7 @@
 The executor pulls and reports through the typed client, :mod:`services.client`.
 :class:`ApiClient` sends ``Authorization: Bearer <token>``; the API unreachable (connection
 refused, a timeout, a broken connection) or answering 5xx is an
-:class:`~services.errors.ApiUnreachableError` whose message says why (``cannot reach the
+:class:`~services.executor.errors.ApiUnreachableError` whose message says why (``cannot reach the
 API at http://...: connection refused``); other answers are returned as they are.
 """
 
@@ -15,8 +15,8 @@ from typing import Any
 
 import httpx
 
-from cprim.services.errors import ApiUnreachableError
 from cprim.services.executor.api_errors import DEFAULT_TIMEOUT_S
+from cprim.services.executor.errors import ApiUnreachableError
 
 _ERRNO = re.compile(r"^\[Errno -?\d+\]\s*")
 

@@ -1,9 +1,9 @@
 """The executor's failures talking to the API (through :mod:`services.client`), in its words.
 
 - No answer (connection refused, a timeout, a broken connection), or a 5xx:
-  :class:`~services.errors.ApiUnreachableError` saying why (``cannot reach the API at
+  :class:`~services.executor.errors.ApiUnreachableError` saying why (``cannot reach the API at
   http://...: connection refused``); callers fall back to the cache or the outbox.
-- 401/403: :class:`~services.errors.ApiRefusedError` about the token (never showing it).
+- 401/403: :class:`~services.executor.errors.ApiRefusedError` about the token (never showing it).
 - Any other 4xx (404 an unknown primitive, version or alias): ``ApiRefusedError`` with the
   API's own message, which names what is unknown.
 """
@@ -11,7 +11,7 @@
 from __future__ import annotations
 
 from cprim.services.client.errors import ApiError, ServerError, UnreachableError
-from cprim.services.errors import ApiRefusedError, ApiUnreachableError
+from cprim.services.executor.errors import ApiRefusedError, ApiUnreachableError
 
 #: Default timeout of one request, seconds (a robot does not wait long for the registry).
 DEFAULT_TIMEOUT_S = 5.0

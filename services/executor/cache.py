@@ -33,7 +33,7 @@ from pydantic import ValidationError
 from pydantic_core import ErrorDetails
 
 from cprim.schemas import PrimitiveRecord
-from cprim.services.errors import InvalidRecordError
+from cprim.services.executor.errors import InvalidRecordError
 from cprim.services.executor.refs import PrimitiveRef
 
 #: Subdirectories of the cache directory for reports.

@@ -31,7 +31,7 @@ from rich.table import Table
 
 from cprim.schemas.arrays import FloatArray
 from cprim.services.cli_errors import one_line_errors, parse_point
-from cprim.services.errors import InvalidParameterError, ServiceError, UnknownSceneError
+from cprim.services.errors import InvalidArgumentError, ServiceError, UnknownSceneError
 from cprim.services.executor.backend import CellBackend
 from cprim.services.executor.control import ControllerOptions
 from cprim.services.executor.pull import PulledPrimitive, load_local, pull
@@ -101,7 +101,7 @@ def controller_options(request: ExecuteRequest) -> ControllerOptions:
         name = str(error["loc"][0]) if error["loc"] else ""
         flag = _FLAGS.get(name, "--workspace-min/--workspace-max")
         message = str(error["msg"]).removeprefix("Value error, ")
-        raise InvalidParameterError(f"{flag}: {message}") from None
+        raise InvalidArgumentError(f"{flag}: {message}") from None
 
 
 def _check(
@@ -109,32 +109,32 @@ def _check(
 ) -> CellBackend | None:
     """Validate the flags; with ``--backend sim``, open the cell (its scene is a flag)."""
     if request.backend not in ("zenoh", "sim"):
-        raise InvalidParameterError(f"--backend {request.backend!r}: expected zenoh or sim")
+        raise InvalidArgumentError(f"--backend {request.backend!r}: expected zenoh or sim")
     if (request.ref is None) == (request.record is None):
         both = ", not both" if request.ref is not None else ""
-        raise InvalidParameterError(
+        raise InvalidArgumentError(
             f"give a primitive reference (NAME, NAME@ALIAS or NAME/VERSION) or --record FILE{both}"
         )
     if request.ref is not None and settings.api_url is None:
-        raise InvalidParameterError(
+        raise InvalidArgumentError(
             f"no API to pull {request.ref} from: give --api URL or CPRIM_API_URL"
         )
     if request.backend == "sim" and request.scene is None:
-        raise InvalidParameterError("--backend sim needs --scene NAME (see cprim sim scenes)")
+        raise InvalidArgumentError("--backend sim needs --scene NAME (see cprim sim scenes)")
     cell = None
     if request.scene is not None and request.backend == "sim":
         try:
             cell = open_cell(request.scene)
         except UnknownSceneError as exc:
-            raise InvalidParameterError(f"--scene {request.scene!r}: {exc}") from None
+            raise InvalidArgumentError(f"--scene {request.scene!r}: {exc}") from None
     if request.start and request.starts is not None:
-        raise InvalidParameterError("give --starts N or --start X,Y,Z (repeatable), not both")
+        raise InvalidArgumentError("give --starts N or --start X,Y,Z (repeatable), not both")
     if request.mode not in ("peer", "client"):
-        raise InvalidParameterError(f"--mode {request.mode!r}: expected peer or client")
+        raise InvalidArgumentError(f"--mode {request.mode!r}: expected peer or client")
     if not 0.0 < request.mass_kg <= 1000.0:
-        raise InvalidParameterError(f"--mass-kg {request.mass_kg:g}: must be in (0, 1000] kg")
+        raise InvalidArgumentError(f"--mass-kg {request.mass_kg:g}: must be in (0, 1000] kg")
     if not 0.0 < request.state_timeout_s <= 600.0:
-        raise InvalidParameterError(
+        raise InvalidArgumentError(
             f"--state-timeout-s {request.state_timeout_s:g}: must be in (0, 600] s"
         )
     check_robot(request.robot)

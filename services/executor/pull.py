@@ -11,12 +11,12 @@ a reference (:mod:`.refs`):
   :class:`~schemas.primitive.PrimitiveRecord` and stored (``pulled``; an alias's answer is
   also stored under its version number);
 - the API unreachable (connection refused, timeout, 5xx): the cached copy with a warning
-  (``offline``), or, without one, :class:`~services.errors.ApiUnreachableError`
+  (``offline``), or, without one, :class:`~services.executor.errors.ApiUnreachableError`
   (``cannot reach the API at http://...: connection refused, and no cached copy of
   funnel@latest in DIR``);
 - 404 (unknown primitive, version or alias), 401/403 (the token), other 4xx:
-  :class:`~services.errors.ApiRefusedError` in one line; never falls back to the cache;
-- a cached copy that fails validation: :class:`~services.errors.InvalidRecordError` naming
+  :class:`~services.executor.errors.ApiRefusedError` in one line; never falls back to the cache;
+- a cached copy that fails validation: :class:`~services.executor.errors.InvalidRecordError` naming
   the file and the field (nothing has moved yet).
 
 :func:`load_local` reads a record file instead (``cprim execute --record FILE``).
@@ -39,9 +39,9 @@ from cprim.services.client.errors import (
     UnreachableError,
 )
 from cprim.services.client.primitives import NotModified
-from cprim.services.errors import ApiUnreachableError, InvalidRecordError
 from cprim.services.executor.api_errors import DEFAULT_TIMEOUT_S, refused, unreachable
 from cprim.services.executor.cache import CacheEntry, PrimitiveCache, default_cache_dir
+from cprim.services.executor.errors import ApiUnreachableError, InvalidRecordError
 from cprim.services.executor.records import load_record
 from cprim.services.executor.refs import PrimitiveRef, parse_ref
 

@@ -1,6 +1,6 @@
 """Primitive records for the executor: read one, override its axes, check it can run.
 
-Every failure is an :class:`~services.errors.InvalidRecordError` with one line naming the
+Every failure is an :class:`~services.executor.errors.InvalidRecordError` with one line naming the
 file and the offending value. :func:`check_record` runs before any motion and rejects what
 the schema allows but this executor cannot run safely (another frame, compliant axes that
 are not compliant, a set-point speed at which the soft contact lifts off, gains the
@@ -16,8 +16,8 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from cprim.schemas import PrimitiveRecord
-from cprim.services.errors import InvalidRecordError
 from cprim.services.executor.control import ControllerOptions, frame_basis
+from cprim.services.executor.errors import InvalidRecordError
 
 #: Above this set-point speed the default soft contact lifts off
 #: (docs/architecture.md#the-simulated-cell).

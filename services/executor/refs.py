@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from urllib.parse import quote
 
 from cprim.schemas.api import MAX_VERSION, NAME_PATTERN
-from cprim.services.errors import InvalidParameterError
+from cprim.services.errors import InvalidArgumentError
 
 _NAME = NAME_PATTERN.removeprefix("^").removesuffix("$")
 _REF = re.compile(rf"(?P<name>{_NAME})(?:@(?P<alias>{_NAME})|/(?P<version>[0-9]{{1,10}}))?\Z")
@@ -65,13 +65,13 @@ def parse_ref(text: str) -> PrimitiveRef:
 
     Raises
     ------
-    InvalidParameterError
+    InvalidArgumentError
         One line naming the reference and the expected forms.
     """
     found = _REF.match(text.strip())
     version = int(found["version"]) if found and found["version"] else None
     if found is None or (version is not None and not 1 <= version <= MAX_VERSION):
-        raise InvalidParameterError(
+        raise InvalidArgumentError(
             f"invalid primitive reference {text!r}: expected NAME, NAME@ALIAS or NAME/VERSION "
             f"(names and aliases match {NAME_PATTERN}, versions are 1 to {MAX_VERSION})"
         )

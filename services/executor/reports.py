@@ -30,9 +30,9 @@ from pydantic import ValidationError
 from cprim.schemas.api import ExecutionReport
 from cprim.services.client import Client
 from cprim.services.client.errors import ApiError, ServerError, UnreachableError
-from cprim.services.errors import ApiRefusedError, ApiUnreachableError
 from cprim.services.executor.api_errors import DEFAULT_TIMEOUT_S, refused, unreachable
 from cprim.services.executor.cache import PrimitiveCache, default_cache_dir, write_json_atomic
+from cprim.services.executor.errors import ApiRefusedError, ApiUnreachableError
 from cprim.services.executor.pull import Warn, warn_on_stderr
 
 #: Statuses after which a report stays in the outbox (the report is not to blame).

@@ -28,7 +28,7 @@ import numpy as np
 import zenoh
 
 from cprim.schemas.arrays import FloatArray
-from cprim.services.errors import BadMessageError
+from cprim.services.robotbus.errors import BadMessageError
 from cprim.services.robotbus.keys import POSE, WRENCH, subscribe_key
 from cprim.services.robotbus.messages import decode_pose, decode_wrench
 

@@ -30,9 +30,9 @@ from typing import Any
 import zenoh
 
 from cprim.schemas.arrays import FloatArray
-from cprim.services.errors import RobotLinkError
 from cprim.services.executor.backend import Execution
 from cprim.services.executor.control import ImpedanceController, StopReason
+from cprim.services.executor.errors import RobotLinkError
 from cprim.services.executor.robot_state import RobotState, StateListener
 from cprim.services.robotbus.keys import COMMAND, publish_key, reset_key, status_key
 from cprim.services.robotbus.messages import CommandMode, ImpedanceCommand, serialize_command

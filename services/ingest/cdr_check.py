@@ -17,6 +17,8 @@ from typing import Any
 
 from rosbags.interfaces import Nodetype
 
+from cprim.services.ingest.errors import UnsupportedTypeError
+
 _PRIMITIVE_SIZE = {
     "bool": 1,
     "byte": 1,
@@ -43,10 +45,6 @@ _SEQ_FIXED = 2  # (_SEQ_FIXED, alignment, element size)
 _REPEAT = 3  # (_REPEAT, count or -1 for a sequence, element plan)
 
 Plan = tuple[tuple[Any, ...], ...]
-
-
-class UnsupportedTypeError(Exception):
-    """The type has a field the walker does not know (e.g. ``wstring``)."""
 
 
 def _base_ops(name: str) -> list[tuple[Any, ...]]:

@@ -23,7 +23,7 @@ from collections import Counter
 from typing import Any
 
 from cprim.pipeline.logs import ros2
-from cprim.services.errors import BadKeyError
+from cprim.services.ingest.errors import BadKeyError
 from cprim.services.ingest.keys import KeyParser
 
 #: The executor's command topic and its type (docs/contracts.md#topics-and-messages).

@@ -158,7 +158,7 @@ class Importer:
 
         Raises
         ------
-        services.errors.CatalogError
+        services.registry.errors.CatalogError
             The catalog cannot be written (the input's file is removed again).
         OSError
             The data directory cannot be written.
@@ -264,7 +264,7 @@ def iter_import(
         ``robot`` is not a robot name (before anything is read).
     pipeline.errors.ToolConfigError
         The tool file cannot be read.
-    services.errors.CatalogError
+    services.registry.errors.CatalogError
         The catalog cannot be written: the import stops; the rows yielded so far stand.
     """
     with Catalog.for_data_dir(data_dir, catalog_url) as catalog:

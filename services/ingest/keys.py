@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from cprim.schemas.robot import robot_name_problem
-from cprim.services.errors import BadKeyError
+from cprim.services.ingest.errors import BadKeyError
 
 Layout = Literal["rmw_zenoh", "bridge"]
 

@@ -25,7 +25,6 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from cprim.pipeline.logs import ros2
-from cprim.services.errors import CatalogError
 from cprim.services.ingest.executing import ExecutionWatch
 from cprim.services.ingest.keys import KeyParser
 from cprim.services.ingest.logfile import LogFile, Opener, OsFile, error_kind
@@ -33,6 +32,7 @@ from cprim.services.ingest.routes import Rejection, RobotState, Route, Router
 from cprim.services.ingest.settings import IngestSettings
 from cprim.services.ingest.status import Problems
 from cprim.services.registry.catalog import Catalog, TeachEvent
+from cprim.services.registry.errors import CatalogError
 from cprim.services.registry.models import TEACH_EVENTS
 from cprim.services.robotbus.attachment import decode_fields
 

@@ -38,11 +38,12 @@ from mcap.writer import IndexType, Writer
 from cprim.pipeline.errors import CorruptLogError, LogTooLargeError
 from cprim.pipeline.logs import DecodeLimits, ros2
 from cprim.pipeline.logs.mcap_stream import iter_record_groups
-from cprim.services.errors import CatalogError, RecoveryError
+from cprim.services.ingest.errors import RecoveryError
 from cprim.services.ingest.logfile import COMPRESSION, INDEX_TYPES, METADATA_NAME, RECORDER_NAME
 from cprim.services.ingest.recorder import data_files, teach_event
 from cprim.services.limits import limit_message
 from cprim.services.registry.catalog import Catalog, TeachEvent
+from cprim.services.registry.errors import CatalogError
 
 _MAGIC = b"\x89MCAP0\r\n"
 #: The crash point: a record cut short, a chunk torn (it fails to decompress or its CRC).

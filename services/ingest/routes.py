@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 from rosbags.typesys import TypesysError
 
 from cprim.pipeline.logs import ros2
-from cprim.services.errors import BadKeyError
-from cprim.services.ingest.cdr_check import CdrCheck, UnsupportedTypeError, compile_plan
+from cprim.services.ingest.cdr_check import CdrCheck, compile_plan
+from cprim.services.ingest.errors import BadKeyError, UnsupportedTypeError
 from cprim.services.ingest.keys import KeyParser, TopicKey
 from cprim.services.ingest.logfile import LogFile
 

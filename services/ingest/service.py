@@ -22,7 +22,7 @@ from typing import Any
 
 import zenoh
 
-from cprim.services.errors import CatalogError, ConfigError
+from cprim.services.errors import ConfigError
 from cprim.services.ingest.logfile import Opener, OsFile
 from cprim.services.ingest.recorder import Recorder
 from cprim.services.ingest.recovery import Recovered, recover_unfinished
@@ -37,6 +37,7 @@ from cprim.services.ingest.session import (
 from cprim.services.ingest.settings import IngestSettings
 from cprim.services.ingest.status import DROPPED, REJECTED, IngestStats
 from cprim.services.registry.catalog import Catalog
+from cprim.services.registry.errors import CatalogError
 
 logger = logging.getLogger("cprim.ingest")
 

@@ -13,7 +13,7 @@ Every method opens its own short transaction, so one ``Catalog`` may be shared b
 Results are plain frozen dataclasses (:class:`LogRecord`, :class:`TeachEvent`), never ORM
 objects. SQLite (the default, WAL journal, 5 s busy timeout) and PostgreSQL
 (``postgresql://...``, needs the ``psycopg`` driver) work alike. Every database failure is a
-:class:`~services.errors.CatalogError` with a one-line message.
+:class:`~services.registry.errors.CatalogError` with a one-line message.
 """
 
 from __future__ import annotations
@@ -32,8 +32,9 @@ from sqlalchemy.engine import Engine
 from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session, sessionmaker
 
-from cprim.services.errors import CatalogError, ConfigError, LogNotFoundError, StorageFullError
+from cprim.services.errors import ConfigError
 from cprim.services.registry.database import describe, is_disk_full, make_engine
+from cprim.services.registry.errors import CatalogError, LogNotFoundError, StorageFullError
 from cprim.services.registry.models import LOG_STATUSES, TEACH_EVENTS, Base, LogRow, TeachEventRow
 
 _UPDATABLE = frozenset(

@@ -14,9 +14,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from cprim.services.errors import ConfigError, DatabaseUnavailableError
+from cprim.services.errors import ConfigError
 from cprim.services.registry.catalog import Catalog
 from cprim.services.registry.database import Database, default_url
+from cprim.services.registry.errors import DatabaseUnavailableError
 from cprim.services.registry.migrate import upgrade
 
 logger = logging.getLogger("cprim.registry")

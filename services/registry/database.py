@@ -10,8 +10,9 @@ primitive registry, the worker and the API all build their engines with it.
 - ``postgresql://...`` uses the psycopg 3 driver, a pre-ping pool and a connect timeout, so
   that a database that is down gives an error in seconds, never a hang.
 
-Every "cannot reach the database" failure is a :class:`~services.errors.DatabaseUnavailableError`
-(the API answers it with 503 and ``Retry-After``).
+Every "cannot reach the database" failure is a
+:class:`~services.registry.errors.DatabaseUnavailableError` (the API answers it with 503 and
+``Retry-After``).
 """
 
 from __future__ import annotations
@@ -29,7 +30,8 @@ from sqlalchemy.exc import DBAPIError, InterfaceError, OperationalError
 from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 from sqlalchemy.pool import StaticPool
 
-from cprim.services.errors import ConfigError, DatabaseUnavailableError, StorageFullError
+from cprim.services.errors import ConfigError
+from cprim.services.registry.errors import DatabaseUnavailableError, StorageFullError
 
 #: File name of the embedded database under the data directory (shared with the catalog).
 DATABASE_FILE = "catalog.sqlite"

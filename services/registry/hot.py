@@ -9,7 +9,7 @@ unique indexes on ``primitives.name`` and ``aliases (primitive_id, alias)``, or
 
 A miss falls back to :mod:`services.registry.versions`, which says precisely what does not
 exist; a driver error that means the database is out of reach becomes
-:class:`~services.errors.DatabaseUnavailableError`, as everywhere else.
+:class:`~services.registry.errors.DatabaseUnavailableError`, as everywhere else.
 """
 
 from __future__ import annotations
@@ -21,8 +21,8 @@ from sqlalchemy import Select
 from sqlalchemy.exc import DBAPIError
 from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 
-from cprim.services.errors import DatabaseUnavailableError
 from cprim.services.registry.database import Database, aware
+from cprim.services.registry.errors import DatabaseUnavailableError
 from cprim.services.registry.versions import (
     ALIAS_QUERY,
     NUMBER_QUERY,

@@ -23,8 +23,8 @@ from sqlalchemy.dialects.postgresql import insert as postgres_insert
 from sqlalchemy.dialects.sqlite import insert as sqlite_insert
 from sqlalchemy.engine import RowMapping
 
-from cprim.services.errors import LeaseLostError, NotFoundError
 from cprim.services.registry.database import Database, aware
+from cprim.services.registry.errors import LeaseLostError, RegistryNotFoundError
 from cprim.services.registry.models import utc_now
 from cprim.services.registry.primitives import LATEST, AliasRow, JobRow, PrimitiveRow, VersionRow
 
@@ -131,11 +131,11 @@ def submit_job(database: Database, name: str, request: dict[str, Any]) -> JobInf
 
 
 def get_job(database: Database, job_id: str) -> JobInfo:
-    """The job ``job_id``. Raises :class:`NotFoundError` naming it if there is none."""
+    """The job ``job_id``. Raises :class:`RegistryNotFoundError` naming it if there is none."""
     with database.read() as connection:
         row = connection.execute(_job_query().where(_JOBS.c.id == job_id)).mappings().first()
     if row is None:
-        raise NotFoundError(f"no job {job_id!r}", field="job_id")
+        raise RegistryNotFoundError(f"no job {job_id!r}", field="job_id")
     return _job(row, row["version_number"])
 
 

@@ -31,8 +31,8 @@ from alembic.runtime.migration import MigrationContext
 from alembic.script import ScriptDirectory
 from sqlalchemy import text
 
-from cprim.services.errors import DatabaseUnavailableError
 from cprim.services.registry.database import UNAVAILABLE, Database, describe, is_unavailable
+from cprim.services.registry.errors import DatabaseUnavailableError
 
 #: The Alembic environment.
 MIGRATIONS_DIR = Path(__file__).resolve().parent / "migrations"

@@ -19,8 +19,8 @@ from typing import TYPE_CHECKING, Any, cast
 from sqlalchemy import Table, select
 from sqlalchemy.exc import IntegrityError
 
-from cprim.services.errors import NotFoundError
 from cprim.services.registry.database import Database
+from cprim.services.registry.errors import RegistryNotFoundError
 from cprim.services.registry.models import utc_now
 from cprim.services.registry.primitives import SegmentRow
 
@@ -124,11 +124,11 @@ def ensure_segments(
 
 
 def get_segment(database: Database, segment_id: str) -> SegmentInfo:
-    """The segment ``segment_id``. Raises :class:`NotFoundError` naming it."""
+    """The segment ``segment_id``. Raises :class:`RegistryNotFoundError` naming it."""
     with database.read() as connection:
         row = connection.execute(select(_S).where(_S.c.id == segment_id)).first()
     if row is None:
-        raise NotFoundError(f"no segment {segment_id!r}", field="segment_id")
+        raise RegistryNotFoundError(f"no segment {segment_id!r}", field="segment_id")
     return _info(row)
 
 

@@ -25,8 +25,9 @@ from typing import Any, cast
 from sqlalchemy import Table, select, update
 from sqlalchemy.exc import IntegrityError
 
-from cprim.services.errors import ConfigError, NotFoundError
+from cprim.services.errors import ConfigError
 from cprim.services.registry.database import Database, aware
+from cprim.services.registry.errors import RegistryNotFoundError
 from cprim.services.registry.models import utc_now
 from cprim.services.registry.primitives import TokenRow
 
@@ -237,7 +238,7 @@ def revoke_token(database: Database, token_id: str) -> TokenInfo:
             update(_T).where(_T.c.id == token_id).values(revoked_at=utc_now())
         )
         if result.rowcount == 0:
-            raise NotFoundError(f"no token {token_id!r}", field="token_id")
+            raise RegistryNotFoundError(f"no token {token_id!r}", field="token_id")
         row = connection.execute(select(_T).where(_T.c.id == token_id)).one()
     return _info(row)
 

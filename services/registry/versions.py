@@ -17,8 +17,8 @@ from sqlalchemy import Connection, Table, bindparam, case, delete, func, select
 from sqlalchemy.dialects.postgresql import insert as postgres_insert
 from sqlalchemy.dialects.sqlite import insert as sqlite_insert
 
-from cprim.services.errors import ConflictError, NotFoundError
 from cprim.services.registry.database import Database, aware
+from cprim.services.registry.errors import RegistryConflictError, RegistryNotFoundError
 from cprim.services.registry.models import utc_now
 from cprim.services.registry.primitives import (
     LATEST,
@@ -114,7 +114,7 @@ def _key(row: Any, name: str) -> VersionKey:
 def _primitive_id(connection: Connection, name: str) -> int:
     found = connection.execute(select(_P.c.id).where(_P.c.name == name)).scalar()
     if found is None:
-        raise NotFoundError(f"no primitive named {name!r}", field="name")
+        raise RegistryNotFoundError(f"no primitive named {name!r}", field="name")
     return int(found)
 
 
@@ -123,24 +123,29 @@ def resolve(database: Database, name: str, alias: str = LATEST) -> VersionKey:
 
     Raises
     ------
-    NotFoundError
+    RegistryNotFoundError
         Naming the primitive, or the alias, that does not exist.
     """
     with database.read() as connection:
         row = connection.execute(ALIAS_QUERY, {"name": name, "alias": alias}).first()
         if row is None:
             _primitive_id(connection, name)
-            raise NotFoundError(f"primitive {name!r} has no alias {alias!r}", field="alias")
+            raise RegistryNotFoundError(f"primitive {name!r} has no alias {alias!r}", field="alias")
     return _key(row, name)
 
 
 def version_key(database: Database, name: str, number: int) -> VersionKey:
-    """Version ``number`` of ``name``. Raises :class:`NotFoundError` naming what is missing."""
+    """Version ``number`` of ``name``.
+
+    Raises :class:`RegistryNotFoundError` naming what is missing.
+    """
     with database.read() as connection:
         row = connection.execute(NUMBER_QUERY, {"name": name, "number": number}).first()
         if row is None:
             _primitive_id(connection, name)
-            raise NotFoundError(f"primitive {name!r} has no version {number}", field="number")
+            raise RegistryNotFoundError(
+                f"primitive {name!r} has no version {number}", field="number"
+            )
     return _key(row, name)
 
 
@@ -149,7 +154,7 @@ def version_body(database: Database, version_id: int) -> str:
     with database.read() as connection:
         body = connection.execute(select(_V.c.record_json).where(_V.c.id == version_id)).scalar()
     if body is None:
-        raise NotFoundError(f"no version with id {version_id}", field="version")
+        raise RegistryNotFoundError(f"no version with id {version_id}", field="version")
     return str(body)
 
 
@@ -159,7 +164,7 @@ def figure_png(database: Database, name: str, number: int) -> tuple[VersionKey, 
     with database.read() as connection:
         png = connection.execute(select(_V.c.figure_png).where(_V.c.id == key.id)).scalar()
     if png is None:
-        raise NotFoundError(f"version {number} of {name!r} has no figure", field="number")
+        raise RegistryNotFoundError(f"version {number} of {name!r} has no figure", field="number")
     return key, bytes(png)
 
 
@@ -168,7 +173,7 @@ def get_primitive(database: Database, name: str) -> PrimitiveInfo:
     with database.read() as connection:
         row = connection.execute(select(_P).where(_P.c.name == name)).first()
         if row is None:
-            raise NotFoundError(f"no primitive named {name!r}", field="name")
+            raise RegistryNotFoundError(f"no primitive named {name!r}", field="name")
         alias_rows = connection.execute(
             select(_A.c.alias, _V.c.number)
             .join(_V, _V.c.id == _A.c.version_id)
@@ -263,13 +268,13 @@ def set_alias(database: Database, name: str, alias: str, number: int) -> Version
 
     Raises
     ------
-    ConflictError
+    RegistryConflictError
         If ``alias`` is ``latest``: the registry keeps it on the newest version.
-    NotFoundError
+    RegistryNotFoundError
         If the primitive or the version does not exist.
     """
     if alias == LATEST:
-        raise ConflictError(
+        raise RegistryConflictError(
             f"alias {LATEST!r} is kept by the registry on the newest version; choose another",
             field="alias",
         )
@@ -278,7 +283,9 @@ def set_alias(database: Database, name: str, alias: str, number: int) -> Version
         row = connection.execute(NUMBER_QUERY, {"name": name, "number": number}).first()
         if row is None:
             _primitive_id(connection, name)
-            raise NotFoundError(f"primitive {name!r} has no version {number}", field="version")
+            raise RegistryNotFoundError(
+                f"primitive {name!r} has no version {number}", field="version"
+            )
         primitive_id = _primitive_id(connection, name)
         now = utc_now()
         connection.execute(
@@ -293,16 +300,19 @@ def set_alias(database: Database, name: str, alias: str, number: int) -> Version
 
 
 def delete_alias(database: Database, name: str, alias: str) -> None:
-    """Remove ``alias`` of ``name``. Raises :class:`NotFoundError` / :class:`ConflictError`."""
+    """Remove ``alias`` of ``name``.
+
+    Raises :class:`RegistryNotFoundError` or :class:`RegistryConflictError`.
+    """
     if alias == LATEST:
-        raise ConflictError(f"alias {LATEST!r} cannot be removed", field="alias")
+        raise RegistryConflictError(f"alias {LATEST!r} cannot be removed", field="alias")
     with database.write() as connection:
         primitive_id = _primitive_id(connection, name)
         result = connection.execute(
             delete(_A).where(_A.c.primitive_id == primitive_id, _A.c.alias == alias)
         )
         if result.rowcount == 0:
-            raise NotFoundError(f"primitive {name!r} has no alias {alias!r}", field="alias")
+            raise RegistryNotFoundError(f"primitive {name!r} has no alias {alias!r}", field="alias")
 
 
 def record_execution(

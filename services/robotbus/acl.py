@@ -49,7 +49,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal
 
-from cprim.services.errors import ConfigError, InvalidParameterError
+from cprim.services.errors import ConfigError, InvalidArgumentError
 from cprim.services.robotbus import keys
 
 #: The per-role router file, the template of :func:`router_config`.
@@ -146,7 +146,7 @@ def check_identities(robots: Sequence[str], executors: Mapping[str, Sequence[str
     for robot in robots:
         try:
             keys.check_robot(robot)
-        except InvalidParameterError as exc:
+        except InvalidArgumentError as exc:
             raise ConfigError(f"provision: --robot: {exc}") from None
     seen: set[str] = set()
     for user in [INGEST, *robots, *executors]:

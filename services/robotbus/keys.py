@@ -13,7 +13,7 @@ from __future__ import annotations
 import re
 
 from cprim.pipeline.logs import ros2
-from cprim.services.errors import InvalidParameterError
+from cprim.services.errors import InvalidArgumentError
 
 #: Topics, relative to the robot's namespace.
 WRENCH = "ft_sensor/wrench"
@@ -37,12 +37,12 @@ def check_robot(robot: str) -> str:
 
     Raises
     ------
-    InvalidParameterError
+    InvalidArgumentError
         Naming the value, if it is empty or has characters other than letters, digits and
         underscores (or starts with a digit).
     """
     if not _ROBOT.match(robot):
-        raise InvalidParameterError(
+        raise InvalidArgumentError(
             f"invalid robot name {robot!r}: letters, digits and underscores, not starting "
             "with a digit"
         )

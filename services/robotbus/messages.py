@@ -4,7 +4,7 @@ State is the two streams a robot publishes anyway (``WrenchStamped`` of the F/T 
 ``PoseStamped`` of the tool), serialised as in the logs (:mod:`pipeline.logs.ros2`). The
 executor's command is ``cprim_msgs/msg/ImpedanceCommand`` (``schemas/msg``): a mode, the
 set-point ``x*`` and the full 3x3 stiffness ``K`` and damping ``D``, row-major, base frame.
-Every decoder raises :class:`~services.errors.BadMessageError` with one line.
+Every decoder raises :class:`~services.robotbus.errors.BadMessageError` with one line.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import numpy as np
 
 from cprim.pipeline.errors import CorruptLogError
 from cprim.pipeline.logs import ros2
-from cprim.services.errors import BadMessageError
+from cprim.services.robotbus.errors import BadMessageError
 
 _NS_PER_S = 1_000_000_000
 

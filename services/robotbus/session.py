@@ -18,7 +18,7 @@ from typing import Any, Literal
 
 import zenoh
 
-from cprim.services.errors import ConfigError, InvalidParameterError
+from cprim.services.errors import ConfigError, InvalidArgumentError
 from cprim.services.robotbus.attachment import GID_SIZE
 from cprim.services.robotbus.attachment import encode as rmw_attachment
 from cprim.services.robotbus.security import BusSecurity
@@ -38,12 +38,12 @@ def check_endpoints(endpoints: list[str], what: str) -> list[str]:
 
     Raises
     ------
-    InvalidParameterError
+    InvalidArgumentError
         Naming ``what`` and the first bad endpoint.
     """
     for endpoint in endpoints:
         if not _ENDPOINT.match(endpoint):
-            raise InvalidParameterError(
+            raise InvalidArgumentError(
                 f"invalid {what} endpoint {endpoint!r}: expected e.g. tcp/127.0.0.1:7447"
             )
     return endpoints
@@ -118,7 +118,7 @@ class RmwPublisher:
 
     def __init__(self, session: zenoh.Session, key: str, gid: bytes) -> None:
         if len(gid) != GID_SIZE:
-            raise InvalidParameterError(f"a GID has {GID_SIZE} bytes, not {len(gid)}")
+            raise InvalidArgumentError(f"a GID has {GID_SIZE} bytes, not {len(gid)}")
         self.key = key
         self._gid = gid
         self._publisher = session.declare_publisher(

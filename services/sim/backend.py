@@ -26,7 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 from cprim.schemas.arrays import FloatArray, Vec3
-from cprim.services.errors import InvalidParameterError
+from cprim.services.errors import InvalidArgumentError
 from cprim.services.sim.cell import Cell
 from cprim.services.sim.params import CellParams
 from cprim.services.sim.scene import GoalKind, Scene
@@ -66,7 +66,7 @@ class MujocoBackend:
 
     def __init__(self, cell: Cell, *, physics_steps_per_period: int = 1) -> None:
         if physics_steps_per_period < 1:
-            raise InvalidParameterError(
+            raise InvalidArgumentError(
                 f"invalid backend parameter physics_steps_per_period={physics_steps_per_period}:"
                 " must be at least 1"
             )

@@ -3,7 +3,7 @@
 Every model is a frozen pydantic model: constructing one with a non-physical value (a
 negative mass or friction, a zero time step) raises ``pydantic.ValidationError`` naming the
 field. :func:`make_params` turns that into a one-line :class:`~services.errors.
-InvalidParameterError` that also names the value, for the command line.
+InvalidArgumentError` that also names the value, for the command line.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from cprim.pipeline.synthetic.person import STYLES, TeachingDraw, TeachingStyle
-from cprim.services.errors import InvalidParameterError
+from cprim.services.errors import InvalidArgumentError
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 Vector3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
@@ -224,7 +224,7 @@ class StyledTeacher:
 
         Raises
         ------
-        InvalidParameterError
+        InvalidArgumentError
             If an override does not fit the draw (``"invalid teacher parameter ..."``).
         """
         draw = self.style.draw(rng)
@@ -257,7 +257,7 @@ def choose_teacher(
 
     Raises
     ------
-    InvalidParameterError
+    InvalidArgumentError
         For an unknown name or a bad value, in one line.
     """
     teacher = make_params(TeacherParams, teacher_values, "teacher parameter")
@@ -265,7 +265,7 @@ def choose_teacher(
     if name == "precise":
         return teacher, sensor
     if name not in STYLES:
-        raise InvalidParameterError(
+        raise InvalidArgumentError(
             f"invalid --teacher {name!r}: known teachers are {', '.join(STYLES)}"
         )
     teacher_overrides = {key: v for key, v in teacher_values.items() if v is not None}
@@ -324,7 +324,7 @@ def make_params(model: type[Model], values: Mapping[str, Any], what: str) -> Mod
 
     Raises
     ------
-    InvalidParameterError
+    InvalidArgumentError
         ``"invalid <what> tool_mass_kg=-1.0: Input should be greater than 0"``.
     """
     given = {name: value for name, value in values.items() if value is not None}
@@ -334,4 +334,4 @@ def make_params(model: type[Model], values: Mapping[str, Any], what: str) -> Mod
         error = exc.errors()[0]
         name = ".".join(str(part) for part in error["loc"]) or "?"
         value = given.get(str(error["loc"][0]), error.get("input")) if error["loc"] else "?"
-        raise InvalidParameterError(f"invalid {what} {name}={value}: {error['msg']}") from None
+        raise InvalidArgumentError(f"invalid {what} {name}={value}: {error['msg']}") from None

@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from cprim.schemas.arrays import FloatArray
-from cprim.services.errors import InvalidParameterError, ServiceError, SimulationError
+from cprim.services.errors import InvalidArgumentError, ServiceError, SimulationError
 from cprim.services.robotbus import keys
 from cprim.services.robotbus.messages import CommandMode, serialize_teach_event
 from cprim.services.robotbus.security import BusSecurity
@@ -128,10 +128,10 @@ class SimRobot:
         self.cell_params = cell_params or CellParams()
         self.sensor_params = sensor or SensorParams()
         if mode not in ("peer", "client"):
-            raise InvalidParameterError(f"invalid mode {mode!r}: peer or client")
+            raise InvalidArgumentError(f"invalid mode {mode!r}: peer or client")
         self.bus = RobotBus(self.robot, mode, list(listen or []), list(connect or []), security)
         if params.exit_after_teach and not params.teach:
-            raise InvalidParameterError("--exit-after-teach needs --teach N (N >= 1)")
+            raise InvalidArgumentError("--exit-after-teach needs --teach N (N >= 1)")
         self._scene = build_scene(scene, self.cell_params.tool_radius_m)
         self._cell = Cell(self._scene, self.cell_params)
         self._dt_s = self._cell.timestep_s

@@ -27,7 +27,7 @@ from enum import StrEnum
 
 import numpy as np
 
-from cprim.services.errors import BadMessageError
+from cprim.services.robotbus.errors import BadMessageError
 from cprim.services.robotbus.messages import CommandMode, ImpedanceCommand, deserialize_command
 from cprim.services.sim.cell import Cell
 

@@ -53,6 +53,7 @@ from cprim.schemas.arrays import FloatArray
 from cprim.services.errors import ServiceError
 from cprim.services.robotbus import keys
 from cprim.services.sim.cell import Cell
+from cprim.services.sim.errors import RequestError
 from cprim.services.sim.params import CellParams
 from cprim.services.sim.scene import Scene
 from cprim.services.sim.scenes import build_scene
@@ -65,21 +66,6 @@ REQUEST_TIMEOUT_S = 2.0
 MAX_RANDOM_COUNT = 100_000
 
 _Coordinate = Annotated[float, Strict(), Field(allow_inf_nan=False)]
-
-
-class RequestError(ServiceError):
-    """A query the robot refuses; ``field`` names the input at fault (``None``: none)."""
-
-    def __init__(self, message: str, field: str | None = None) -> None:
-        super().__init__(message)
-        self.field = field
-
-    def payload(self) -> bytes:
-        """The error reply: one line of JSON."""
-        body: dict[str, str] = {"error": " ".join(str(self).split())}
-        if self.field is not None:
-            body["field"] = self.field
-        return json.dumps(body).encode()
 
 
 class _RandomStart(BaseModel):

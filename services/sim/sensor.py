@@ -22,7 +22,7 @@ import numpy as np
 from cprim.pipeline.synthetic.hand import drift_step_std_n, drift_walk_n, gravity_residual_vector_n
 from cprim.schemas import Demonstration
 from cprim.schemas.arrays import FloatArray
-from cprim.services.errors import InvalidParameterError
+from cprim.services.errors import InvalidArgumentError
 from cprim.services.sim.cell import Cell
 from cprim.services.sim.params import SensorParams
 
@@ -32,13 +32,13 @@ def steps_per_sample(rate_hz: float, timestep_s: float) -> int:
 
     Raises
     ------
-    InvalidParameterError
+    InvalidArgumentError
         If ``1 / rate_hz`` is not a whole number (at least 1) of time steps.
     """
     ratio = 1.0 / (rate_hz * timestep_s)
     steps = round(ratio)
     if steps < 1 or abs(ratio - steps) > 1e-6 * max(1.0, ratio):
-        raise InvalidParameterError(
+        raise InvalidArgumentError(
             f"invalid sensor parameter rate_hz={rate_hz:g}: the sample period "
             f"{1e3 / rate_hz:g} ms must be a whole number of time steps of "
             f"{1e3 * timestep_s:g} ms"

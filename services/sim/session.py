@@ -18,7 +18,7 @@ import numpy.typing as npt
 
 from cprim.pipeline.logs import write_demonstration_mcap
 from cprim.schemas.arrays import FloatArray
-from cprim.services.errors import InvalidParameterError
+from cprim.services.errors import InvalidArgumentError
 from cprim.services.sim.cell import Cell
 from cprim.services.sim.params import CellParams, SensorParams, StyledTeacher, TeacherParams
 from cprim.services.sim.scene import Scene
@@ -68,7 +68,7 @@ def session_starts_m(
     """
     chosen = [scene.tool_centre_m(point) for point in surface_points_m]
     if len(chosen) > count:
-        raise InvalidParameterError(
+        raise InvalidArgumentError(
             f"invalid count={count}: fewer than the {len(chosen)} chosen starts"
         )
     rest = count - len(chosen)
@@ -126,11 +126,11 @@ def record_demonstrations(
         physics (subclasses of :class:`~services.errors.ServiceError`).
     """
     if count < 1:
-        raise InvalidParameterError(f"invalid count={count}: must be at least 1")
+        raise InvalidArgumentError(f"invalid count={count}: must be at least 1")
     if isinstance(teacher, StyledTeacher) and sensor is not None:
-        raise InvalidParameterError("a styled teacher draws its sensor: give no sensor")
+        raise InvalidArgumentError("a styled teacher draws its sensor: give no sensor")
     if not robot or "/" in robot:
-        raise InvalidParameterError(f"invalid robot={robot!r}: a non-empty name without '/'")
+        raise InvalidArgumentError(f"invalid robot={robot!r}: a non-empty name without '/'")
     params = cell_params or CellParams()
     scene = build_scene(scene_name, params.tool_radius_m)
     cell = Cell(scene, params)

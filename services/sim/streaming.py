@@ -22,7 +22,7 @@ import numpy as np
 
 from cprim.pipeline.logs.ros2 import serialize_pose_stamped, serialize_wrench_stamped
 from cprim.schemas.arrays import FloatArray
-from cprim.services.errors import InvalidParameterError
+from cprim.services.errors import InvalidArgumentError
 from cprim.services.sim.cell import Cell
 from cprim.services.sim.params import SensorParams
 from cprim.services.sim.sensor import Drift, ForceAverage, add_noise, steps_per_sample
@@ -95,11 +95,11 @@ class SensorStream(ForceAverage):
 
         Raises
         ------
-        InvalidParameterError
+        InvalidArgumentError
             If ``params.rate_hz`` is not the rate the stream runs at.
         """
         if params.rate_hz != self.params.rate_hz:
-            raise InvalidParameterError(
+            raise InvalidArgumentError(
                 f"invalid sensor parameter rate_hz={params.rate_hz:g}: the robot samples at "
                 f"{self.params.rate_hz:g} Hz"
             )

@@ -39,7 +39,7 @@ import numpy.typing as npt
 from cprim.pipeline.synthetic import Teacher
 from cprim.schemas import Demonstration
 from cprim.schemas.arrays import FloatArray
-from cprim.services.errors import InvalidParameterError, InvalidStartError
+from cprim.services.errors import InvalidArgumentError, InvalidStartError
 from cprim.services.sim.cell import Cell
 from cprim.services.sim.params import SensorParams, TeacherParams
 from cprim.services.sim.sensor import FtSensor, mean_force_n, steps_per_sample
@@ -94,7 +94,7 @@ def _unit(direction: npt.ArrayLike) -> FloatArray:
     vector = np.asarray(direction, dtype=np.float64).reshape(-1)
     norm = float(np.linalg.norm(vector)) if vector.shape == (3,) else 0.0
     if not (math.isfinite(norm) and norm > 1e-9):
-        raise InvalidParameterError(
+        raise InvalidArgumentError(
             f"invalid teacher direction {vector.tolist()}: needs 3 finite numbers, not all 0"
         )
     unit: FloatArray = vector / norm
@@ -150,7 +150,7 @@ class Lesson:
         If the start does not touch the scene's surfaces.
     InvalidStartError
         If the start is already within ``goal_radius_m`` of the goal.
-    InvalidParameterError
+    InvalidArgumentError
         If the direction is zero or the sensor rate does not fit the time step.
     """
 
@@ -319,7 +319,7 @@ def demonstrate(
         If the start does not touch the scene's surfaces.
     InvalidStartError
         If the start is already within ``goal_radius_m`` of the goal.
-    InvalidParameterError
+    InvalidArgumentError
         If the direction is zero or the sensor rate does not fit the time step.
     SimulationError
         If the physics diverged.

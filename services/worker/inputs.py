@@ -75,7 +75,7 @@ def log_paths(catalog: Catalog, request: dict[str, Any]) -> dict[str, str]:
 
     Raises
     ------
-    services.errors.LogNotFoundError
+    services.registry.errors.LogNotFoundError
         If a log is no longer in the catalog.
     """
     ids = {str(item["log_id"]) for item in request.get("demonstrations", [])}

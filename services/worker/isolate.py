@@ -7,7 +7,7 @@ sends the job's request and the logs' paths and gets back the version to write. 
 wrong stays in the child:
 
 - the job needs more memory than the cap: the child's ``MemoryError`` comes back as
-  :class:`~services.errors.LearningLimitError` (``memory_limit``), and the job fails once,
+  :class:`~services.worker.errors.LearningLimitError` (``memory_limit``), and the job fails once,
   deterministically, naming the limit (no retry: a retry would hit the same limit). The
   child keeps a few MiB of address space in reserve and frees it on ``MemoryError``, so
   that it can still send the error back instead of dying of it;
@@ -30,7 +30,7 @@ from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import TYPE_CHECKING, Any
 
-from cprim.services.errors import LearningLimitError
+from cprim.services.worker.errors import LearningLimitError
 
 if TYPE_CHECKING:
     from cprim.pipeline.logs import DecodeLimits

@@ -37,15 +37,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from cprim.schemas import LearningParams, LearningWarning, PrimitiveRecord
-from cprim.services.errors import (
+from cprim.services.registry.catalog import Catalog
+from cprim.services.registry.database import Database
+from cprim.services.registry.errors import (
     CatalogError,
     DatabaseUnavailableError,
-    LearningLimitError,
     LeaseLostError,
     LogNotFoundError,
 )
-from cprim.services.registry.catalog import Catalog
-from cprim.services.registry.database import Database
 from cprim.services.registry.jobs import Claim, NewVersion, VersionRef, complete_job, fail_job
 from cprim.services.worker.claim import (
     DEFAULT_MAX_ATTEMPTS,
@@ -53,6 +52,7 @@ from cprim.services.worker.claim import (
     claim_job,
     renew_lease,
 )
+from cprim.services.worker.errors import LearningLimitError
 from cprim.services.worker.isolate import Learner
 
 if TYPE_CHECKING:

@@ -13,7 +13,7 @@ from helpers import assert_one_line_error
 
 from cprim.pipeline.synthetic.sets import funnel_set
 from cprim.services.client.cli_primitives import parse_time
-from cprim.services.errors import InvalidParameterError
+from cprim.services.errors import InvalidArgumentError
 
 
 @pytest.fixture(scope="module")
@@ -165,7 +165,7 @@ def test_times_ago_and_iso_times():
     assert parse_time("1.5 d", "--since", now_ns) == T0_NS - 36 * HOUR_NS
     assert parse_time("2026-01-01T01:00:00Z", "--until", now_ns) == T0_NS + HOUR_NS
     assert parse_time("2026-01-01T02:00:00+01:00", "--until", now_ns) == T0_NS + HOUR_NS
-    with pytest.raises(InvalidParameterError, match="--until 'later'"):
+    with pytest.raises(InvalidArgumentError, match="--until 'later'"):
         parse_time("later", "--until", now_ns)
 
 

@@ -7,13 +7,9 @@ import pytest
 from executor_helpers import cprim, dead_url, error_line
 
 from cprim.schemas import PrimitiveRecord
-from cprim.services.errors import (
-    ApiRefusedError,
-    ApiUnreachableError,
-    InvalidParameterError,
-    InvalidRecordError,
-)
+from cprim.services.errors import InvalidArgumentError
 from cprim.services.executor.cache import PrimitiveCache
+from cprim.services.executor.errors import ApiRefusedError, ApiUnreachableError, InvalidRecordError
 from cprim.services.executor.pull import pull
 from cprim.services.executor.refs import PrimitiveRef, parse_ref
 
@@ -28,7 +24,7 @@ def test_references():
     assert parse_ref("funnel/3").url_path == "/primitives/funnel/versions/3"
     assert parse_ref("funnel").url_path == "/primitives/funnel@latest"
     for bad in ("Funnel", "funnel@", "funnel/0", "funnel/x", "funnel@a@b", "/3", "", "f/3/4"):
-        with pytest.raises(InvalidParameterError, match="expected NAME, NAME@ALIAS or NAME/"):
+        with pytest.raises(InvalidArgumentError, match="expected NAME, NAME@ALIAS or NAME/"):
             parse_ref(bad)
 
 

@@ -10,8 +10,9 @@ from executor_helpers import sim_learn
 
 from cprim.schemas import ExecutionParams, PrimitiveRecord
 from cprim.services.cell_run import reproduce
-from cprim.services.errors import InvalidRecordError, StartOffSurfaceError, UnknownSceneError
+from cprim.services.errors import StartOffSurfaceError, UnknownSceneError
 from cprim.services.executor.control import StopReason
+from cprim.services.executor.errors import InvalidRecordError
 from cprim.services.executor.records import check_record, load_record, with_axes
 from cprim.services.executor.results import SUCCESS_RADIUS_M, summarize
 from cprim.services.sim.params import CellParams

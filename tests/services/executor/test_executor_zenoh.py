@@ -22,8 +22,8 @@ from executor_helpers import (
     wait_until,
 )
 
-from cprim.services.errors import RobotLinkError
 from cprim.services.executor.control import ControllerOptions, StopReason
+from cprim.services.executor.errors import RobotLinkError
 from cprim.services.executor.pull import pull
 from cprim.services.executor.results import NORMAL_STOPS
 from cprim.services.executor.run import run_zenoh

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from cprim.services.errors import BadKeyError
+from cprim.services.ingest.errors import BadKeyError
 from cprim.services.ingest.keys import (
     DEFAULT_TOPIC_TYPES,
     KeyParser,

@@ -13,7 +13,7 @@ import pytest
 from mcap.reader import make_reader
 
 from cprim.pipeline.logs import DecodeLimits, ros2
-from cprim.services.errors import RecoveryError
+from cprim.services.ingest.errors import RecoveryError
 from cprim.services.ingest.recorder import Recorder
 from cprim.services.ingest.recovery import is_complete, recover_file, recover_unfinished
 from cprim.services.ingest.service import Ingest

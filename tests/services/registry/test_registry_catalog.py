@@ -8,8 +8,8 @@ import uuid
 
 import pytest
 
-from cprim.services.errors import CatalogError, LogNotFoundError
 from cprim.services.registry import Catalog, TeachEvent
+from cprim.services.registry.errors import CatalogError, LogNotFoundError
 
 POSTGRES_URL = "postgresql://postgres@127.0.0.1:5432/test"
 HAVE_PSYCOPG = importlib.util.find_spec("psycopg") is not None

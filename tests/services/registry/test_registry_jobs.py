@@ -7,7 +7,11 @@ import pytest
 from sqlalchemy import insert, select
 from sqlalchemy.exc import IntegrityError
 
-from cprim.services.errors import ConflictError, LeaseLostError, NotFoundError
+from cprim.services.registry.errors import (
+    LeaseLostError,
+    RegistryConflictError,
+    RegistryNotFoundError,
+)
 from cprim.services.registry.jobs import NewVersion, complete_job, fail_job, get_job, submit_job
 from cprim.services.registry.models import utc_now
 from cprim.services.registry.primitives import VersionRow
@@ -120,15 +124,15 @@ def test_aliases_and_not_found(database):
     assert set_alias(database, "peg", "production", 1).number == 1
     assert resolve(database, "peg", "production").number == 1
     assert set_alias(database, "peg", "production", 2).number == 2
-    with pytest.raises(ConflictError):
+    with pytest.raises(RegistryConflictError):
         set_alias(database, "peg", "latest", 1)
-    with pytest.raises(NotFoundError, match="no version 7"):
+    with pytest.raises(RegistryNotFoundError, match="no version 7"):
         set_alias(database, "peg", "x", 7)
-    with pytest.raises(NotFoundError, match="no primitive named 'nope'"):
+    with pytest.raises(RegistryNotFoundError, match="no primitive named 'nope'"):
         resolve(database, "nope")
-    with pytest.raises(NotFoundError, match="no alias 'staging'"):
+    with pytest.raises(RegistryNotFoundError, match="no alias 'staging'"):
         resolve(database, "peg", "staging")
-    with pytest.raises(NotFoundError, match="no version 3"):
+    with pytest.raises(RegistryNotFoundError, match="no version 3"):
         version_key(database, "peg", 3)
 
 

@@ -32,7 +32,7 @@ from cprim.pipeline.logs import read_demonstration
 from cprim.pipeline.synthetic.person import HUMAN, PRECISE
 from cprim.schemas import Demonstration
 from cprim.services.cli import app
-from cprim.services.errors import InvalidParameterError
+from cprim.services.errors import InvalidArgumentError
 from cprim.services.sim.cell import Cell
 from cprim.services.sim.params import (
     STYLED_MAX_DURATION_S,
@@ -278,7 +278,7 @@ def test_choose_teacher_human_takes_explicit_values_over_the_draw():
     precise, precise_sensor = choose_teacher("precise", {"push_n": 6.0}, {})
     assert precise == TeacherParams(push_n=6.0)
     assert precise_sensor == SensorParams()
-    with pytest.raises(InvalidParameterError, match="teacher parameter speed_m_s"):
+    with pytest.raises(InvalidArgumentError, match="teacher parameter speed_m_s"):
         choose_teacher("human", {"speed_m_s": 1.0}, {})
     with pytest.raises(ValidationError, match="push_max_n"):
         TeacherParams(push_n=8.0, push_max_n=5.0)

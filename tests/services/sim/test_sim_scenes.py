@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from cprim.services.errors import InvalidParameterError, StartOffSurfaceError, UnknownSceneError
+from cprim.services.errors import InvalidArgumentError, StartOffSurfaceError, UnknownSceneError
 from cprim.services.sim.cell import Cell, cell_xml
 from cprim.services.sim.params import CellParams, SensorParams, make_params
 from cprim.services.sim.scene import GoalKind
@@ -179,7 +179,7 @@ def test_unknown_scene_lists_the_known_ones():
 def test_non_physical_cell_parameters(field, value):
     with pytest.raises(ValidationError, match=field):
         CellParams(**{field: value})
-    with pytest.raises(InvalidParameterError, match=f"{field}={value}") as info:
+    with pytest.raises(InvalidArgumentError, match=f"{field}={value}") as info:
         make_params(CellParams, {field: value}, "cell parameter")
     assert "\n" not in str(info.value)
 
@@ -197,7 +197,7 @@ def test_cell_parameters_reach_the_model():
 def test_sensor_rate_must_fit_the_time_step():
     assert steps_per_sample(100.0, 0.001) == 10
     assert steps_per_sample(250.0, 0.002) == 2
-    with pytest.raises(InvalidParameterError, match="rate_hz=300"):
+    with pytest.raises(InvalidArgumentError, match="rate_hz=300"):
         steps_per_sample(300.0, 0.001)
     with pytest.raises(ValidationError):
         SensorParams(force_noise_n=-1.0)
