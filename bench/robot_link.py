@@ -58,7 +58,7 @@ from cprim.pipeline.logs import read_demonstration
 from cprim.schemas import PrimitiveRecord
 from cprim.services.cell_run import reproduce
 from cprim.services.demo.processes import ChildProcess, free_port
-from cprim.services.errors import RobotLinkError
+from cprim.services.executor.errors import RobotLinkError
 from cprim.services.executor.run import RunResult, ZenohRobot, run_zenoh
 from cprim.services.sim.scenes import build_scene
 from cprim.services.sim.session import record_demonstrations
