@@ -62,7 +62,7 @@ def _numbers(
     try:
         return np.asarray(cells, dtype=np.float64)
     except ValueError:
-        pass
+        pass  # a cell is not a number: the loop below finds it and names its line
     parsed: list[float] = []
     for line, cell in zip(lines, cells, strict=True):
         try:

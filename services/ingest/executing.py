@@ -61,28 +61,33 @@ class ExecutionWatch:
             try:
                 parsed = self._parser.parse(key)
                 robot = parsed.robot if parsed.topic == COMMAND_TOPIC else None
-            except BadKeyError:
+            except BadKeyError:  # names no robot's command: nothing to watch, nothing recorded
                 robot = None
             if len(self._robots) < 10_000:
                 self._robots[key] = robot
         return robot
 
-    def command(self, key: str, payload: bytes, receive_ns: int) -> None:
-        """Note one command sample (a Zenoh callback); one that does not decode is ignored."""
+    def command(self, key: str, payload: bytes, receive_ns: int) -> bool:
+        """Note one command sample (a Zenoh callback).
+
+        Returns ``False`` if it is a robot's command that does not decode (it is ignored;
+        the recorder counts it as ``bad_command``), else ``True``.
+        """
         robot = self._robot(key)
         if robot is None:
-            return
+            return True
         try:
             message: Any = ros2.typestore().deserialize_cdr(payload, ros2.IMPEDANCE_COMMAND)
             mode = int(message.mode)
         except Exception:  # noqa: BLE001 - rosbags raises several types on bad bytes
-            return
+            return False
         with self._lock:
             self.commands[robot] += 1
             if mode == _MODE_HOLD:
                 self._until_ns.pop(robot, None)
             else:
                 self._until_ns[robot] = receive_ns + self._hold_ns
+        return True
 
     def executing(self, robot: str, receive_ns: int) -> bool:
         """Whether ``robot`` is executing at ``receive_ns``; counts the sample left out if so."""

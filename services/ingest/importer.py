@@ -25,8 +25,8 @@ and the ids, of what was done.
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
+import logging
 import uuid
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -43,6 +43,8 @@ from cprim.services.limits import limit_message
 from cprim.services.registry.catalog import Catalog, TeachEvent
 
 Status = Literal["imported", "duplicate", "refused"]
+
+logger = logging.getLogger("cprim.ingest")
 
 
 @dataclass(frozen=True)
@@ -243,8 +245,14 @@ class Importer:
 
     def _forget(self, log_id: str) -> None:
         """Remove a half-registered log (its teach events failed); best effort."""
-        with contextlib.suppress(Exception):  # the first failure is the one to report
+        try:
             self._catalog.delete(log_id)
+        except Exception as exc:  # noqa: BLE001 - the first failure is the one to raise
+            logger.warning(
+                "import: cannot remove the half-registered log %s: %s",
+                log_id,
+                " ".join(str(exc).split()),
+            )
 
 
 def iter_import(

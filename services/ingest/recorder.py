@@ -101,9 +101,12 @@ class Recorder:
             self.watch = ExecutionWatch(settings.execution_hold_s, settings.namespace_depth)
 
     def command(self, key: str, payload: bytes, _attachment: bytes | None, receive_ns: int) -> None:
-        """Note an executor's command sample (the command subscribers' sink)."""
-        if self.watch is not None:
-            self.watch.command(key, payload, receive_ns)
+        """Note an executor's command sample (the command subscribers' sink).
+
+        A robot's command that does not decode is counted (``bad_command``), not recorded.
+        """
+        if self.watch is not None and not self.watch.command(key, payload, receive_ns):
+            self.problems.count("bad_command", key, f"{len(payload)}-byte payload")
 
     # ---------------------------------------------------------------- hot path
     def record(  # noqa: PLR0912 - the hot path stays one function: a call costs

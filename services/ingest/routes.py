@@ -10,6 +10,7 @@ or names another type than the one configured for its topic.
 from __future__ import annotations
 
 import functools
+import logging
 import threading
 from dataclasses import dataclass, field
 
@@ -22,6 +23,8 @@ from cprim.services.ingest.keys import KeyParser, TopicKey
 from cprim.services.ingest.logfile import LogFile
 
 _MAX_CACHED_KEYS = 10_000
+
+logger = logging.getLogger("cprim.ingest")
 
 
 @dataclass(eq=False)
@@ -85,7 +88,12 @@ def _check_for(msgtype: str) -> CdrCheck:
     ros2.msgdef(msgtype)  # the schema must exist, or nothing can be written
     try:
         plan = compile_plan(ros2.typestore(), msgtype)
-    except UnsupportedTypeError:
+    except UnsupportedTypeError as exc:  # once per type (cached): checked by its header only
+        logger.info(
+            "ingest: %s has a field of type %s: its payloads are checked by the CDR header only",
+            msgtype,
+            exc,
+        )
         return CdrCheck(None)
     return CdrCheck(plan)
 

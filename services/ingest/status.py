@@ -38,6 +38,7 @@ REJECTED = frozenset(
         "bad_namespace",
         "untyped_topic",
         "delete",
+        "bad_command",
     }
 )
 #: Kinds where a valid sample was lost (queue or buffer full too long, or after stop).

@@ -94,6 +94,21 @@ def test_record_executing_records_it_and_a_lost_hold_times_out(tmp_path, record_
     assert after
 
 
+def test_a_command_that_does_not_decode_is_counted_not_dropped(tmp_path):
+    (tmp_path / "data").mkdir()
+    settings = load_settings(data_dir=tmp_path / "data", listen=[], execution_hold_s=1.0)
+    command_key = keys.publish_key("robot_7", keys.COMMAND)
+    t0 = time.time_ns()
+    with Catalog(settings.catalog_url) as catalog:
+        recorder = Recorder(settings, catalog)
+        recorder.command(command_key, b"\x00\x01not a command", None, t0)
+        recorded = recorder.record(keys.publish_key("robot_7", keys.WRENCH), wrench(0), None, t0)
+        problems = recorder.problems.by_key()
+        recorder.close()
+    assert recorded  # the robot does not count as executing
+    assert problems == {("bad_command", command_key): 1}
+
+
 def test_an_idle_stream_rotates_and_an_open_demonstration_does_not(tmp_path):
     (tmp_path / "data").mkdir()
     settings = load_settings(data_dir=tmp_path / "data", listen=[], rotate_idle_s=10.0)
