@@ -1,8 +1,9 @@
 """The error trees (issue 12, item 6): one root per side, an ``errors.py`` per package.
 
-- Every exception class of an ``errors.py`` (``pipeline/``, ``schemas/``, ``services/``)
-  derives from ``PipelineError`` or ``ServiceError``; no product module defines an
-  exception elsewhere (but for :data:`NOT_ERRORS`).
+- Every exception class of an ``errors.py`` (``pipeline/``, ``services/``) derives from
+  ``PipelineError`` or ``ServiceError``; no module of ``pipeline/`` or ``services/`` defines
+  an exception elsewhere (but for :data:`NOT_ERRORS`). ``schemas/`` imports neither tree:
+  its few exceptions subclass ``ValueError``, beside their models, as pydantic expects.
 - No two classes of the product share a name (a deprecated old name, resolved by a
   module's ``__getattr__``, is the one exception: it warns).
 - Each ``errors.py`` draws its tree in its docstring: every class it defines is drawn,
@@ -227,7 +228,7 @@ def test_errors_are_defined_in_errors_modules():
     exception_bases = errors | {"Exception", "BaseException", "ValueError", "RuntimeError"}
     outside = []
     for path in product_files():
-        if path.name == "errors.py":
+        if path.name == "errors.py" or path.relative_to(ROOT).parts[0] == "schemas":
             continue
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             if isinstance(node, ast.ClassDef) and _base_names(node) & exception_bases:

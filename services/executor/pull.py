@@ -129,7 +129,7 @@ def pull(
 
     Raises
     ------
-    InvalidParameterError, InvalidRecordError, ApiUnreachableError, ApiRefusedError
+    InvalidArgumentError, InvalidRecordError, ApiUnreachableError, ApiRefusedError
         A bad reference; a cached copy or an answer that is not a valid record; the API
         unreachable without a cached copy; the API refused (404, token, 4xx).
     """

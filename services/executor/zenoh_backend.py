@@ -113,7 +113,7 @@ class ZenohRobot:
 
         Raises
         ------
-        ConfigError, InvalidParameterError
+        ConfigError, InvalidArgumentError
             If Zenoh refuses the session (or the credentials), or an endpoint or the robot's
             name is malformed.
         """

@@ -91,7 +91,7 @@ class HotLookups:
         """The version ``name@alias`` names (:func:`services.registry.versions.resolve`)."""
         row = self._fetch(self._by_alias, {"name": name, "alias": alias})
         if row is None:
-            return resolve(self._database, name, alias)  # raises NotFoundError, naming what
+            return resolve(self._database, name, alias)  # raises RegistryNotFoundError, naming what
         return self._key(row, name)
 
     def by_number(self, name: str, number: int) -> VersionKey:

@@ -55,7 +55,7 @@ class RobotBus:
 
     Raises
     ------
-    InvalidParameterError
+    InvalidArgumentError
         If an endpoint does not look like one (``tcp/127.0.0.1:7447``).
     """
 

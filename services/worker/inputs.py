@@ -25,9 +25,9 @@ from cprim.pipeline.logs import DecodeLimits, read_demonstration
 from cprim.pipeline.segmentation import cut_span
 from cprim.schemas import Demonstration
 from cprim.schemas.tool import ToolModel
-from cprim.services.errors import NotFoundError
 from cprim.services.registry.catalog import Catalog
 from cprim.services.registry.database import Database
+from cprim.services.registry.errors import RegistryNotFoundError
 from cprim.services.registry.segments import get_segment
 
 
@@ -98,7 +98,7 @@ def demonstration_labels(
 
     Raises
     ------
-    services.errors.LogNotFoundError
+    services.registry.errors.LogNotFoundError
         If a log is no longer in the catalog.
     """
     robots: dict[str, str] = {}
@@ -110,7 +110,7 @@ def demonstration_labels(
             robots[log_id] = catalog.get(log_id).robot
         kind = "demo"
         if item.get("segment_id"):
-            with suppress(NotFoundError):
+            with suppress(RegistryNotFoundError):  # no longer stored: named as a span
                 kind = get_segment(database, str(item["segment_id"])).label or kind
         key = (robots[log_id], kind)
         counts[key] = counts.get(key, 0) + 1
