@@ -25,8 +25,8 @@ and the ids, of what was done.
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
+import logging
 import uuid
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -43,6 +43,8 @@ from cprim.services.limits import limit_message
 from cprim.services.registry.catalog import Catalog, TeachEvent
 
 Status = Literal["imported", "duplicate", "refused"]
+
+logger = logging.getLogger("cprim.ingest")
 
 
 @dataclass(frozen=True)
@@ -158,7 +160,7 @@ class Importer:
 
         Raises
         ------
-        services.errors.CatalogError
+        services.registry.errors.CatalogError
             The catalog cannot be written (the input's file is removed again).
         OSError
             The data directory cannot be written.
@@ -243,8 +245,14 @@ class Importer:
 
     def _forget(self, log_id: str) -> None:
         """Remove a half-registered log (its teach events failed); best effort."""
-        with contextlib.suppress(Exception):  # the first failure is the one to report
+        try:
             self._catalog.delete(log_id)
+        except Exception as exc:  # noqa: BLE001 - the first failure is the one to raise
+            logger.warning(
+                "import: cannot remove the half-registered log %s: %s",
+                log_id,
+                " ".join(str(exc).split()),
+            )
 
 
 def iter_import(
@@ -264,7 +272,7 @@ def iter_import(
         ``robot`` is not a robot name (before anything is read).
     pipeline.errors.ToolConfigError
         The tool file cannot be read.
-    services.errors.CatalogError
+    services.registry.errors.CatalogError
         The catalog cannot be written: the import stops; the rows yielded so far stand.
     """
     with Catalog.for_data_dir(data_dir, catalog_url) as catalog:

@@ -25,7 +25,6 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from cprim.pipeline.logs import ros2
-from cprim.services.errors import CatalogError
 from cprim.services.ingest.executing import ExecutionWatch
 from cprim.services.ingest.keys import KeyParser
 from cprim.services.ingest.logfile import LogFile, Opener, OsFile, error_kind
@@ -33,6 +32,7 @@ from cprim.services.ingest.routes import Rejection, RobotState, Route, Router
 from cprim.services.ingest.settings import IngestSettings
 from cprim.services.ingest.status import Problems
 from cprim.services.registry.catalog import Catalog, TeachEvent
+from cprim.services.registry.errors import CatalogError
 from cprim.services.registry.models import TEACH_EVENTS
 from cprim.services.robotbus.attachment import decode_fields
 
@@ -101,9 +101,12 @@ class Recorder:
             self.watch = ExecutionWatch(settings.execution_hold_s, settings.namespace_depth)
 
     def command(self, key: str, payload: bytes, _attachment: bytes | None, receive_ns: int) -> None:
-        """Note an executor's command sample (the command subscribers' sink)."""
-        if self.watch is not None:
-            self.watch.command(key, payload, receive_ns)
+        """Note an executor's command sample (the command subscribers' sink).
+
+        A robot's command that does not decode is counted (``bad_command``), not recorded.
+        """
+        if self.watch is not None and not self.watch.command(key, payload, receive_ns):
+            self.problems.count("bad_command", key, f"{len(payload)}-byte payload")
 
     # ---------------------------------------------------------------- hot path
     def record(  # noqa: PLR0912 - the hot path stays one function: a call costs

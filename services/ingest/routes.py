@@ -10,18 +10,21 @@ or names another type than the one configured for its topic.
 from __future__ import annotations
 
 import functools
+import logging
 import threading
 from dataclasses import dataclass, field
 
 from rosbags.typesys import TypesysError
 
 from cprim.pipeline.logs import ros2
-from cprim.services.errors import BadKeyError
-from cprim.services.ingest.cdr_check import CdrCheck, UnsupportedTypeError, compile_plan
+from cprim.services.ingest.cdr_check import CdrCheck, compile_plan
+from cprim.services.ingest.errors import BadKeyError, UnsupportedTypeError
 from cprim.services.ingest.keys import KeyParser, TopicKey
 from cprim.services.ingest.logfile import LogFile
 
 _MAX_CACHED_KEYS = 10_000
+
+logger = logging.getLogger("cprim.ingest")
 
 
 @dataclass(eq=False)
@@ -85,7 +88,12 @@ def _check_for(msgtype: str) -> CdrCheck:
     ros2.msgdef(msgtype)  # the schema must exist, or nothing can be written
     try:
         plan = compile_plan(ros2.typestore(), msgtype)
-    except UnsupportedTypeError:
+    except UnsupportedTypeError as exc:  # once per type (cached): checked by its header only
+        logger.info(
+            "ingest: %s has a field of type %s: its payloads are checked by the CDR header only",
+            msgtype,
+            exc,
+        )
         return CdrCheck(None)
     return CdrCheck(plan)
 
