@@ -209,7 +209,7 @@ def _peg_session(
     from cprim.services.sim.peg_session import record_peg_demonstrations  # noqa: PLC0415
 
     if given:
-        raise InvalidParameterError(
+        raise InvalidArgumentError(
             f"scene {scene_name!r} has its own starts and push: --start and --direction "
             "are for the scenes of the spherical tool"
         )
