@@ -23,7 +23,6 @@ The public API, loaded on first use (``import cprim`` itself costs milliseconds)
 from __future__ import annotations
 
 from importlib import import_module
-from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -31,6 +30,8 @@ if TYPE_CHECKING:
     from cprim.pipeline.learn import LearningResult, analyse, learn
     from cprim.pipeline.logs import read_demonstration
     from cprim.services.client import ApiError, Client, ClientError, ClientSettings
+
+    __version__: str
 
 #: Public name -> the module that defines it.
 _PUBLIC = {
@@ -58,13 +59,22 @@ __all__ = [
     "read_demonstration",
 ]
 
-try:
-    __version__ = version("compliant-primitives")
-except PackageNotFoundError:  # a checkout that was never installed
-    __version__ = "0+unknown"
+
+def _version() -> str:
+    # importlib.metadata costs tens of milliseconds: only when asked (``cprim --version``).
+    from importlib.metadata import PackageNotFoundError, version  # noqa: PLC0415
+
+    try:
+        return version("compliant-primitives")
+    except PackageNotFoundError:  # a checkout that was never installed
+        return "0+unknown"
 
 
 def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        value: Any = _version()
+        globals()[name] = value
+        return value
     module = _PUBLIC.get(name)
     if module is None:
         raise AttributeError(f"module 'cprim' has no attribute {name!r}")

@@ -6,22 +6,17 @@ hands ``cprim execute`` the MuJoCo cell for ``--backend sim`` and adds the depre
 ``cprim sim reproduce`` to the ``sim`` group (both in :mod:`services.cell_run`'s terms).
 """
 
-from __future__ import annotations
+# No `from __future__ import annotations` here: typer reads each command's annotations
+# twice at start-up, and string annotations cost an eval each time (services/cli_help.py).
 
-import math
-import re
 import signal
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
-from pydantic import ValidationError
-from rich.console import Console
 
-from cprim.pipeline.errors import InvalidParameterError
-from cprim.schemas import Demonstration, LearningParams, LearningWarning
-from cprim.schemas.params import STABILITY_WINDOWS_S
 from cprim.services.cli_errors import CliError, one_line_errors
+from cprim.services.cli_inputs import cut_seconds, parse_span, split_file_span
 from cprim.services.sim.cli import MassOption, MuOption, RadiusOption, SceneOption, TimestepOption
 
 if TYPE_CHECKING:
@@ -31,100 +26,31 @@ app = typer.Typer(
     name="cprim",
     help="Learn compliant motion primitives from kinesthetic demonstrations.",
     no_args_is_help=True,
-    add_completion=False,
     pretty_exceptions_enable=False,
 )
 
 
-def _parse_params(items: list[str]) -> dict[str, str]:
-    values: dict[str, str] = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep or not name.strip():
-            raise InvalidParameterError(f"--param {item!r}: expected NAME=VALUE")
-        values[name.strip()] = value.strip()
-    return values
+def _print_version(value: bool) -> None:
+    if value:
+        from cprim import __version__
+
+        print(f"cprim {__version__}")
+        raise typer.Exit
 
 
-def learning_params(items: list[str]) -> LearningParams:
-    """Parse ``--param NAME=VALUE`` items into ``LearningParams`` (one-line errors)."""
-    values = _parse_params(items)
-    try:
-        return LearningParams.model_validate(values)
-    except ValidationError as exc:
-        error = exc.errors()[0]
-        name = ".".join(str(part) for part in error["loc"]) or "?"
-        given = values.get(name, "")
-        raise InvalidParameterError(f"--param {name}={given}: {error['msg']}") from None
-
-
-#: ``FILE@START:END``: a trailing span (no ``/`` or ``@`` in it) after the last ``@``.
-_FILE_SPAN = re.compile(r"^(?P<path>.+)@(?P<span>[^@/]*:[^@/]*)$")
-_NUMBERS = re.compile(r"^[0-9eE.+\- ]*:[0-9eE.+\- ]*$")
-
-
-def split_file_span(argument: Path) -> tuple[Path, str | None]:
-    """``FILE@START:END`` -> (FILE, "START:END"); a path that exists is never split.
-
-    The tail is a span when the path before it exists or the tail is made of numbers, so
-    ``rec@home.mcap`` or an existing ``a@b:c.csv`` stay file names.
-    """
-    text = str(argument)
-    match = _FILE_SPAN.match(text)
-    if match is None or argument.exists():
-        return argument, None
-    path = Path(match["path"])
-    if path.exists() or _NUMBERS.match(match["span"]):
-        return path, match["span"]
-    return argument, None
-
-
-def parse_span(text: str, where: str) -> tuple[float | None, float | None]:
-    """``START:END`` in seconds, either end empty -> (start_s, end_s); one-line errors."""
-    start, sep, end = text.partition(":")
-    if not sep:
-        raise CliError(f"{where}: span {text!r}: expected START:END in seconds")
-    values: list[float | None] = []
-    for name, part in (("start", start.strip()), ("end", end.strip())):
-        if not part:
-            values.append(None)
-            continue
-        try:
-            value = float(part)
-        except ValueError:
-            raise CliError(
-                f"{where}: span {text!r}: {name} {part!r} is not a number of seconds"
-            ) from None
-        if not math.isfinite(value):
-            raise CliError(f"{where}: span {text!r}: {name} {part!r} is not a number of seconds")
-        values.append(value)
-    start_s, end_s = values
-    if start_s is not None and end_s is not None and end_s <= start_s:
-        raise CliError(f"{where}: span {text!r}: end {end_s:g} s is not after start {start_s:g} s")
-    return start_s, end_s
-
-
-def cut_seconds(demo: Demonstration, text: str, where: str) -> Demonstration:
-    """The part of ``demo`` in span ``text``, seconds from its first sample (either stream).
-
-    The cut keeps the samples with stamps in the span (``pipeline.segmentation.cut_span``);
-    its source becomes ``FILE@START:END``.
-    """
-    from cprim.pipeline.segmentation import cut_span
-
-    start_s, end_s = parse_span(text, where)
-    first_ns = min(int(demo.pose_t_ns[0]), int(demo.wrench_t_ns[0]))
-    last_ns = max(int(demo.pose_t_ns[-1]), int(demo.wrench_t_ns[-1]))
-    duration_s = (last_ns - first_ns) * 1e-9
-    low_s = 0.0 if start_s is None else start_s
-    high_s = duration_s if end_s is None else end_s
-    if low_s < 0.0 or low_s >= duration_s or high_s > duration_s:
-        raise CliError(
-            f"{where}: span {text!r} is outside the file, which covers 0-{duration_s:.3f} s "
-            "from its first sample"
-        )
-    cut = cut_span(demo, first_ns + round(low_s * 1e9), first_ns + round(high_s * 1e9))
-    return cut.model_copy(update={"source": f"{demo.source}@{text}"})
+@app.callback()
+def _root(
+    _version: Annotated[
+        bool,
+        typer.Option(
+            "--version",
+            callback=_print_version,
+            is_eager=True,
+            help="Print the version and exit.",
+        ),
+    ] = False,
+) -> None:
+    """Learn compliant motion primitives from kinesthetic demonstrations."""
 
 
 @app.command()
@@ -132,8 +58,8 @@ def learn(
     files: Annotated[
         list[Path],
         typer.Argument(
-            help="Demonstration files (.mcap or .csv), one each; FILE@START:END: a span of "
-            "it, seconds from its first sample."
+            help="Demonstration files (.mcap or .csv), one demonstration each. "
+            "FILE@START:END learns from a span of one, in seconds from its first sample."
         ),
     ],
     as_json: Annotated[
@@ -161,10 +87,14 @@ def learn(
 ) -> None:
     """Learn a primitive from demonstrations and print it.
 
-    MCAP decoding is bounded by ``CPRIM_MAX_CHUNK_BYTES`` and ``CPRIM_MAX_DECOMPRESSED_BYTES``
-    (:mod:`services.limits`).
+    MCAP decoding is bounded by CPRIM_MAX_CHUNK_BYTES and CPRIM_MAX_DECOMPRESSED_BYTES.
     """
+    from rich.console import Console
+
     from cprim.pipeline.logs import read_demonstration
+    from cprim.schemas import LearningWarning
+    from cprim.schemas.params import STABILITY_WINDOWS_S
+    from cprim.services.cli_inputs import learning_params
     from cprim.services.limits import decode_limits_from_env
 
     console = Console(stderr=as_json)
@@ -210,7 +140,7 @@ def learn(
     if as_json:
         print(record.model_dump_json())
     else:
-        from cprim.services.demo.summary import print_record
+        from cprim.services.client.summary import print_record
 
         print_record(record, console)
         if plot is not None:
@@ -239,7 +169,12 @@ def demo(
         ),
     ] = "human",
 ) -> None:
-    """Teach simulated robots over Zenoh, learn through the API, execute, report."""
+    """Teach simulated robots, learn via the API, execute, report.
+
+    The robots teach over Zenoh; every service runs on loopback.
+    """
+    from rich.console import Console
+
     from cprim.services.demo.run import LESSONS, run_demo
 
     with one_line_errors():
@@ -272,7 +207,7 @@ def _exit_on_signal(signum: int, _frame: object) -> None:
     raise SystemExit(128 + signum)
 
 
-def _open_cell(scene: str) -> CellBackend:
+def _open_cell(scene: str) -> "CellBackend":
     # `cprim execute --backend sim`: the executor runs on the MuJoCo cell through its
     # backend protocol; the composition is here, so that neither package imports the other.
     from cprim.services.sim.backend import open_backend
@@ -302,10 +237,14 @@ def _sim_reproduce(
     tool_radius_m: RadiusOption = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
-    """Deprecated: use `cprim execute --record FILE --backend sim --scene NAME`.
+    """Deprecated: use `cprim execute --backend sim`.
+
+    In full: `cprim execute --record FILE --backend sim --scene NAME`.
 
     Runs a primitive record on the cell from many starts and reports each run.
     """
+    from rich.console import Console
+
     with one_line_errors():
         from cprim.services.cell_run import sim_reproduce_command
 
@@ -350,5 +289,27 @@ _register_services()
 
 
 def main() -> None:
-    """Entry point of the ``cprim`` console script."""
-    app()
+    """Entry point of the ``cprim`` console script (exits with the command's status).
+
+    The command is typer's, tidied by :func:`services.cli_help.tidy` (plain help, named
+    metavars, no pydantic for ``--help``). A usage error (an unknown option, a missing
+    argument, a value of the wrong type) is one line, as every other bad input:
+    ``cprim: error: cprim learn: missing argument 'FILE' (see cprim learn --help)``, exit 2.
+    """
+    import sys
+
+    from cprim.services.cli_help import report_usage_error, tidy
+
+    command = tidy(typer.main.get_command(app))
+    try:
+        code = command.main(prog_name="cprim", standalone_mode=False)
+    except typer.TyperException as exc:  # click's usage errors
+        raise SystemExit(report_usage_error(exc)) from None
+    except typer.Abort:
+        print("cprim: aborted", file=sys.stderr)
+        raise SystemExit(1) from None
+    raise SystemExit(code if isinstance(code, int) else 0)
+
+
+if __name__ == "__main__":  # python -m cprim.services.cli
+    main()

@@ -8,10 +8,13 @@ bodies they import) uses this module:
   :class:`~services.errors.ServiceError` or a :class:`~pipeline.errors.PipelineError` into
   that line and ``typer.Exit(2)``;
 - :class:`CliError`: a usage error found by a command itself;
+- :func:`validation_problems`: every problem of a pydantic ``ValidationError`` (a command
+  names each, not the first);
 - :func:`parse_point`: ``X,Y,Z`` given to a flag (``--start``, ``--direction``,
   ``--workspace-min``), the one parser the executor's and the sim's commands share.
 
-Nothing heavy is imported here, so that ``cprim --help`` stays fast.
+Nothing heavy is imported here (numpy only in :func:`parse_point`), so that ``cprim --help``
+stays fast.
 """
 
 from __future__ import annotations
@@ -20,13 +23,17 @@ import math
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import TYPE_CHECKING
 
-import numpy as np
 import typer
 
 from cprim.pipeline.errors import LogTooLargeError, PipelineError
-from cprim.schemas.arrays import FloatArray
 from cprim.services.errors import InvalidParameterError, ServiceError
+
+if TYPE_CHECKING:
+    from pydantic import ValidationError
+
+    from cprim.schemas.arrays import FloatArray
 
 
 class CliError(Exception):
@@ -48,6 +55,21 @@ def one_line_errors() -> Iterator[None]:
         raise typer.Exit(2) from None
 
 
+def validation_problems(exc: ValidationError) -> list[tuple[str, str]]:
+    """Every problem of a pydantic ``ValidationError`` as ``(field, message)``, in order.
+
+    ``field`` is the dotted location (``"?"`` for the model itself); ``message`` drops
+    pydantic's ``Value error, `` prefix.
+    """
+    return [
+        (
+            ".".join(str(part) for part in error["loc"]) or "?",
+            str(error["msg"]).removeprefix("Value error, "),
+        )
+        for error in exc.errors()
+    ]
+
+
 def parse_point(text: str, option: str) -> FloatArray:
     """``"X,Y,Z"`` given to ``option`` (metres), as an array of shape (3,).
 
@@ -62,7 +84,9 @@ def parse_point(text: str, option: str) -> FloatArray:
         values = []
     if len(values) != 3 or not all(math.isfinite(v) for v in values):
         raise InvalidParameterError(f"{option} {text!r}: expected X,Y,Z, three finite numbers")
+    import numpy as np  # noqa: PLC0415 - not at import: `cprim --help` loads this module
+
     return np.array(values)
 
 
-__all__ = ["CliError", "one_line_errors", "parse_point"]
+__all__ = ["CliError", "one_line_errors", "parse_point", "validation_problems"]

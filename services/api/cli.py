@@ -6,7 +6,8 @@ unless ``--no-worker``. ``cprim token create --scope primitives:read`` prints a 
 on stdout, once (its record goes to stderr); only its hash is stored.
 """
 
-from __future__ import annotations
+# No `from __future__ import annotations` here: typer reads each command's annotations
+# twice at start-up, and string annotations cost an eval each time (services/cli_help.py).
 
 import logging
 import os
@@ -36,6 +37,11 @@ def _serve(overrides: dict[str, object]) -> None:
     from cprim.services.api.settings import load_settings, uvicorn_options  # noqa: PLC0415
 
     with one_line_errors():
+        if overrides.get("data_dir") is None and not os.environ.get("CPRIM_DATA_DIR"):
+            raise CliError(
+                "cprim serve needs a data directory (uploaded logs, the SQLite database): "
+                "give --data-dir DIR or set CPRIM_DATA_DIR"
+            )
         settings = load_settings(**overrides)
         logging.basicConfig(
             level=settings.log_level.upper(),
@@ -58,7 +64,7 @@ def _exit_cleanly(_signum: int, _frame: object) -> None:
     raise SystemExit(0)
 
 
-def _registry(data_dir: Path | None, database_url: str | None) -> Registry:
+def _registry(data_dir: Path | None, database_url: str | None) -> "Registry":
     from cprim.services.registry.connect import open_registry  # noqa: PLC0415
 
     if data_dir is None and os.environ.get("CPRIM_DATA_DIR"):
@@ -85,7 +91,7 @@ def token_create(
     data_dir: DataDirOption = None,
     database_url: DatabaseUrlOption = None,
 ) -> None:
-    """Make a token and print it (it is shown this once; only its hash is stored)."""
+    """Make a token and print it (shown once; only its hash is kept)."""
     from cprim.schemas.robot import robot_name_problem  # noqa: PLC0415
     from cprim.services.registry.tokens import create_token  # noqa: PLC0415
 
@@ -106,8 +112,17 @@ def token_create(
 
 
 @token_app.command("list")
-def token_list(data_dir: DataDirOption = None, database_url: DatabaseUrlOption = None) -> None:
-    """List tokens (ids, scopes, labels; never the tokens)."""
+def token_list(
+    data_dir: DataDirOption = None,
+    database_url: DatabaseUrlOption = None,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print GET /tokens's JSON body instead of a table.")
+    ] = False,
+) -> None:
+    """List tokens: ids, scopes, robots, states, labels (never the tokens)."""
+    from cprim.schemas.api import TokenList, TokenView  # noqa: PLC0415
+    from cprim.services.client.cli_common import console, print_json  # noqa: PLC0415
+    from cprim.services.client.tables import tokens_table  # noqa: PLC0415
     from cprim.services.registry.tokens import list_tokens  # noqa: PLC0415
 
     with one_line_errors():
@@ -116,9 +131,25 @@ def token_list(data_dir: DataDirOption = None, database_url: DatabaseUrlOption =
             tokens = list_tokens(registry.database)
         finally:
             registry.close()
-    for info in tokens:
-        state = f"revoked {info.revoked_at.isoformat()}" if info.revoked_at else "active"
-        print(f"{info.id}\t{','.join(info.scopes)}\t{state}\t{info.label}")
+    body = TokenList(
+        tokens=[
+            TokenView(
+                id=info.id,
+                scopes=list(info.scopes),
+                label=info.label,
+                created_at=info.created_at,
+                revoked_at=info.revoked_at,
+                robot=info.robot,
+            )
+            for info in tokens
+        ]
+    )
+    if as_json:
+        print_json(body)
+    elif body.tokens:
+        console().print(tokens_table(body))
+    else:  # nothing on stdout, as before the table
+        print("no tokens", file=sys.stderr)
 
 
 @token_app.command("revoke")
@@ -160,7 +191,10 @@ def register(app: typer.Typer) -> None:
         ] = None,
         log_level: Annotated[str | None, typer.Option(help="critical ... debug.")] = None,
     ) -> None:
-        """Serve the REST API (primitives, logs, jobs) with an embedded learning worker."""
+        """Serve the REST API, with an embedded learning worker.
+
+        Primitives, logs, jobs and executions; --no-worker leaves learning to `cprim worker`.
+        """
         _serve(
             {
                 "data_dir": data_dir,

@@ -95,23 +95,36 @@ def field_path(location: Sequence[int | str]) -> str | None:
     return text or None
 
 
+#: Problems of a 422 described in full; past these, the rest are named by their field.
+MAX_PROBLEMS = 20
+
+
+def _problem(error: dict[str, Any]) -> tuple[str | None, str]:
+    """One validation error as (field, ``field: message``)."""
+    field = field_path(error.get("loc", ()))
+    message = str(error.get("msg", "invalid value")).removeprefix("Value error, ")
+    given = error.get("input")
+    if isinstance(given, float) and not math.isfinite(given):
+        message = f"must be a finite number, got {given}"
+    return field, message if field is None else f"{field}: {message}"
+
+
 def _validation(_request: Request, exc: Exception) -> JSONResponse:
+    # Every problem is named (the first MAX_PROBLEMS in full); ``field`` is the first's.
     assert isinstance(exc, RequestValidationError)
-    errors = exc.errors()
-    first: dict[str, Any] = dict(errors[0]) if errors else {"loc": (), "msg": "invalid request"}
+    errors = [dict(error) for error in exc.errors()] or [{"loc": (), "msg": "invalid request"}]
+    first = errors[0]
     if first.get("type") == "json_invalid":
         message = f"the request body is not valid JSON ({first.get('ctx', {}).get('error', '')})"
         return error_response(422, "invalid_json", message.replace(" ()", ""))
-    field = field_path(first.get("loc", ()))
-    message = str(first.get("msg", "invalid value")).removeprefix("Value error, ")
-    given = first.get("input")
-    if isinstance(given, float) and not math.isfinite(given):
-        message = f"must be a finite number, got {given}"
-    if field is not None:
-        message = f"{field}: {message}"
-    if len(errors) > 1:
-        message += f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})"
-    return error_response(422, "invalid_request", message, field)
+    problems = [_problem(error) for error in errors]
+    message = "; ".join(text for _, text in problems[:MAX_PROBLEMS])
+    rest = problems[MAX_PROBLEMS:]
+    if rest:
+        fields = ", ".join(dict.fromkeys(field or "?" for field, _ in rest[:MAX_PROBLEMS]))
+        more = f", {len(rest) - MAX_PROBLEMS} more" if len(rest) > MAX_PROBLEMS else ""
+        message += f"; and {len(rest)} more problems, at {fields}{more}"
+    return error_response(422, "invalid_request", message, problems[0][0])
 
 
 def _http(request: Request, exc: Exception) -> JSONResponse:

@@ -73,14 +73,17 @@ def load_settings(**overrides: Any) -> ApiSettings:
     Raises
     ------
     ConfigError
-        Naming the first invalid setting.
+        Naming every invalid setting and its variable.
     """
     try:
         return ApiSettings(**{k: v for k, v in overrides.items() if v is not None})
     except ValidationError as exc:
-        error = exc.errors()[0]
-        where = ".".join(str(part) for part in error["loc"]) or "settings"
-        raise ConfigError(f"setting {where}: {error['msg']}") from None
+        problems = []
+        for error in exc.errors():  # every problem, each with the variable that sets it
+            where = ".".join(str(part) for part in error["loc"]) or "settings"
+            message = str(error["msg"]).removeprefix("Value error, ")
+            problems.append(f"setting {where} (CPRIM_{where.upper()}): {message}")
+        raise ConfigError("; ".join(problems)) from None
 
 
 def uvicorn_options(settings: ApiSettings) -> dict[str, Any]:

@@ -14,7 +14,8 @@ Every command talks to the REST API through :class:`services.client.Client`: ``-
     cprim jobs list [--name N] [--state S]            cprim jobs show JOB [--wait]
 """
 
-from __future__ import annotations
+# No `from __future__ import annotations` here: typer reads each command's annotations
+# twice at start-up, and string annotations cost an eval each time (services/cli_help.py).
 
 from pathlib import Path
 from typing import Annotated
@@ -89,7 +90,7 @@ def logs_upload(
     url: UrlOption = None,
     token: TokenOption = None,
 ) -> None:
-    """Upload MCAP logs to the registry (scope logs:write); print their ids."""
+    """Upload MCAP logs to the registry (logs:write); print their ids."""
     from cprim.services.client.tables import logs_table
 
     with failures(), connect(url, token) as client:
@@ -113,7 +114,10 @@ def segments(
     url: UrlOption = None,
     token: TokenOption = None,
 ) -> None:
-    """List the demonstrations found in a log (cut by its teach events, else automatically)."""
+    """List a log's demonstrations (by teach events, else motion).
+
+    Cut by the log's teach events if it has any, else where the tool moves and touches.
+    """
     from cprim.services.client.tables import segments_table
 
     with failures(), connect(url, token) as client:
@@ -155,7 +159,7 @@ def jobs_show(
     url: UrlOption = None,
     token: TokenOption = None,
 ) -> None:
-    """Show a learning job: its state, the version it made or why it failed."""
+    """Show a learning job: state, the version it made or why it failed."""
     from cprim.services.client.tables import jobs_table
 
     with failures(), connect(url, token) as client:

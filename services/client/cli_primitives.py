@@ -5,7 +5,8 @@ to its ``stop``, in R's closed logs whose time range reaches into ``--since``/``
 to ``POST /primitives``; ``--segment`` and ``--log`` add demonstrations by id.
 """
 
-from __future__ import annotations
+# No `from __future__ import annotations` here: typer reads each command's annotations
+# twice at start-up, and string annotations cost an eval each time (services/cli_help.py).
 
 import re
 import time
@@ -66,8 +67,8 @@ def parse_time(text: str | None, flag: str, now_ns: int) -> int | None:
 
 
 def _taught(
-    client: Client, robot: str, since: str | None, until: str | None, label: str | None
-) -> list[SegmentView]:
+    client: "Client", robot: str, since: str | None, until: str | None, label: str | None
+) -> "list[SegmentView]":
     from cprim.services.client.tables import stamp
 
     now_ns = time.time_ns()
@@ -90,7 +91,7 @@ def _taught(
     return found
 
 
-def _by_id(flag: str, key: str, ids: list[str]) -> list[Demonstration]:
+def _by_id(flag: str, key: str, ids: list[str]) -> "list[Demonstration]":
     from pydantic import ValidationError
 
     from cprim.schemas.api import DemonstrationRef
@@ -137,13 +138,15 @@ def learn(
     url: UrlOption = None,
     token: TokenOption = None,
 ) -> None:
-    """Learn a new version of NAME (scope primitives:write); print the job, or the version.
+    """Learn a new version of NAME; print its job, or the version.
+
+    Scope primitives:write.
 
     --since/--until: ISO 8601 (local unless zoned) or ago (90s, 30m, 2h, 1d), on log times.
     """
-    from cprim.services.cli import learning_params
+    from cprim.services.cli_inputs import learning_params
+    from cprim.services.client.summary import print_record
     from cprim.services.client.tables import jobs_table
-    from cprim.services.demo.summary import print_record
 
     with failures():
         if robot is None and (since or until or label):
@@ -211,9 +214,9 @@ def show(
     url: UrlOption = None,
     token: TokenOption = None,
 ) -> None:
-    """Show a primitive (its aliases and its latest record), or a version's record."""
+    """Show a primitive (aliases, latest record) or a version's record."""
+    from cprim.services.client.summary import print_record
     from cprim.services.client.tables import when
-    from cprim.services.demo.summary import print_record
     from cprim.services.executor.refs import parse_ref
 
     primitive: PrimitiveView | None = None
@@ -253,7 +256,10 @@ def versions(
     url: UrlOption = None,
     token: TokenOption = None,
 ) -> None:
-    """List a primitive's versions: axes, aliases, runs reported (--json: the primitive)."""
+    """List a primitive's versions: axes, aliases, runs reported.
+
+    --json prints the primitive (the API's body).
+    """
     from cprim.services.client.tables import versions_table
 
     with failures(), connect(url, token) as client:
@@ -276,7 +282,10 @@ def alias(
     url: UrlOption = None,
     token: TokenOption = None,
 ) -> None:
-    """Show the version an alias names; with VERSION, point it there; --delete removes it."""
+    """Show the version an alias names; with VERSION, point it there.
+
+    --delete removes the alias.
+    """
     with failures():
         if delete and version is not None:
             raise InvalidParameterError("give VERSION (to set the alias) or --delete, not both")

@@ -16,13 +16,14 @@ from cprim.schemas.api import (
     PrimitiveList,
     PrimitiveView,
     SegmentList,
+    TokenList,
 )
 
 #: Stamps past this are nanoseconds since the epoch (2001 on); below, a clock from zero.
 _EPOCH_NS = 10**18
 #: Columns of numbers (right-aligned), and columns never wrapped (ids and times).
 _NUMBERS = frozenset({"messages", "duration", "#", "latest", "versions", "version"})
-_WHOLE = frozenset({"id", "from", "start", "created", "updated", "last run"})
+_WHOLE = frozenset({"id", "from", "start", "created", "updated", "last run", "state"})
 
 
 def when(value: datetime | None) -> str:
@@ -166,6 +167,22 @@ def jobs_table(body: JobList | JobView) -> Group:
     return Group(table, *failures)
 
 
+def tokens_table(body: TokenList) -> Table:
+    """One row per token: id, scopes, robot, state, created, label (never the token)."""
+    table = _table(None, "id", "scopes", "robot", "state", "created", "label")
+    for token in body.tokens:
+        state = "active" if token.revoked_at is None else f"revoked {when(token.revoked_at)}"
+        table.add_row(
+            token.id,
+            ", ".join(token.scopes),
+            token.robot or "-",
+            state,
+            when(token.created_at),
+            token.label,
+        )
+    return table
+
+
 __all__ = [
     "jobs_table",
     "log_table",
@@ -173,6 +190,7 @@ __all__ = [
     "primitives_table",
     "segments_table",
     "stamp",
+    "tokens_table",
     "versions_table",
     "when",
 ]

@@ -7,7 +7,8 @@
    the ingest and demonstrates twice (perpendicular funnel sides, both groove walls),
    marking each demonstration with teach events; the ingest records them into MCAP files.
 3. **Learning**: for each lesson, the segments the API cuts from the closed logs by their
-   teach events go to ``POST /primitives``; the worker learns the version.
+   teach events go to ``POST /primitives``; the worker learns the version. Every call is
+   the typed client's (:class:`services.client.Client`), as in a user's script.
 4. **Execution**: the executor pulls ``<lesson>@latest`` (ETag, disk cache) and runs it
    from random starts on changed workpieces (the funnel shifted and tilted, the groove),
    reporting every run to the API: over Zenoh (``--backend zenoh``) on one simulated robot
@@ -33,9 +34,11 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from cprim.schemas import PrimitiveRecord
+from cprim.schemas.api import SegmentView
 from cprim.services.cell_run import reproduce
+from cprim.services.client.client import Client
 from cprim.services.demo.report import LEGEND, Row, plot_executions, table, write_report
-from cprim.services.demo.stack import DemoApi, DemoError, Stack
+from cprim.services.demo.stack import DemoError, Stack
 from cprim.services.executor.run import (
     RunResult,
     ZenohRobot,
@@ -48,6 +51,10 @@ from cprim.services.sim.scenes import build_scene
 
 Backend = Literal["zenoh", "sim"]
 _TAUGHT = re.compile(r"^demonstration \d+", re.MULTILINE)
+#: One request to the API, seconds (a learning request waits longer: ``LEARN_WAIT_S``).
+_TIMEOUT_S = 30.0
+#: How long a lesson's learning may take, seconds.
+LEARN_WAIT_S = 120.0
 
 
 @dataclass(frozen=True)
@@ -96,7 +103,7 @@ class _Run:
     lessons: tuple[Lesson, ...]
     teacher: str
     stack: Stack
-    api: DemoApi
+    api: Client
     url: str
     token: str
     progress: Progress
@@ -129,7 +136,7 @@ def run_demo(
         mark = time.perf_counter()
         url = stack.start_api()
         stack.start_ingest()
-        api = DemoApi(url, token)
+        api = Client(url, token, timeout_s=_TIMEOUT_S)
         run = _Run(out, seed, starts, backend, lessons, teacher, stack, api, url, token, progress)
         timings["start services"] = time.perf_counter() - mark
         mark = time.perf_counter()
@@ -191,12 +198,10 @@ def _learn(run: _Run) -> None:
     (run.out / "figures").mkdir(exist_ok=True)
     for lesson in run.lessons:
         segments = _wait_for_segments(run.api, f"teacher_{lesson.name}", lesson.name)
-        body = run.api.learn(lesson.name, segments)
-        version = int(body.pop("_version"))
-        record = PrimitiveRecord.model_validate(body)
+        version = run.api.primitives.learn(lesson.name, segments, wait_s=LEARN_WAIT_S)
         path = run.out / "records" / f"{lesson.name}.json"
-        path.write_text(record.model_dump_json(indent=2), encoding="utf-8")
-        figure = run.api.figure(lesson.name, version)
+        path.write_text(version.record.model_dump_json(indent=2), encoding="utf-8")
+        figure = run.api.primitives.figure(lesson.name, version.number)
         (run.out / "figures" / f"{lesson.name}.png").write_bytes(figure)
         run.progress.advance(task)
 
@@ -247,21 +252,22 @@ def _execute_one(run: _Run, lesson: Lesson, scene: str, robot: tuple[str, str] |
     post_reports(
         run.url, pulled.name, pulled.version, reports, token=run.token, cache_dir=cache_dir
     )
-    count = sum(1 for e in run.api.executions(pulled.name, pulled.version) if e["robot"] == who)
+    executions = run.api.executions.list(pulled.name, pulled.version).executions
+    count = sum(1 for execution in executions if execution.robot == who)
     return _row(lesson, pulled.record, pulled.version, scene, results, count)
 
 
-def _wait_for_segments(api: DemoApi, robot: str, label: str, timeout_s: float = 30.0) -> list[str]:
-    """Segment ids of the robot's demonstrations labelled ``label``, once all are closed."""
+def _wait_for_segments(
+    api: Client, robot: str, label: str, timeout_s: float = 30.0
+) -> list[SegmentView]:
+    """The robot's demonstrations labelled ``label``, once all are in finished logs.
+
+    They are the segments its teach events mark (``client.logs.taught_segments``).
+    """
     deadline_s = time.monotonic() + timeout_s
-    found: list[str] = []
+    found: list[SegmentView] = []
     while time.monotonic() < deadline_s:
-        found = [
-            segment["id"]
-            for log in api.closed_logs(robot)
-            for segment in api.segments(log["id"])
-            if segment["label"] == label and segment["reason"] == "teach_events"
-        ]
+        found = api.logs.taught_segments(robot, label=label)
         if len(found) >= DEMONSTRATIONS:
             return found[:DEMONSTRATIONS]
         time.sleep(0.2)

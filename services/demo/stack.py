@@ -5,8 +5,9 @@
 files under one data directory, Zenoh peers on loopback ports reserved free), with its
 output in ``<out>/logs/<name>.log``, and stops them all with ``SIGTERM`` (a clean shutdown:
 the ingest finishes and catalogues its files, the robots undeclare) when the ``with`` block
-ends, in the reverse order of their start. :class:`DemoApi` is the few REST calls the demo
-makes.
+ends, in the reverse order of their start. The demo speaks to the API through the typed
+client, :class:`services.client.Client`, as a user's script would (:func:`api_ready` is
+its readiness probe).
 
 The children get the user's environment less every ``CPRIM_*`` variable
 (:func:`demo_environment`): a shell set up for a fleet holds its Zenoh credentials
@@ -22,13 +23,11 @@ from collections.abc import Callable, Mapping
 from contextlib import AbstractContextManager
 from pathlib import Path
 from types import TracebackType
-from typing import Any
 
-import httpx
-
+from cprim.services.client.client import Client
+from cprim.services.client.errors import ServerError, UnauthorizedError, UnreachableError
 from cprim.services.demo.processes import ChildProcess, free_port
 from cprim.services.errors import ServiceError
-from cprim.services.executor.api_client import ApiClient, api_message
 
 
 class DemoError(ServiceError):
@@ -63,14 +62,16 @@ class Stack(AbstractContextManager["Stack"]):
     def start_api(self, timeout_s: float = 60.0) -> str:
         """Start ``cprim serve --no-worker`` and one ``cprim worker``; return the API's URL.
 
-        Returns once ``/readyz`` answers (the database is up and migrated).
+        Returns once the API answers the admin token (:func:`api_ready`: the database is up
+        and migrated, the token stored).
         """
         self.data_dir.mkdir(parents=True, exist_ok=True)
         port = free_port()
         url = f"http://127.0.0.1:{port}"
         data = ["--data-dir", str(self.data_dir)]
         api = self._spawn("api", ["serve", *data, "--port", str(port), "--no-worker"], "serve")
-        self._wait_for(api, lambda: _answers(url + "/readyz"), timeout_s)
+        with Client(url, self.env["CPRIM_ADMIN_TOKEN"], timeout_s=1.0) as probe:
+            self._wait_for(api, lambda: api_ready(probe), timeout_s)
         self._spawn("worker", ["worker", *data, "--poll-s", "0.2"])
         return url
 
@@ -174,11 +175,17 @@ class Stack(AbstractContextManager["Stack"]):
         self.stop()
 
 
-def _answers(url: str) -> bool:
+def api_ready(client: Client) -> bool:
+    """Whether the API answers ``client``'s token: ``GET /primitives?limit=1`` succeeds.
+
+    No answer yet, a 5xx (the database not up) or a 401 (the start-up stores the admin
+    token just after the migration) is ``False``; any other error is raised.
+    """
     try:
-        return httpx.get(url, timeout=1.0).status_code == 200
-    except httpx.HTTPError:
+        client.primitives.list(limit=1)
+    except (UnreachableError, ServerError, UnauthorizedError):
         return False
+    return True
 
 
 def _last_line(text: str) -> str:
@@ -186,62 +193,4 @@ def _last_line(text: str) -> str:
     return lines[-1] if lines else "(no output)"
 
 
-class DemoApi:
-    """The REST calls of the demo, on the executor's API client (one-line errors).
-
-    Parameters
-    ----------
-    url
-        The API's base URL.
-    token
-        A token with ``primitives:write`` and ``logs:read`` (the admin token).
-    """
-
-    def __init__(self, url: str, token: str) -> None:
-        self._api = ApiClient(url, token, timeout_s=150.0)  # POST ?wait= holds the request
-
-    def _answer(self, method: str, path: str, expected: int = 200, **kwargs: Any) -> httpx.Response:
-        response = self._api.request(method, path, **kwargs)
-        if response.status_code != expected:
-            raise DemoError(
-                f"{method} {path}: HTTP {response.status_code}: {api_message(response)}"
-            )
-        return response
-
-    def closed_logs(self, robot: str) -> list[dict[str, Any]]:
-        """The robot's closed logs, oldest first."""
-        params = {"robot": robot, "status": "closed"}
-        logs: list[dict[str, Any]] = self._answer("GET", "/logs", params=params).json()["logs"]
-        return sorted(logs, key=lambda log: log["created_at"])
-
-    def segments(self, log_id: str) -> list[dict[str, Any]]:
-        """The segments of a log (cut by its teach events)."""
-        segments: list[dict[str, Any]] = self._answer("GET", f"/logs/{log_id}/segments").json()[
-            "segments"
-        ]
-        return segments
-
-    def learn(self, name: str, segment_ids: list[str], wait_s: float = 120.0) -> dict[str, Any]:
-        """``POST /primitives?wait=`` and return the version's record (HTTP 201)."""
-        body = {"name": name, "demonstrations": [{"segment_id": s} for s in segment_ids]}
-        response = self._answer("POST", "/primitives", 201, params={"wait": wait_s}, json=body)
-        record: dict[str, Any] = response.json()
-        record["_version"] = int(response.headers["Cprim-Version"])
-        return record
-
-    def figure(self, name: str, version: int) -> bytes:
-        """The learning figures of a version (PNG)."""
-        return self._answer("GET", f"/primitives/{name}/versions/{version}/figure.png").content
-
-    def executions(self, name: str, version: int) -> list[dict[str, Any]]:
-        """The execution reports of a version."""
-        path = f"/primitives/{name}/versions/{version}/executions"
-        reports: list[dict[str, Any]] = self._answer("GET", path).json()["executions"]
-        return reports
-
-    def close(self) -> None:
-        """Close the connections."""
-        self._api.close()
-
-
-__all__ = ["DemoApi", "DemoError", "Stack", "demo_environment"]
+__all__ = ["DemoError", "Stack", "api_ready", "demo_environment"]

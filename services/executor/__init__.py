@@ -11,7 +11,6 @@
   ``services.sim`` (``tests/test_layering.py``).
 - The registry's side, through the typed client :mod:`services.client`: ``refs``, ``cache``,
   ``pull`` (versions with ETags and a disk cache), ``reports`` (execution reports and their
-  outbox), ``api_errors`` (their failures in one line); ``api_client`` is the demo's raw
-  HTTP client.
+  outbox), ``api_errors`` (their failures in one line).
 - ``run`` (the Python API), ``settings``, ``command`` and ``cli`` (``cprim execute``).
 """

@@ -7,7 +7,8 @@ Exit status: 0 when the runs completed (successful or not), 2 on bad input (one 
 ``cprim: error: ...``), 130 on SIGINT (the current run ends with HOLD and is reported).
 """
 
-from __future__ import annotations
+# No `from __future__ import annotations` here: typer reads each command's annotations
+# twice at start-up, and string annotations cost an eval each time (services/cli_help.py).
 
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -30,7 +31,7 @@ if TYPE_CHECKING:
 ROBOT_ENDPOINT = "tcp/127.0.0.1:7448"
 
 
-def register(app: typer.Typer, *, open_cell: OpenCell) -> None:
+def register(app: typer.Typer, *, open_cell: "OpenCell") -> None:
     """Add ``cprim execute`` to ``app``; ``open_cell(scene)`` opens the cell (``--backend sim``).
 
     The root command passes the MuJoCo cell (:func:`services.sim.backend.open_backend`), so
@@ -123,7 +124,10 @@ def register(app: typer.Typer, *, open_cell: OpenCell) -> None:
         zenoh_tls_cert: ZenohTlsCert = None,
         zenoh_tls_key: ZenohTlsKey = None,
     ) -> None:
-        """Pull a primitive version and run it on a robot (Zenoh) or on the cell (sim)."""
+        """Run a primitive version on a robot (Zenoh) or the cell (sim).
+
+        The version is pulled from the API (ETag, disk cache), or read from --record.
+        """
         from cprim.services.executor.command import ExecuteRequest, execute_command  # noqa: PLC0415
 
         status = execute_command(

@@ -1,6 +1,7 @@
 """``cprim ingest``: record robots' Zenoh topics into MCAP files (heavy imports inside)."""
 
-from __future__ import annotations
+# No `from __future__ import annotations` here: typer reads each command's annotations
+# twice at start-up, and string annotations cost an eval each time (services/cli_help.py).
 
 import logging
 import signal
@@ -125,7 +126,10 @@ def register(app: typer.Typer) -> None:
         zenoh_tls_cert: ZenohTlsCert = None,
         zenoh_tls_key: ZenohTlsKey = None,
     ) -> None:
-        """Record robots' force/torque, tool pose and teach events from Zenoh into MCAP."""
+        """Record robots' wrench, pose and teach events into MCAP.
+
+        Force/torque, tool pose and teach events from Zenoh, one file per robot, catalogued.
+        """
         _run_ingest(
             data_dir=data_dir,
             listen=listen,

@@ -12,7 +12,8 @@ to stop (the catalog or the disk failed: what was done before stands, and its id
 printed); 130 after Ctrl-C (likewise).
 """
 
-from __future__ import annotations
+# No `from __future__ import annotations` here: typer reads each command's annotations
+# twice at start-up, and string annotations cost an eval each time (services/cli_help.py).
 
 import json
 import sys
@@ -33,7 +34,7 @@ DataDirOption = Annotated[
 ]
 
 
-def _table(rows: list[ImportRow], root: Path) -> None:
+def _table(rows: "list[ImportRow]", root: Path) -> None:
     """The table of every input, then why each was refused and what each warned (stderr)."""
     from rich.console import Console  # noqa: PLC0415 - keep `cprim --help` fast
     from rich.markup import escape  # noqa: PLC0415
@@ -73,7 +74,7 @@ def _table(rows: list[ImportRow], root: Path) -> None:
     )
 
 
-def _emit(row: ImportRow, *, as_json: bool, folder: bool) -> None:
+def _emit(row: "ImportRow", *, as_json: bool, folder: bool) -> None:
     """What is printed as soon as one input is done."""
     if as_json:
         return
@@ -170,7 +171,7 @@ def run_import(
         raise typer.Exit(1)
 
 
-def _progress(total: int, *, enabled: bool) -> Progress:
+def _progress(total: int, *, enabled: bool) -> "Progress":
     """A rich progress bar on standard error (only on a terminal, and for folders)."""
     from rich.console import Console  # noqa: PLC0415
     from rich.progress import (  # noqa: PLC0415
@@ -236,7 +237,10 @@ def register(app: typer.Typer) -> None:
             bool, typer.Option("--json", help="Print the rows as one JSON array instead.")
         ] = False,
     ) -> None:
-        """Import logs recorded elsewhere; print the new log ids (exit 1: some refused)."""
+        """Import logs recorded elsewhere; print the new log ids.
+
+        Exit status 1 if some were refused (the others are imported).
+        """
         run_import(
             path,
             data_dir,

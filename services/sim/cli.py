@@ -15,13 +15,13 @@ varying push, pauses, tremor, a free-space approach and retreat, a real sensor's
 drift and gravity residual); the explicit teacher and sensor options override the draw.
 """
 
-from __future__ import annotations
+# No `from __future__ import annotations` here: typer reads each command's annotations
+# twice at start-up, and string annotations cost an eval each time (services/cli_help.py).
 
 from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
 
 from cprim.services.cli_errors import one_line_errors
 from cprim.services.robotbus.cli_options import (
@@ -64,6 +64,8 @@ StartOption = Annotated[
 @sim_app.command("scenes")
 def scenes() -> None:
     """List the scenes of the robot cell."""
+    from rich.console import Console  # noqa: PLC0415
+
     from cprim.services.sim.commands import list_scenes  # noqa: PLC0415
 
     list_scenes(Console())
@@ -112,7 +114,9 @@ def demonstrate(
     robot: Annotated[str, typer.Option("--robot", help="Robot name (topic namespace).")] = "sim",
     teacher: TeacherOption = "precise",
 ) -> None:
-    """Let the simulated teacher demonstrate in a scene; write one MCAP file each."""
+    """Let the simulated teacher demonstrate; one MCAP file each."""
+    from rich.console import Console  # noqa: PLC0415
+
     with one_line_errors():
         from cprim.services.sim.commands import run_demonstrate  # noqa: PLC0415
 
@@ -206,7 +210,10 @@ def robot(
     zenoh_tls_cert: ZenohTlsCert = None,
     zenoh_tls_key: ZenohTlsKey = None,
 ) -> None:
-    """Run the cell as a simulated robot on Zenoh until SIGINT or SIGTERM."""
+    """Run the cell as a simulated robot on Zenoh.
+
+    It runs until SIGINT or SIGTERM.
+    """
     with one_line_errors():
         from cprim.services.sim.robot_run import run_robot  # noqa: PLC0415
 

@@ -8,7 +8,8 @@ PostgreSQL they may run on several hosts (the logs' files must be readable at th
 catalog names).
 """
 
-from __future__ import annotations
+# No `from __future__ import annotations` here: typer reads each command's annotations
+# twice at start-up, and string annotations cost an eval each time (services/cli_help.py).
 
 import logging
 import signal
@@ -18,27 +19,8 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
-from pydantic import Field
-from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from cprim.services.cli_errors import CliError, one_line_errors
-from cprim.services.limits import DecodeSettings
-
-
-class WorkerSettings(DecodeSettings, BaseSettings):
-    """What ``cprim worker`` can be told (flags override ``CPRIM_*`` variables)."""
-
-    model_config = SettingsConfigDict(env_prefix="CPRIM_", extra="ignore", frozen=True)
-
-    data_dir: Path | None = Field(None, description="Data directory (logs, SQLite database).")
-    database_url: str | None = Field(None, description="Database URL (default: SQLite).")
-    lease_s: float = Field(30.0, gt=0.0, le=3600.0, description="Claim lease, seconds.")
-    poll_s: float = Field(0.5, gt=0.0, le=60.0, description="Idle poll interval, seconds.")
-    max_attempts: int = Field(3, ge=1, le=100, description="Claims before a job fails.")
-    figures: bool = Field(True, description="Draw each version's learning figures.")
-    learn_memory_bytes: int = Field(
-        4096 * 1024 * 1024, ge=256 * 1024 * 1024, description="Learning child's address space."
-    )
+from cprim.services.cli_errors import CliError, one_line_errors, validation_problems
 
 
 def _run_worker(overrides: dict[str, Any], once: bool) -> None:
@@ -46,6 +28,7 @@ def _run_worker(overrides: dict[str, Any], once: bool) -> None:
 
     from cprim.services.registry.connect import open_registry  # noqa: PLC0415
     from cprim.services.worker.run import Worker, WorkerOptions  # noqa: PLC0415
+    from cprim.services.worker.settings import WorkerSettings  # noqa: PLC0415
 
     logging.basicConfig(
         level=logging.INFO, stream=sys.stderr, format="%(asctime)s %(levelname)s %(message)s"
@@ -55,9 +38,8 @@ def _run_worker(overrides: dict[str, Any], once: bool) -> None:
         try:
             settings = WorkerSettings(**{k: v for k, v in overrides.items() if v is not None})
         except ValidationError as exc:
-            error = exc.errors()[0]
-            where = ".".join(str(part) for part in error["loc"])
-            raise CliError(f"{where}: {error['msg']}") from None
+            problems = [f"{where}: {message}" for where, message in validation_problems(exc)]
+            raise CliError("; ".join(problems)) from None
         for signum in (signal.SIGINT, signal.SIGTERM):
             signal.signal(signum, lambda *_args: stop.set())
         if settings.data_dir is None and settings.database_url is None:

@@ -1,4 +1,9 @@
-"""Readable terminal output of a primitive record (rich)."""
+"""Readable terminal output of a primitive record (rich): ``cprim learn``, ``primitives``.
+
+``cprim learn`` (local files), ``cprim primitives learn --wait`` and ``cprim primitives
+show`` print a record with :func:`print_record`; it sits beside :mod:`.tables`, the
+registry's other rich output. Imported only by the commands that print (rich and numpy).
+"""
 
 from __future__ import annotations
 
