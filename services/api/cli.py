@@ -119,7 +119,7 @@ def token_list(
         bool, typer.Option("--json", help="Print GET /tokens's JSON body instead of a table.")
     ] = False,
 ) -> None:
-    """List tokens: ids, scopes, robots, states, labels (never the tokens)."""
+    """List tokens: ids, scopes, robots, states (never the tokens)."""
     from cprim.schemas.api import TokenList, TokenView  # noqa: PLC0415
     from cprim.services.client.cli_common import console, print_json  # noqa: PLC0415
     from cprim.services.client.tables import tokens_table  # noqa: PLC0415

@@ -3,12 +3,16 @@
 Every ``cprim serve`` (and every test that starts one) pays for what ``services.api.app``
 imports, and a command that refuses its input pays for everything it imported first. The
 learning stack (scipy, shapely) and the readers' rosbags load when first used; ``cprim
-serve`` loads the application (fastapi, alembic) once its settings are good.
+serve`` loads the application (fastapi, alembic) once its settings are good. The ``cprim``
+command itself is typer alone until a command runs: its help and ``--version`` load none of
+pydantic, rich or numpy (``services/cli_help.py``).
 """
 
 import json
 import subprocess
 import sys
+
+import pytest
 
 HEAVY = ("scipy", "shapely", "rosbags", "matplotlib", "mujoco")
 APPLICATION = ("fastapi", "uvicorn", "alembic")
@@ -25,6 +29,49 @@ def loaded_after(code: str, heavy: tuple[str, ...] = HEAVY) -> list[str]:
     )
     assert done.returncode == 0, done.stderr
     return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+#: What the root command may not load when imported: ``cprim --help`` is typer alone.
+NOT_AT_CPRIM_IMPORT = (
+    "scipy",
+    "mujoco",
+    "zenoh",
+    "matplotlib",
+    "numpy",
+    "pydantic",
+    "pydantic_settings",
+    "sqlalchemy",
+    "fastapi",
+    "httpx",
+    "rich",
+)
+
+
+def test_importing_the_cprim_command_loads_typer_alone():
+    assert loaded_after("import cprim.services.cli", NOT_AT_CPRIM_IMPORT) == []
+    assert loaded_after("import cprim.services.cli", ("typer",)) == ["typer"]  # it does run
+
+
+def cprim_run(*argv: str) -> str:
+    """Code that runs ``cprim *argv`` in the process and checks that it exits 0."""
+    return (
+        "import contextlib, io, sys\n"
+        f"sys.argv = ['cprim', *{list(argv)!r}]\n"
+        "from cprim.services.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    try:\n        main()\n"
+        "    except SystemExit as exit:\n        assert exit.code == 0, exit.code\n"
+    )
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [("--help",), ("learn", "--help"), ("--version",), ("primitives", "learn", "--help")],
+)
+def test_help_and_version_load_no_pydantic_rich_or_numpy(argv):
+    # typer builds a pydantic TypeAdapter for a parameter not yet a bool (the help option's
+    # None), and its rich help imports rich, rich.markdown and markdown_it: neither here.
+    assert loaded_after(cprim_run(*argv), NOT_AT_CPRIM_IMPORT) == []
 
 
 def test_the_api_app_imports_no_learning_stack():

@@ -48,6 +48,34 @@ def test_invalid_requests_name_the_field(sqlite_server, body, field, fragment):
     assert fragment in error["message"]
 
 
+def test_every_problem_of_a_request_is_named(sqlite_server):
+    body = {
+        "name": "Bad Name",
+        "demonstrations": [{"log_id": "a", "start_ns": -1}],
+        "params": {"alpha_deg": 90},
+    }
+    answer = httpx.post(sqlite_server.url + "/primitives", json=body, headers=ADMIN)
+    error = assert_error(answer, 422, "invalid_request", "name")  # the first one's field
+    problems = error["message"].split("; ")
+    assert [problem.partition(":")[0] for problem in problems] == [
+        "name",
+        "demonstrations[0].start_ns",
+        "params.alpha_deg",
+    ]
+    assert "more problem" not in error["message"]
+
+
+def test_past_twenty_problems_the_rest_are_named_by_field(sqlite_server):
+    body = {"name": "ok", "demonstrations": [{"log_id": "a", "start_ns": -1}] * 25}
+    answer = httpx.post(sqlite_server.url + "/primitives", json=body, headers=ADMIN)
+    message = assert_error(answer, 422, "invalid_request")["message"]
+    assert message.count("greater than or equal to 0") == 20
+    assert message.endswith(
+        "; and 5 more problems, at "
+        + ", ".join(f"demonstrations[{i}].start_ns" for i in range(20, 25))
+    )
+
+
 def test_nan_and_not_json(sqlite_server):
     url = sqlite_server.url + "/primitives"
     headers = {**ADMIN, "content-type": "application/json"}
