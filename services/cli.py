@@ -10,6 +10,7 @@ hands ``cprim execute`` the MuJoCo cell for ``--backend sim`` and adds the depre
 # twice at start-up, and string annotations cost an eval each time (services/cli_help.py).
 
 import signal
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -296,8 +297,6 @@ def main() -> None:
     argument, a value of the wrong type) is one line, as every other bad input:
     ``cprim: error: cprim learn: missing argument 'FILE' (see cprim learn --help)``, exit 2.
     """
-    import sys
-
     from cprim.services.cli_help import report_usage_error, tidy
 
     command = tidy(typer.main.get_command(app))

@@ -136,20 +136,21 @@ def run_demo(
         mark = time.perf_counter()
         url = stack.start_api()
         stack.start_ingest()
-        api = Client(url, token, timeout_s=_TIMEOUT_S)
-        run = _Run(out, seed, starts, backend, lessons, teacher, stack, api, url, token, progress)
         timings["start services"] = time.perf_counter() - mark
+        with Client(url, token, timeout_s=_TIMEOUT_S) as api:
+            run = _Run(
+                out, seed, starts, backend, lessons, teacher, stack, api, url, token, progress
+            )
+            mark = time.perf_counter()
+            _teach(run)
+            timings["teach"] = time.perf_counter() - mark
+            mark = time.perf_counter()
+            _learn(run)
+            timings["learn"] = time.perf_counter() - mark
+            mark = time.perf_counter()
+            rows = _execute(run)
+            timings["execute"] = time.perf_counter() - mark
         mark = time.perf_counter()
-        _teach(run)
-        timings["teach"] = time.perf_counter() - mark
-        mark = time.perf_counter()
-        _learn(run)
-        timings["learn"] = time.perf_counter() - mark
-        mark = time.perf_counter()
-        rows = _execute(run)
-        timings["execute"] = time.perf_counter() - mark
-        mark = time.perf_counter()
-        api.close()
         codes = stack.stop()
         timings["shut down"] = time.perf_counter() - mark
     unclean = {name: code for name, code in codes.items() if code != 0}
