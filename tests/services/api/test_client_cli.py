@@ -111,7 +111,10 @@ def learned_job(http, name) -> str:
 
 def test_flags_name_the_api_and_the_token(tmp_path, sqlite_server):
     flags = ("--url", sqlite_server.url, "--token", ADMIN_TOKEN)
-    assert json.loads(ok(cprim(tmp_path, "primitives", "list", "--json", *flags)))["primitives"]
+    # Answered with the flags alone (no CPRIM_* variables): a list, empty or not, depending
+    # on which tests of this module ran on this worker's server before.
+    listed = json.loads(ok(cprim(tmp_path, "primitives", "list", "--json", *flags)))
+    assert isinstance(listed["primitives"], list)
 
 
 def test_failures_are_one_line(tmp_path, taught, sqlite_server, env):
