@@ -23,8 +23,10 @@ class StopReason(StrEnum):
     """Which stop rule ended a motion."""
 
     FORCE_LIMIT = "force_limit"
+    TORQUE_LIMIT = "torque_limit"
     TIME_LIMIT = "time_limit"
     TRAVEL = "travel"
+    TURN = "turn"
     STALL = "stall"
     WORKSPACE = "workspace"
     STALE_STATE = "stale_state"
@@ -79,4 +81,28 @@ class ControllerOptions(BaseModel):
         return self.workspace_min_m, self.workspace_max_m
 
 
-__all__ = ["ControllerOptions", "StopReason"]
+class RotationOptions(BaseModel):
+    """The executor's choices for the rotational part of a 6-D primitive (units: N m, rad, s).
+
+    Attributes
+    ----------
+    setpoint_torque_cap_share
+        The orientation set-point stops turning while its spring torque would exceed this
+        share of the torque limit (as ``setpoint_force_cap_share`` for the force).
+    max_torque_nm
+        The executor's own torque limit: the motion stops above
+        ``min(torque_limit_nm, max_torque_nm)`` (``None``: the record's alone).
+    hold_stall_rad_s
+        Angular stall speed of a record without an angular speed (a held orientation):
+        the tool counts as still in rotation below it. With an angular speed, the stall
+        speed is ``speed_rad_s * stall_speed_m_s / speed_m_s`` (the translation's share).
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    setpoint_torque_cap_share: float = Field(0.5, gt=0.0, le=1.0)
+    max_torque_nm: float | None = Field(None, gt=0.0, le=1e3, allow_inf_nan=False)
+    hold_stall_rad_s: float = Field(0.02, ge=0.0, le=10.0)
+
+
+__all__ = ["ControllerOptions", "RotationOptions", "StopReason"]
