@@ -31,6 +31,8 @@ TF_TYPES = (TF_MESSAGE, "tf/msg/tfMessage")
 TEACH_EVENT = msg.TEACH_EVENT
 #: ROS 2 type name of the executor's commands to a robot (the project's own type).
 IMPEDANCE_COMMAND = msg.IMPEDANCE_COMMAND
+#: ROS 2 type name of version 2 of the commands (a pose set-point, 6x6 gains).
+IMPEDANCE_COMMAND_V2 = msg.IMPEDANCE_COMMAND_V2
 #: MCAP schema encoding of ROS 2 ``.msg`` text (MCAP well-known encodings).
 SCHEMA_ENCODING = "ros2msg"
 #: MCAP message encoding of ROS 2 messages.
@@ -47,6 +49,7 @@ def typestore() -> Any:
     store = get_typestore(Stores.ROS2_HUMBLE)
     store.register(get_types_from_msg(msg.definition("TeachEvent"), TEACH_EVENT))
     store.register(get_types_from_msg(msg.definition("ImpedanceCommand"), IMPEDANCE_COMMAND))
+    store.register(get_types_from_msg(msg.definition("ImpedanceCommandV2"), IMPEDANCE_COMMAND_V2))
     return store
 
 

@@ -6,6 +6,8 @@ from importlib.resources import files
 TEACH_EVENT = "cprim_msgs/msg/TeachEvent"
 #: ROS 2 type name of the executor's impedance commands to a robot.
 IMPEDANCE_COMMAND = "cprim_msgs/msg/ImpedanceCommand"
+#: ROS 2 type name of version 2 of the commands: a pose set-point and 6x6 gains.
+IMPEDANCE_COMMAND_V2 = "cprim_msgs/msg/ImpedanceCommandV2"
 
 
 def definition(name: str) -> str:

@@ -27,6 +27,9 @@ TOPIC_TYPES: dict[str, str] = {
     TEACH: ros2.TEACH_EVENT,
     COMMAND: ros2.IMPEDANCE_COMMAND,
 }
+#: The ROS 2 type of version 2 of the commands, on the same topic as version 1: its key
+#: differs in the type chunk, and ``*/<robot>/impedance/command/**`` matches both.
+COMMAND_V2_TYPE = ros2.IMPEDANCE_COMMAND_V2
 #: rmw_zenoh's type-hash chunk for a type without a computed RIHS01 hash.
 NO_TYPE_HASH = "TypeHashNotSupported"
 _ROBOT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
@@ -54,9 +57,13 @@ def _dds_type_name(ros_type: str) -> str:
     return f"{package}::{interface}::dds_::{name}_"
 
 
-def publish_key(robot: str, topic: str, domain: int = 0) -> str:
-    """The rmw_zenoh key a robot's ``topic`` is published on."""
-    ros_type = TOPIC_TYPES[topic]
+def publish_key(robot: str, topic: str, domain: int = 0, ros_type: str | None = None) -> str:
+    """The rmw_zenoh key a robot's ``topic`` is published on.
+
+    ``ros_type`` is the topic's own type by default (:data:`COMMAND_V2_TYPE` for the 6-D
+    commands).
+    """
+    ros_type = ros_type or TOPIC_TYPES[topic]
     return f"{domain}/{check_robot(robot)}/{topic}/{_dds_type_name(ros_type)}/{NO_TYPE_HASH}"
 
 
@@ -77,6 +84,7 @@ def status_key(robot: str) -> str:
 
 __all__ = [
     "COMMAND",
+    "COMMAND_V2_TYPE",
     "POSE",
     "TEACH",
     "TOPIC_TYPES",
