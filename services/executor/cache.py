@@ -14,9 +14,11 @@ Layout of the cache directory (``--cache-dir``, ``CPRIM_CACHE_DIR``, by default
 Each entry is one JSON object ``{"ref", "name", "version", "etag", "fetched_at",
 "record"}``, written atomically (a temporary file in the same directory, flushed and
 renamed over the old one). An entry is validated every time it is read: one that is not
-JSON, lacks a key or holds a record that fails :class:`~schemas.primitive.PrimitiveRecord`
-(e.g. a hand-edited axis no longer orthogonal to the direction) is refused with one line
-naming the file and the field, before anything moves.
+JSON, lacks a key, holds a record of a major version this executor does not know, or one
+that fails its version's schema (:func:`~schemas.primitive_v2.parse_record`; e.g. a
+hand-edited axis no longer orthogonal to the direction) is refused with one line naming the
+file and the field, before anything moves. Entries hold version-1 and version-2 records
+alike, as the API served them.
 """
 
 from __future__ import annotations
@@ -32,7 +34,12 @@ from typing import Any
 from pydantic import ValidationError
 from pydantic_core import ErrorDetails
 
-from cprim.schemas import PrimitiveRecord
+from cprim.schemas.primitive_v2 import (
+    AnyRecord,
+    UnknownRecordVersionError,
+    parse_record,
+    record_major_version,
+)
 from cprim.services.errors import InvalidRecordError
 from cprim.services.executor.refs import PrimitiveRef
 
@@ -75,7 +82,7 @@ class CacheEntry:
     fetched_at
         When it was pulled (ISO 8601, UTC).
     record
-        The validated primitive record.
+        The validated primitive record (version 1 or 2).
     """
 
     path: Path
@@ -83,7 +90,7 @@ class CacheEntry:
     version: int
     etag: str
     fetched_at: str
-    record: PrimitiveRecord
+    record: AnyRecord
 
 
 def _field(error: ErrorDetails) -> str:
@@ -136,8 +143,18 @@ class PrimitiveCache:
                 f"cached {ref} in {path}: not a cache entry (missing {', '.join(missing)}); "
                 "delete it to pull again"
             )
+        if not isinstance(data["record"], dict):
+            raise InvalidRecordError(
+                f"cached {ref} in {path}: its record is not a JSON object; delete it to pull again"
+            )
         try:
-            record = PrimitiveRecord.model_validate(data["record"])
+            record_major_version(data["record"])
+        except UnknownRecordVersionError as exc:
+            raise InvalidRecordError(
+                f"cached {ref} in {path}: {exc}; delete it to pull again"
+            ) from None
+        try:
+            record = parse_record(data["record"])
         except ValidationError as exc:
             error = exc.errors()[0]
             message = str(error["msg"]).removeprefix("Value error, ")
@@ -155,7 +172,7 @@ class PrimitiveCache:
         )
 
     def store(
-        self, ref: PrimitiveRef, *, name: str, version: int, etag: str, record: PrimitiveRecord
+        self, ref: PrimitiveRef, *, name: str, version: int, etag: str, record: AnyRecord
     ) -> CacheEntry:
         """Write the entry of ``ref`` (atomically) and return it."""
         fetched_at = datetime.now(UTC).isoformat(timespec="seconds")

@@ -19,11 +19,17 @@ a reference (:mod:`.refs`):
 - a cached copy that fails validation: :class:`~services.errors.InvalidRecordError` naming
   the file and the field (nothing has moved yet).
 
+What runs is :attr:`PulledPrimitive.record`, a version-1 record
+(:func:`~services.executor.records.runnable_record`: a version-2 record without rotation
+runs as its translational record; one with rotation is refused, in one line);
+:attr:`PulledPrimitive.served` is the record as served.
+
 :func:`load_local` reads a record file instead (``cprim execute --record FILE``).
 """
 
 from __future__ import annotations
 
+import json
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -31,6 +37,7 @@ from pathlib import Path
 from typing import Literal
 
 from cprim.schemas import PrimitiveRecord
+from cprim.schemas.primitive_v2 import AnyRecord
 from cprim.services.client import Client
 from cprim.services.client.errors import (
     ApiError,
@@ -42,7 +49,7 @@ from cprim.services.client.primitives import NotModified
 from cprim.services.errors import ApiUnreachableError, InvalidRecordError
 from cprim.services.executor.api_errors import DEFAULT_TIMEOUT_S, refused, unreachable
 from cprim.services.executor.cache import CacheEntry, PrimitiveCache, default_cache_dir
-from cprim.services.executor.records import load_record
+from cprim.services.executor.records import read_record, runnable_record, validate_record
 from cprim.services.executor.refs import PrimitiveRef, parse_ref
 
 #: Where a pulled record came from.
@@ -62,7 +69,8 @@ class PulledPrimitive:
     Attributes
     ----------
     record
-        The validated primitive record.
+        What the 3-D backends run: the validated record as version 1
+        (:func:`~services.executor.records.runnable_record`).
     source
         ``pulled`` (200 from the API), ``revalidated`` (304: the cached copy is current),
         ``cached`` (a numbered version from the cache, no request), ``offline`` (the API
@@ -73,6 +81,9 @@ class PulledPrimitive:
         The reference asked for (``None`` for a local file).
     name, version, etag
         The version's identity (``None`` for a local file: nothing to report against).
+    served
+        The record as the API (or the file) has it, version 1 or 2 (``record`` when not
+        given).
     """
 
     record: PrimitiveRecord
@@ -82,6 +93,7 @@ class PulledPrimitive:
     name: str | None = None
     version: int | None = None
     etag: str | None = None
+    served: AnyRecord | None = None
 
     @property
     def from_cache(self) -> bool:
@@ -96,8 +108,9 @@ class PulledPrimitive:
 
 
 def _from_entry(ref: PrimitiveRef, entry: CacheEntry, source: Source) -> PulledPrimitive:
+    record = runnable_record(entry.record, f"{entry.name} version {entry.version} ({ref})")
     return PulledPrimitive(
-        entry.record, source, entry.path, ref, entry.name, entry.version, entry.etag
+        record, source, entry.path, ref, entry.name, entry.version, entry.etag, entry.record
     )
 
 
@@ -168,7 +181,8 @@ def pull(
                 ref, name=cached.name, version=answer.number, etag=cached.etag, record=cached.record
             )
         return _from_entry(ref, cached, "revalidated")
-    name, number, record = answer.name, answer.number, answer.record
+    name, number = answer.name, answer.number
+    record = validate_record(json.loads(answer.body), f"the API's answer for {ref} ({api_url})")
     entry = cache.store(ref, name=name, version=number, etag=answer.etag, record=record)
     if not ref.immutable:
         cache.store(
@@ -178,8 +192,9 @@ def pull(
 
 
 def load_local(path: str | Path) -> PulledPrimitive:
-    """A local record file, validated (:func:`~services.executor.records.load_record`)."""
-    return PulledPrimitive(load_record(path), "file", Path(path))
+    """A local record file, validated (:func:`~services.executor.records.read_record`)."""
+    served = read_record(path)
+    return PulledPrimitive(runnable_record(served, str(path)), "file", Path(path), served=served)
 
 
 __all__ = ["PulledPrimitive", "Source", "load_local", "pull", "warn_on_stderr"]

@@ -1,5 +1,13 @@
 """Primitive records for the executor: read one, override its axes, check it can run.
 
+Records of either known major version are read (:func:`read_record`); one of a major
+version this executor does not know is refused in one line before anything else
+(:func:`~schemas.primitive_v2.record_major_version`). What the 3-D backends run is a
+version-1 record (:func:`runnable_record`): a version-1 record as it is, a version-2 record
+without a rotational part as its translational record (the same motion); a version-2
+record with a rotational part is refused rather than run without its rotation (the 6-D
+law, :mod:`services.executor.control6d`, has no backend yet).
+
 Every failure is an :class:`~services.errors.InvalidRecordError` with one line naming the
 file and the offending value. :func:`check_record` runs before any motion and rejects what
 the schema allows but this executor cannot run safely (another frame, compliant axes that
@@ -16,6 +24,12 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from cprim.schemas import PrimitiveRecord
+from cprim.schemas.primitive_v2 import (
+    AnyRecord,
+    UnknownRecordVersionError,
+    parse_record,
+    record_major_version,
+)
 from cprim.services.errors import InvalidRecordError
 from cprim.services.executor.control import ControllerOptions, frame_basis
 
@@ -27,14 +41,40 @@ MAX_STIFFNESS_STEP = 0.3
 MAX_DAMPING_STEP = 1.0
 
 
-def load_record(path: str | Path) -> PrimitiveRecord:
-    """Read and validate a primitive record from a JSON file.
+def validate_record(data: object, where: str) -> AnyRecord:
+    """A record of either known major version, from its parsed JSON.
 
     Raises
     ------
     InvalidRecordError
-        If the file is missing, is not JSON, or fails the record's validation (e.g. an
-        axis not orthogonal to the direction); the message names the file and the field.
+        ``<where>: ...`` in one line: not a JSON object, a major version this executor does
+        not know (before any other check), or the field that fails its version's schema.
+    """
+    if not isinstance(data, dict):
+        raise InvalidRecordError(f"{where}: not a valid primitive record: not a JSON object")
+    try:
+        record_major_version(data)
+    except UnknownRecordVersionError as exc:
+        raise InvalidRecordError(f"{where}: {exc}") from None
+    try:
+        return parse_record(data)
+    except ValidationError as exc:
+        error = exc.errors()[0]
+        field = ".".join(str(part) for part in error["loc"]) or "record"
+        message = str(error["msg"]).removeprefix("Value error, ")
+        raise InvalidRecordError(
+            f"{where}: not a valid primitive record: {field}: {message}"
+        ) from None
+
+
+def read_record(path: str | Path) -> AnyRecord:
+    """Read and validate a primitive record of either known major version from a JSON file.
+
+    Raises
+    ------
+    InvalidRecordError
+        If the file is missing, is not JSON, is of a major version this executor does not
+        know, or fails its version's validation; the message names the file and the field.
     """
     source = Path(path)
     try:
@@ -47,14 +87,36 @@ def load_record(path: str | Path) -> PrimitiveRecord:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise InvalidRecordError(f"{source}: not JSON ({exc})") from None
-    try:
-        return PrimitiveRecord.model_validate(data)
-    except ValidationError as exc:
-        error = exc.errors()[0]
-        where = ".".join(str(part) for part in error["loc"]) or "record"
-        raise InvalidRecordError(
-            f"{source}: not a valid primitive record: {where}: {error['msg']}"
-        ) from None
+    return validate_record(data, str(source))
+
+
+def runnable_record(record: AnyRecord, where: str) -> PrimitiveRecord:
+    """The version-1 record the 3-D backends run for ``record`` (module docstring).
+
+    Raises
+    ------
+    InvalidRecordError
+        For a version-2 record with a rotational part, naming ``where``.
+    """
+    if isinstance(record, PrimitiveRecord):
+        return record
+    if record.rotation is None:
+        return record.translational_record()
+    raise InvalidRecordError(
+        f"{where}: a version-2 record with a rotational part: this executor's robots take "
+        "3-D commands only, and it will not run the translation without the rotation"
+    )
+
+
+def load_record(path: str | Path) -> PrimitiveRecord:
+    """Read a record file and return what the 3-D backends run (:func:`runnable_record`).
+
+    Raises
+    ------
+    InvalidRecordError
+        As :func:`read_record` and :func:`runnable_record`; naming the file.
+    """
+    return runnable_record(read_record(path), str(Path(path)))
 
 
 def with_axes(record: PrimitiveRecord, n_axes: int) -> PrimitiveRecord:
