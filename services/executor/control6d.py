@@ -1,5 +1,7 @@
 """The 6-D control core: a Cartesian impedance with a pose set-point, and its stop rules.
 
+The law and the rules in words: docs/algorithm.md#6-d-reproduction.
+
 The translational half is the version-1 law (:mod:`services.executor.control`) of the
 record's translation; this module adds the rotation. Everything is about the record's
 reference point (the centre of compliance): its position, the tool's orientation, the
