@@ -48,6 +48,7 @@ from cprim.services.executor.gains6d import Gains6, impedance_gains_6d
 from cprim.services.executor.options import ControllerOptions, RotationOptions, StopReason
 from cprim.services.executor.travel import TravelRule
 from cprim.services.robotbus import pose_law
+from cprim.services.robotbus.messages import CommandMode, ImpedanceCommandV2
 
 
 class PoseState(NamedTuple):
@@ -154,6 +155,8 @@ class ImpedanceController6D:
         angular = record.rotation.direction
         self._angular_direction = None if angular is None else np.asarray(angular, np.float64)
         self._speed_rad_s = rotation.speed_rad_s if angular is not None else 0.0
+        point = record.rotation.reference_point_m
+        self.reference_point_m = (float(point[0]), float(point[1]), float(point[2]))
         force_limit = self.execution.force_limit_n
         if self.options.max_force_n is not None:
             force_limit = min(force_limit, self.options.max_force_n)
@@ -203,6 +206,28 @@ class ImpedanceController6D:
         self.stop_reason = None
         self.peak_force_n = self.peak_torque_nm = 0.0
         self.held_periods = self.held_rotation_periods = 0
+
+    def command(
+        self, stamp_ns: int, frame_id: str, execution_id: str = "", *, hold: bool = False
+    ) -> ImpedanceCommandV2:
+        """The ``ImpedanceCommandV2`` of the current set-point and gains (HOLD if ``hold``)."""
+        position, orientation = self.setpoint
+        return ImpedanceCommandV2(
+            stamp_ns=stamp_ns,
+            frame_id=frame_id,
+            mode=CommandMode.HOLD if hold else CommandMode.IMPEDANCE,
+            setpoint_m=_plain(position),
+            setpoint_xyzw=(
+                float(orientation[0]),
+                float(orientation[1]),
+                float(orientation[2]),
+                float(orientation[3]),
+            ),
+            reference_point_m=self.reference_point_m,
+            stiffness=tuple(float(v) for v in self._k.reshape(36)),
+            damping=tuple(float(v) for v in self._d.reshape(36)),
+            execution_id=execution_id,
+        )
 
     def stop(self, reason: StopReason) -> None:
         """End the motion from outside the law (stale state, an interruption)."""

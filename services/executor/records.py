@@ -26,6 +26,7 @@ from pydantic import ValidationError
 from cprim.schemas import PrimitiveRecord
 from cprim.schemas.primitive_v2 import (
     AnyRecord,
+    PrimitiveRecordV2,
     UnknownRecordVersionError,
     parse_record,
     record_major_version,
@@ -199,4 +200,56 @@ def check_record(
             f"damping_ratio={execution.damping_ratio:g} gives {damping:.3g} N s/m, too much "
             f"for a {mass_kg:g} kg tool at a {1e3 * period_s:g} ms control period "
             f"(d dt / m = {damping_step:.2f} > {MAX_DAMPING_STEP:g})"
+        )
+
+
+def check_record_6d(
+    record: PrimitiveRecordV2,
+    *,
+    frame_id: str,
+    mass_kg: float,
+    inertia_kg_m2: float,
+    period_s: float,
+    options: ControllerOptions | None = None,
+) -> None:
+    """Reject a version-2 record the 6-D law should not run (before any motion).
+
+    The translational part as :func:`check_record`; the rotational part: compliant axes
+    that are not compliant, and gains the explicit loop cannot integrate for a tool of
+    ``inertia_kg_m2`` about the reference point (``sqrt(k/I) dt`` and ``d dt / I``, the
+    bounds of the translation).
+
+    Raises
+    ------
+    InvalidRecordError
+        Naming the offending value; also for a record without a rotational part.
+    """
+    check_record(
+        record.translational_record(),
+        frame_id=frame_id,
+        mass_kg=mass_kg,
+        period_s=period_s,
+        options=options,
+    )
+    if record.rotation is None:
+        raise InvalidRecordError("the record has no rotational part: it runs with the 3-D law")
+    rotation = record.rotation.execution
+    stiff, compliant = rotation.stiffness_nm_rad, rotation.compliant_stiffness_nm_rad
+    if record.rotation.n_compliant_axes and compliant >= stiff:
+        raise InvalidRecordError(
+            f"rotation.execution.compliant_stiffness_nm_rad={compliant:g} is not below "
+            f"stiffness_nm_rad={stiff:g}: the compliant axes would not be compliant"
+        )
+    where = f"for {inertia_kg_m2:g} kg m^2 at a {1e3 * period_s:g} ms control period"
+    stiffness_step = math.sqrt(stiff / inertia_kg_m2) * period_s
+    if stiffness_step > MAX_STIFFNESS_STEP:
+        raise InvalidRecordError(
+            f"rotation.execution.stiffness_nm_rad={stiff:g} is too stiff {where} "
+            f"(sqrt(k/I) dt = {stiffness_step:.2f} > {MAX_STIFFNESS_STEP:g})"
+        )
+    damping_step = rotation.damping_nms_rad * period_s / inertia_kg_m2
+    if damping_step > MAX_DAMPING_STEP:
+        raise InvalidRecordError(
+            f"rotation.execution.damping_nms_rad={rotation.damping_nms_rad:g} is too much "
+            f"{where} (d dt / I = {damping_step:.2f} > {MAX_DAMPING_STEP:g})"
         )

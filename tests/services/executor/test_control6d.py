@@ -14,10 +14,17 @@ from hypothesis import strategies as st
 from cprim.schemas import ExecutionParams
 from cprim.schemas.primitive_v2 import PrimitiveRecordV2
 from cprim.schemas.rotation import RotationalExecution, RotationalPart
+from cprim.services.errors import InvalidRecordError
 from cprim.services.executor.control6d import ImpedanceController6D, PoseState, at_reference_point
 from cprim.services.executor.gains6d import impedance_gains_6d, rotation_basis
 from cprim.services.executor.options import RotationOptions, StopReason
+from cprim.services.executor.records import check_record_6d
 from cprim.services.robotbus import pose_law
+from cprim.services.robotbus.messages import (
+    CommandMode,
+    deserialize_command_v2,
+    serialize_command_v2,
+)
 
 DOWN = (0.0, 0.0, -1.0)
 UP = (0.0, 0.0, 1.0)
@@ -400,3 +407,51 @@ def test_force_and_travel_rules_stay_as_in_3d():
     controller.start(0.0, (0, 0, 0), IDENTITY)
     controller.update(0.001, state(position=(0, 0, -0.03), velocity=(0, 0, -0.02)))
     assert controller.stop_reason is StopReason.TRAVEL
+
+
+# ------------------------------------------------------------- command and record checks
+def test_the_command_carries_the_set_point_and_the_6x6_gains_through_cdr():
+    record = record6(rotation={"speed_rad_s": 0.4})
+    controller = ImpedanceController6D(record, mass_kg=0.5, period_s=PERIOD_S)
+    controller.start(0.0, (0.1, 0.0, 0.2), pose_law.exp([0.0, 0.1, 0.0]))
+    controller.update(0.001, state((0.1, 0.0, 0.2), pose_law.exp([0.0, 0.1, 0.0])))
+    command = controller.command(1_000_000, "base", "run-7")
+    decoded = deserialize_command_v2(serialize_command_v2(command))
+    assert decoded == command
+    assert decoded.mode is CommandMode.IMPEDANCE
+    assert decoded.reference_point_m == (0.0, 0.0, -0.1)
+    np.testing.assert_array_equal(np.reshape(decoded.stiffness, (6, 6)), controller.gains.stiffness)
+    np.testing.assert_array_equal(np.reshape(decoded.damping, (6, 6)), controller.gains.damping)
+    position, orientation = controller.setpoint
+    np.testing.assert_array_equal(decoded.setpoint_m, position)
+    np.testing.assert_array_equal(decoded.setpoint_xyzw, orientation)
+    assert controller.command(2, "base", hold=True).mode is CommandMode.HOLD
+
+
+@pytest.mark.parametrize(
+    ("rotation", "inertia", "needle"),
+    [
+        ({}, 2e-3, None),
+        ({"stiffness_nm_rad": 1000.0}, 2e-3, r"stiffness_nm_rad=1000 is too stiff for 0.002"),
+        ({"damping_nms_rad": 5.0}, 2e-3, r"damping_nms_rad=5 is too much for 0.002 kg m\^2"),
+        ({"compliant_stiffness_nm_rad": 10.0}, 2e-3, "the compliant axes would not be compliant"),
+    ],
+)
+def test_the_6d_record_check(rotation, inertia, needle):
+    record = record6(rotation=rotation)
+    kwargs = {"frame_id": "base", "mass_kg": 0.5, "inertia_kg_m2": inertia, "period_s": 1e-3}
+    if needle is None:
+        check_record_6d(record, **kwargs)
+        return
+    with pytest.raises(InvalidRecordError, match=needle) as caught:
+        check_record_6d(record, **kwargs)
+    assert "\n" not in str(caught.value)
+
+
+def test_the_6d_record_check_refuses_another_frame_and_no_rotation():
+    kwargs = {"mass_kg": 0.5, "inertia_kg_m2": 2e-3, "period_s": 1e-3}
+    with pytest.raises(InvalidRecordError, match="is not the robot's base frame 'world'"):
+        check_record_6d(record6(), frame_id="world", **kwargs)
+    bare = record6().model_copy(update={"rotation": None})
+    with pytest.raises(InvalidRecordError, match="no rotational part"):
+        check_record_6d(bare, frame_id="base", **kwargs)
