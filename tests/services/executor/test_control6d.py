@@ -455,3 +455,38 @@ def test_the_6d_record_check_refuses_another_frame_and_no_rotation():
     bare = record6().model_copy(update={"rotation": None})
     with pytest.raises(InvalidRecordError, match="no rotational part"):
         check_record_6d(bare, frame_id="base", **kwargs)
+
+
+def test_in_free_space_a_rigid_peg_follows_both_set_points_and_ends_by_turn():
+    # A rigid body (0.5 kg, 2e-3 kg m^2 about the reference point), the law every 1 ms.
+    record = record6(
+        execution={"speed_m_s": 0.02, "travel_m": 0.02},
+        rotation={"speed_rad_s": 0.2, "travel_rad": 0.1},
+    )
+    mass, inertia, dt = 0.5, 2e-3, PERIOD_S
+    controller = ImpedanceController6D(record, mass_kg=mass, period_s=dt)
+    position, orientation = np.zeros(3), pose_law.exp([0.05, 0.0, 0.0])
+    velocity, spin = np.zeros(3), np.zeros(3)
+    controller.start(0.0, position, orientation)
+    start = orientation.copy()
+    lags = []
+    for i in range(1, 5000):
+        wrench = controller.update(i * dt, state(position, orientation, velocity, spin))
+        if controller.stop_reason is not None:
+            break
+        velocity = velocity + wrench[:3] / mass * dt  # semi-implicit Euler
+        spin = spin + wrench[3:] / inertia * dt
+        position = position + velocity * dt
+        orientation = pose_law.multiply(pose_law.exp(spin * dt), orientation)
+        _, set_orientation = controller.setpoint
+        lags.append(pose_law.angle_between(set_orientation, orientation))
+    assert controller.stop_reason is StopReason.TURN
+    t = i * dt
+    # a ramp lags a PD law by speed * d / k: 0.2 rad/s * 0.2 / 10 s and 0.02 m/s * D/K
+    d_over_k = 2 * 0.7 * math.sqrt(500.0 * mass) / 500.0
+    assert t == pytest.approx(0.125 / 0.2 + 0.2 / 10.0, abs=0.003)  # learned turn + margin
+    turned = pose_law.orientation_error(orientation, start)
+    assert np.degrees(np.arccos(turned[2] / np.linalg.norm(turned))) < 2.0  # about z
+    assert position[2] == pytest.approx(-0.02 * (t - d_over_k), abs=1e-4)  # sank along d
+    np.testing.assert_allclose(position[:2], [0.0, 0.0], atol=1e-9)
+    assert max(lags[len(lags) // 2 :]) < math.radians(1.0)  # tracking the turning set-point
