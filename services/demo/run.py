@@ -34,8 +34,9 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from cprim.schemas import PrimitiveRecord
 from cprim.services.cell_run import reproduce
+from cprim.services.demo.errors import DemoError
 from cprim.services.demo.report import LEGEND, Row, plot_executions, table, write_report
-from cprim.services.demo.stack import DemoApi, DemoError, Stack
+from cprim.services.demo.stack import DemoApi, Stack
 from cprim.services.executor.run import (
     RunResult,
     ZenohRobot,
@@ -294,6 +295,7 @@ def _row(  # noqa: PLR0917 - one call site, names in order
         starts_m=np.array([result.start_m for result in results]).reshape(-1, 3),
         finals_m=np.array([result.final_m for result in results]).reshape(-1, 3),
         goal_m=goal.point_m,
+        goal_direction=goal.direction,
     )
 
 

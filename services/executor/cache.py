@@ -40,7 +40,7 @@ from cprim.schemas.primitive_v2 import (
     parse_record,
     record_major_version,
 )
-from cprim.services.errors import InvalidRecordError
+from cprim.services.executor.errors import InvalidRecordError
 from cprim.services.executor.refs import PrimitiveRef
 
 #: Subdirectories of the cache directory for reports.

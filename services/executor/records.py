@@ -8,11 +8,12 @@ without a rotational part as its translational record (the same motion); a versi
 record with a rotational part is refused rather than run without its rotation (the 6-D
 law, :mod:`services.executor.control6d`, has no backend yet).
 
-Every failure is an :class:`~services.errors.InvalidRecordError` with one line naming the
-file and the offending value. :func:`check_record` runs before any motion and rejects what
-the schema allows but this executor cannot run safely (another frame, compliant axes that
-are not compliant, a set-point speed at which the soft contact lifts off, gains the
-explicit control loop cannot integrate, a stall rule that fires at the commanded speed).
+Every failure is an :class:`~services.executor.errors.InvalidRecordError` with one line
+naming the file and the offending value. :func:`check_record` runs before any motion and
+rejects what the schema allows but this executor cannot run safely (another frame,
+compliant axes that are not compliant, a set-point speed at which the soft contact lifts
+off, gains the explicit control loop cannot integrate, a stall rule that fires at the
+commanded speed); :func:`check_record_6d` does so for the 6-D law.
 """
 
 from __future__ import annotations
@@ -31,8 +32,8 @@ from cprim.schemas.primitive_v2 import (
     parse_record,
     record_major_version,
 )
-from cprim.services.errors import InvalidRecordError
 from cprim.services.executor.control import ControllerOptions, frame_basis
+from cprim.services.executor.errors import InvalidRecordError
 
 #: Above this set-point speed the default soft contact lifts off
 #: (docs/architecture.md#the-simulated-cell).

@@ -1,7 +1,7 @@
 """The running ingest: recovery, the recorder, the Zenoh subscribers and the flusher.
 
->>> from services.ingest.service import Ingest
->>> from services.ingest.settings import load_settings
+>>> from cprim.services.ingest.service import Ingest
+>>> from cprim.services.ingest.settings import load_settings
 >>> with Ingest(load_settings(data_dir="data", listen=["tcp/127.0.0.1:7447"])) as ingest:
 ...     ...                      # recording; ingest.stats() for counters
 >>> # leaving the block stops: subscribers undeclared, every file finished and catalogued
@@ -22,7 +22,7 @@ from typing import Any
 
 import zenoh
 
-from cprim.services.errors import CatalogError, ConfigError
+from cprim.services.errors import ConfigError
 from cprim.services.ingest.logfile import Opener, OsFile
 from cprim.services.ingest.recorder import Recorder
 from cprim.services.ingest.recovery import Recovered, recover_unfinished
@@ -37,6 +37,7 @@ from cprim.services.ingest.session import (
 from cprim.services.ingest.settings import IngestSettings
 from cprim.services.ingest.status import DROPPED, REJECTED, IngestStats
 from cprim.services.registry.catalog import Catalog
+from cprim.services.registry.errors import CatalogError
 
 logger = logging.getLogger("cprim.ingest")
 

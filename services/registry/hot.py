@@ -9,7 +9,7 @@ unique indexes on ``primitives.name`` and ``aliases (primitive_id, alias)``, or
 
 A miss falls back to :mod:`services.registry.versions`, which says precisely what does not
 exist; a driver error that means the database is out of reach becomes
-:class:`~services.errors.DatabaseUnavailableError`, as everywhere else.
+:class:`~services.registry.errors.DatabaseUnavailableError`, as everywhere else.
 """
 
 from __future__ import annotations
@@ -21,8 +21,8 @@ from sqlalchemy import Select
 from sqlalchemy.exc import DBAPIError
 from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 
-from cprim.services.errors import DatabaseUnavailableError
 from cprim.services.registry.database import Database, aware
+from cprim.services.registry.errors import DatabaseUnavailableError
 from cprim.services.registry.versions import (
     ALIAS_QUERY,
     NUMBER_QUERY,
@@ -91,7 +91,7 @@ class HotLookups:
         """The version ``name@alias`` names (:func:`services.registry.versions.resolve`)."""
         row = self._fetch(self._by_alias, {"name": name, "alias": alias})
         if row is None:
-            return resolve(self._database, name, alias)  # raises NotFoundError, naming what
+            return resolve(self._database, name, alias)  # raises RegistryNotFoundError, naming what
         return self._key(row, name)
 
     def by_number(self, name: str, number: int) -> VersionKey:

@@ -8,7 +8,7 @@ Version 2, ``cprim_msgs/msg/ImpedanceCommandV2``, carries a pose set-point, the 
 point and 6x6 ``K`` and ``D`` (:class:`ImpedanceCommandV2`); its ``version`` byte sits where
 version 1 has ``mode``, so :func:`deserialize_command` refuses it (unknown mode 2), and
 :func:`command_version` tells the two apart from the bytes. Every decoder raises
-:class:`~services.errors.BadMessageError` with one line.
+:class:`~services.robotbus.errors.BadMessageError` with one line.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import numpy as np
 
 from cprim.pipeline.errors import CorruptLogError
 from cprim.pipeline.logs import ros2
-from cprim.services.errors import BadMessageError
+from cprim.services.robotbus.errors import BadMessageError
 
 _NS_PER_S = 1_000_000_000
 #: The ``version`` of every ``ImpedanceCommandV2`` (the message's ``VERSION``).

@@ -14,8 +14,8 @@ from hypothesis import strategies as st
 from cprim.schemas import ExecutionParams
 from cprim.schemas.primitive_v2 import PrimitiveRecordV2
 from cprim.schemas.rotation import RotationalExecution, RotationalPart
-from cprim.services.errors import InvalidRecordError
 from cprim.services.executor.control6d import ImpedanceController6D, PoseState, at_reference_point
+from cprim.services.executor.errors import InvalidRecordError
 from cprim.services.executor.gains6d import impedance_gains_6d, rotation_basis
 from cprim.services.executor.options import RotationOptions, StopReason
 from cprim.services.executor.records import check_record_6d

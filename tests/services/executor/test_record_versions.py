@@ -13,8 +13,8 @@ from executor_helpers import cprim, dead_url, error_line
 
 from cprim.schemas import PrimitiveRecord
 from cprim.schemas.primitive_v2 import PrimitiveRecordV2
-from cprim.services.errors import InvalidRecordError
 from cprim.services.executor.cache import PrimitiveCache
+from cprim.services.executor.errors import InvalidRecordError
 from cprim.services.executor.pull import load_local, pull
 from cprim.services.executor.records import load_record, read_record
 from cprim.services.executor.refs import parse_ref

@@ -15,8 +15,8 @@ from helpers import wait_until
 from hypothesis import given, seed, settings
 from hypothesis import strategies as st
 
-from cprim.services.errors import BadMessageError
 from cprim.services.robotbus import keys
+from cprim.services.robotbus.errors import BadMessageError
 from cprim.services.robotbus.messages import (
     CommandMode,
     ImpedanceCommand,
