@@ -27,13 +27,13 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import delete, select
+from sqlalchemy import delete, select, text
 from sqlalchemy.engine import Engine
 from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session, sessionmaker
 
 from cprim.services.errors import ConfigError
-from cprim.services.registry.database import describe, is_disk_full, make_engine
+from cprim.services.registry.database import SCHEMA_LOCK_KEY, describe, is_disk_full, make_engine
 from cprim.services.registry.errors import CatalogError, LogNotFoundError, StorageFullError
 from cprim.services.registry.models import LOG_STATUSES, TEACH_EVENTS, Base, LogRow, TeachEventRow
 
@@ -122,11 +122,22 @@ class Catalog:
         self._sessions = sessionmaker(self._engine, expire_on_commit=False)
         if create:
             try:
-                Base.metadata.create_all(self._engine)
+                self._create_tables()
             except SQLAlchemyError as exc:
                 self._engine.dispose()
                 message = " ".join(str(exc.orig if hasattr(exc, "orig") else exc).split())
                 raise CatalogError(f"catalog {url}: {message}") from None
+
+    def _create_tables(self) -> None:
+        # On PostgreSQL two services starting on a new database (an ingest and the API)
+        # would both create `logs`, and one fail on the type's unique index: the schema
+        # lock (the migrations' too) makes them take turns. SQLite serialises writers.
+        with self._engine.begin() as connection:
+            if connection.dialect.name == "postgresql":
+                connection.execute(
+                    text("SELECT pg_advisory_xact_lock(:key)"), {"key": SCHEMA_LOCK_KEY}
+                )
+            Base.metadata.create_all(connection)
 
     @classmethod
     def for_data_dir(cls, data_dir: Path, url: str | None = None) -> Catalog:

@@ -55,6 +55,12 @@ def normalise_url(url: str) -> str:
     return url
 
 
+#: Key of the PostgreSQL advisory lock held while the schema changes ("cprim" in ASCII): by
+#: the migrations (:mod:`services.registry.migrate`) and by the catalog's ``create_all``, so
+#: that services starting together on a new database never create a table twice.
+SCHEMA_LOCK_KEY = 0x637072696D
+
+
 def describe(exc: BaseException) -> str:
     """A one-line message for a database exception (the driver's, without SQL or params)."""
     orig = getattr(exc, "orig", None) or exc
@@ -227,6 +233,7 @@ def _is_unavailable(exc: DBAPIError) -> bool:
 
 __all__ = [
     "DATABASE_FILE",
+    "SCHEMA_LOCK_KEY",
     "UNAVAILABLE",
     "Database",
     "aware",

@@ -31,13 +31,17 @@ from alembic.runtime.migration import MigrationContext
 from alembic.script import ScriptDirectory
 from sqlalchemy import text
 
-from cprim.services.registry.database import UNAVAILABLE, Database, describe, is_unavailable
+from cprim.services.registry.database import (
+    SCHEMA_LOCK_KEY,
+    UNAVAILABLE,
+    Database,
+    describe,
+    is_unavailable,
+)
 from cprim.services.registry.errors import DatabaseUnavailableError
 
 #: The Alembic environment.
 MIGRATIONS_DIR = Path(__file__).resolve().parent / "migrations"
-#: Key of the PostgreSQL advisory lock held while migrating ("cprim" in ASCII).
-_ADVISORY_LOCK_KEY = 0x637072696D
 
 
 def alembic_config(url: str | None = None) -> Config:
@@ -86,7 +90,7 @@ def upgrade(database: Database, revision: str = "head") -> None:
         with _file_lock(database), database.engine.connect() as connection:
             if not database.is_sqlite:
                 connection.execute(
-                    text("SELECT pg_advisory_xact_lock(:key)"), {"key": _ADVISORY_LOCK_KEY}
+                    text("SELECT pg_advisory_xact_lock(:key)"), {"key": SCHEMA_LOCK_KEY}
                 )
             config.attributes["connection"] = connection
             command.upgrade(config, revision)

@@ -53,6 +53,10 @@ def test_runs_on_the_simulated_robot_and_reports(api, funnel, robot, observer, t
         *("--backend", "zenoh", "--robot", ROBOT),
         *("--connect", robot.endpoint, "--connect", observer.endpoint),
         *("--starts", "2", "--seed", "1", "--scene", "funnel-shifted"),
+        # The robot's stale-state stop (its own test below) at 100 ms ends a run whose robot
+        # process a starved machine did not schedule for that long (seen under a CPU hog on
+        # one core); this test is about running and reporting, so it allows 2 s.
+        *("--stale-ms", "2000"),
     )
     assert result.returncode == 0, result.stderr
     rows = [json.loads(line) for line in result.stdout.splitlines()]

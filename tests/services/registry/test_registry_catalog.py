@@ -161,3 +161,34 @@ def test_paths_are_stored_absolute_and_files_found_by_hash(tmp_path, monkeypatch
         catalog.delete(log.id)
         assert catalog.list() == []
         assert catalog.teach_events(log.id) == []
+
+
+@pytest.mark.skipif(not HAVE_PSYCOPG, reason="no PostgreSQL driver (psycopg) is installed")
+def test_services_starting_together_on_a_new_postgres_database_each_get_the_catalog(
+    postgres_url,
+):
+    # An ingest and the API starting at once on a new database both create the tables; on
+    # PostgreSQL an unserialised CREATE TABLE fails on the type's unique index
+    # ("pg_type_typname_nsp_index"), seen in the fleet test on a loaded machine.
+    barrier = threading.Barrier(6)
+    failures: list[BaseException] = []
+    opened: list[Catalog] = []
+
+    def start() -> None:
+        barrier.wait()
+        try:
+            opened.append(Catalog(postgres_url))
+        except CatalogError as exc:
+            failures.append(exc)
+
+    threads = [threading.Thread(target=start) for _ in range(barrier.parties)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert failures == []
+    assert len(opened) == barrier.parties
+    log = register(opened[0])
+    assert opened[-1].get(log.id).path == log.path  # one schema, seen by every service
+    for catalog in opened:
+        catalog.close()
