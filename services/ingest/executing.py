@@ -9,9 +9,9 @@ leaves out the state samples (wrench, pose) of an executing robot: an execution 
 demonstration, and a cell that executes all day would otherwise fill the disk with it.
 Teach events are always recorded.
 
-On a secured router the ingest role may not receive commands (docs/contracts.md#security):
-Zenoh then drops the subscription without an error, the watch sees no command, and every
-robot is recorded, as without the watch.
+The secured routers that ``provision`` writes let the ingest receive the commands
+(docs/contracts.md#security); on a router that does not, Zenoh drops the subscription
+without an error, the watch sees no command, and every robot is recorded, as without it.
 
 Times are the ingest's receive times (ns since the epoch), the clock both streams share.
 """

@@ -41,12 +41,20 @@ class Clock:
 
 
 def test_an_executing_robot_is_left_out_until_hold(tmp_path, tools, endpoint, local_publisher):
-    settings = load_settings(data_dir=tmp_path / "data", listen=[endpoint], flush_interval_s=0.2)
+    # The hold after the last command is wall time; 60 s so that a starved ingest does not
+    # see the run end between a command and its state sample (the expiry has its own test,
+    # on a clock the test sets). Commands and states are separate subscriptions, so each
+    # phase waits until the watch has seen the commands that open or end it.
+    settings = load_settings(
+        data_dir=tmp_path / "data", listen=[endpoint], flush_interval_s=0.2, execution_hold_s=60
+    )
     executing, teaching = "robot_9", "robot_8"
     with Ingest(settings) as ingest:
+        watch = ingest.recorder.watch
         local_publisher.put(
             keys.publish_key(executing, keys.COMMAND), command(CommandMode.IMPEDANCE)
         )
+        tools.wait_until(lambda: watch.commands[executing] == 1)
         for k in range(20):  # as an executor does: one command per state sample
             local_publisher.put(
                 keys.publish_key(executing, keys.COMMAND), command(CommandMode.IMPEDANCE)
@@ -59,6 +67,7 @@ def test_an_executing_robot_is_left_out_until_hold(tmp_path, tools, endpoint, lo
             local_publisher.put(
                 keys.publish_key(executing, keys.COMMAND), command(CommandMode.HOLD)
             )
+        tools.wait_until(lambda: watch.commands[executing] == 24)
         for k in range(5):
             local_publisher.put(keys.publish_key(executing, keys.WRENCH), wrench(100 + k))
         tools.wait_until(lambda: ingest.stats().messages.get(executing) == 5)
