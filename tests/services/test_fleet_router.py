@@ -13,11 +13,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-import httpx
 import pytest
 import zenoh
 from harness.launch import ChildProcess, ServerProcess, free_port
 from helpers import STARTUP_TIMEOUT_S, wait_until
+
+from cprim.schemas.api import SegmentView
+from cprim.services.client import Client
 
 CPRIM = str(Path(sys.executable).parent / "cprim")
 
@@ -112,26 +114,22 @@ def test_teach_learn_and_execute_through_a_router(tmp_path, router, postgres_url
         assert "cprim sim robot:" in teacher.output()
         wait_for(executor_robot, "cprim sim robot:")
 
-        http = httpx.Client(
-            base_url=api.url, headers={"Authorization": f"Bearer {token}"}, timeout=60.0
-        )
+        api_client = Client(api.url, token, timeout_s=60.0)
 
-        def funnel_segments() -> list[str]:
-            logs = http.get("/logs", params={"robot": "robot_a1", "status": "closed"}).json()
+        def funnel_segments() -> list[SegmentView]:
             found = [
-                segment["id"]
-                for log in logs["logs"]
-                for segment in http.get(f"/logs/{log['id']}/segments").json()["segments"]
-                if segment["label"] == "funnel"
+                segment
+                for log in api_client.logs.list(robot="robot_a1", status="closed").logs
+                for segment in api_client.logs.segments(log.id).segments
+                if segment.label == "funnel"
             ]
             return found if len(found) >= 2 else []
 
         segments = wait_until(funnel_segments, what="two closed funnel demonstrations")
         assert len(segments) == 2
-        body = {"name": "funnel", "demonstrations": [{"segment_id": s} for s in segments]}
-        learned = http.post("/primitives", params={"wait": 60}, json=body)
-        assert learned.status_code == 201, learned.text
-        assert len(learned.json()["compliant_axes"]) == 2
+        learned = api_client.primitives.learn("funnel", segments, wait_s=60.0)
+        assert learned.number == 1
+        assert len(learned.record.compliant_axes) == 2
 
         execute = subprocess.run(
             [
@@ -162,9 +160,9 @@ def test_teach_learn_and_execute_through_a_router(tmp_path, router, postgres_url
         runs = [json.loads(line) for line in execute.stdout.splitlines()]
         assert [run["stop_reason"] for run in runs] == ["stall", "stall"]
         assert all(run["success"] for run in runs), runs
-        reports = http.get("/primitives/funnel/versions/1/executions").json()["executions"]
-        assert sorted(r["robot"] for r in reports) == ["robot_b1", "robot_b1"]
-        http.close()
+        reports = api_client.executions.list("funnel", 1).executions
+        assert sorted(r.robot for r in reports) == ["robot_b1", "robot_b1"]
+        api_client.close()
     finally:
         codes = [child.stop() for child in reversed(children)]
         api.stop()

@@ -8,16 +8,16 @@ points into the tmp path for the subprocesses), so nothing lands in the tree or 
 import sys
 from pathlib import Path
 
-import httpx
 import pytest
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))  # executor_helpers, for the test modules
 sys.path.insert(0, str(HERE.parent / "api"))  # api_helpers
 
-from api_helpers import ADMIN, start_server, unique  # noqa: E402
+from api_helpers import ADMIN_TOKEN, start_server, unique  # noqa: E402
 from executor_helpers import Api, free_endpoint, sim_learn, sim_robot  # noqa: E402
 
+from cprim.services.client import Client  # noqa: E402
 from cprim.services.sim.session import record_demonstrations  # noqa: E402
 
 
@@ -28,20 +28,12 @@ def demo_files(tmp_path_factory):
     return [item.path for item in record_demonstrations("funnel", folder, count=2, seed=0)]
 
 
-def _upload(client, files):
-    ids = []
-    for path in files:
-        answer = client.post("/logs", files={"file": (path.name, path.read_bytes())})
-        assert answer.status_code == 201, answer.text
-        ids.append(answer.json()["id"])
-    return ids
-
-
 def _api(server, demo_files) -> Api:
-    client = httpx.Client(base_url=server.url, headers=ADMIN, timeout=60.0)
-    answer = client.post("/tokens", json={"scopes": ["primitives:read"], "label": "robot"})
-    assert answer.status_code == 201, answer.text
-    return Api(server, client, answer.json()["token"], _upload(client, demo_files))
+    client = Client(server.url, ADMIN_TOKEN, timeout_s=60.0)
+    robot = client.tokens.create(["primitives:read"], label="robot")
+    assert robot.token
+    log_ids = [client.logs.upload(path).id for path in demo_files]
+    return Api(server, client, robot.token, log_ids)
 
 
 @pytest.fixture(scope="session")

@@ -8,13 +8,14 @@ import threading
 import time
 from dataclasses import dataclass, field
 
-import httpx
 import numpy as np
 from harness.launch import CPRIM, ServerProcess, free_port
 from helpers import wait_until
 
 from cprim.pipeline.learn import learn
 from cprim.pipeline.logs.ros2 import serialize_pose_stamped, serialize_wrench_stamped
+from cprim.schemas.api import DemonstrationRef
+from cprim.services.client import Client
 from cprim.services.robotbus.keys import (
     COMMAND,
     POSE,
@@ -69,7 +70,7 @@ class Api:
     """A live server, an admin client, a robot token and the uploaded demonstrations."""
 
     server: ServerProcess
-    client: httpx.Client
+    client: Client
     token: str
     log_ids: list[str]
 
@@ -78,18 +79,16 @@ class Api:
         return self.server.url
 
     def learn(self, name: str) -> str:
-        answer = self.client.post(
-            "/primitives",
-            params={"wait": 60},
-            json={"name": name, "demonstrations": [{"log_id": i} for i in self.log_ids]},
-        )
-        assert answer.status_code == 201, answer.text
+        """Learn version 1 of ``name`` from the uploaded demonstrations; ``name``."""
+        demonstrations = [DemonstrationRef(log_id=i) for i in self.log_ids]
+        version = self.client.primitives.learn(name, demonstrations, wait_s=60.0)
+        assert (version.name, version.number) == (name, 1)
         return name
 
     def executions(self, name: str, version: int = 1) -> list[dict]:
-        answer = self.client.get(f"/primitives/{name}/versions/{version}/executions")
-        assert answer.status_code == 200, answer.text
-        return answer.json()["executions"]
+        """The stored reports of a version, newest first, in their JSON form."""
+        listed = self.client.executions.list(name, version).executions
+        return [execution.model_dump(mode="json") for execution in listed]
 
 
 @dataclass

@@ -1,5 +1,6 @@
 """Pulling versions from a live `cprim serve`: ETags, the disk cache, offline use, refusals."""
 
+import contextlib
 import json
 import re
 
@@ -7,6 +8,7 @@ import pytest
 from executor_helpers import cprim, dead_url, error_line
 
 from cprim.schemas import PrimitiveRecord
+from cprim.services.client import NotFoundError
 from cprim.services.errors import InvalidArgumentError
 from cprim.services.executor.cache import PrimitiveCache
 from cprim.services.executor.errors import ApiRefusedError, ApiUnreachableError, InvalidRecordError
@@ -33,9 +35,9 @@ def test_alias_is_pulled_then_revalidated_with_its_etag(api, funnel, cache_dir):
     assert first.source == "pulled"
     assert not first.from_cache
     assert (first.name, first.version) == (funnel, 1)
-    served = api.client.get(f"/primitives/{funnel}@latest")
-    assert first.etag == served.headers["etag"]
-    assert first.record == PrimitiveRecord.model_validate_json(served.content)
+    served = api.client.primitives.by_alias(funnel)
+    assert first.etag == served.etag
+    assert first.record == PrimitiveRecord.model_validate_json(served.body)
     entry = json.loads((cache_dir / funnel / "@latest.json").read_text())
     assert entry["etag"] == first.etag
     assert entry["version"] == 1
@@ -108,7 +110,8 @@ def test_unknown_versions_and_aliases_are_refused_in_one_line(api, funnel, tmp_p
 
 def test_a_404_does_not_fall_back_to_the_cache(api, funnel, cache_dir):
     pull(funnel, api.url, token=api.token, cache_dir=cache_dir)
-    assert api.client.delete(f"/primitives/{funnel}/aliases/prod").status_code in (204, 404)
+    with contextlib.suppress(NotFoundError):  # no alias prod: nothing to delete
+        api.client.primitives.delete_alias(funnel, "prod")
     entry = cache_dir / funnel / "@latest.json"
     (cache_dir / funnel / "@prod.json").write_text(entry.read_text())  # a stale copy
     with pytest.raises(ApiRefusedError, match="has no alias 'prod'"):

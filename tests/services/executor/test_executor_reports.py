@@ -3,12 +3,12 @@ the API refuses is set aside with its reason."""
 
 import json
 
-import httpx
 import numpy as np
-from api_helpers import ADMIN, start_server, unique
+from api_helpers import ADMIN_TOKEN, start_server, unique
 from executor_helpers import cprim, dead_url
 
 from cprim.services.cell_run import reproduce
+from cprim.services.client import Client
 from cprim.services.executor.pull import pull
 from cprim.services.executor.reports import post_reports
 from cprim.services.executor.run import reports_of
@@ -93,10 +93,10 @@ def test_with_the_api_down_reports_wait_in_the_outbox(own_api, tmp_path, cache_d
         assert len(delivery.posted) == 1
         assert delivery.queued == []
         assert list((cache_dir / "_outbox").iterdir()) == []
-        answer = httpx.get(f"{server.url}/primitives/{name}/versions/1/executions", headers=ADMIN)
-        stored = answer.json()["executions"]
+        with Client(server.url, ADMIN_TOKEN) as admin:
+            stored = admin.executions.list(name, 1).executions
         assert len(stored) == 3
-        assert {e["robot"] for e in stored} == {"robot_a"}
+        assert {e.robot for e in stored} == {"robot_a"}
     finally:
         server.stop()
 

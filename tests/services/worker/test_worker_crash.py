@@ -5,16 +5,16 @@ processes run it: the first is killed with SIGKILL while the job is ``running``,
 takes the job over once the lease has run out.
 """
 
-import httpx
 import pytest
 from harness.launch import ServerProcess, worker_process
 from helpers import STARTUP_TIMEOUT_S, wait_until
 
 from cprim.pipeline.logs import write_demonstration_mcap
 from cprim.pipeline.synthetic.sets import funnel_set
+from cprim.schemas.api import DemonstrationRef
+from cprim.services.client import Client
 
 TOKEN = "worker-test-admin-token-0123456789"  # noqa: S105 - a test server's
-HEADERS = {"Authorization": f"Bearer {TOKEN}"}
 LEASE_S = 2.0
 
 
@@ -22,8 +22,8 @@ def wait_for(client, job_id, states):
     """The job once it is in one of ``states`` (the wait includes a worker's start-up)."""
 
     def reached():
-        job = client.get(f"/jobs/{job_id}").json()
-        return job if job["state"] in states else None
+        job = client.jobs.get(job_id)
+        return job if job.state in states else None
 
     return wait_until(reached, STARTUP_TIMEOUT_S, f"job {job_id} to reach {states}")
 
@@ -44,33 +44,31 @@ def test_a_killed_worker_leaves_exactly_one_version(tmp_path, database_flags):
     doomed = worker_process(tmp_path, flags, name="worker-doomed")
     rescuer = worker_process(tmp_path, flags, name="worker-rescuer")
     try:
-        with httpx.Client(base_url=server.url, headers=HEADERS, timeout=60.0) as client:
+        with Client(server.url, TOKEN, timeout_s=60.0) as client:
             ids = []
             for index, demo in enumerate(funnel_set([0.0, 90.0])):
                 path = write_demonstration_mcap(tmp_path / f"funnel-{index}.mcap", demo)
-                answer = client.post("/logs", files={"file": (path.name, path.read_bytes())})
-                ids.append(answer.json()["id"])
-            job = client.post(
-                "/primitives",
-                json={"name": "funnel", "demonstrations": [{"log_id": i} for i in ids]},
-            ).json()
-            assert job["state"] == "queued"
+                ids.append(client.logs.upload(path).id)
+            job = client.primitives.submit("funnel", [DemonstrationRef(log_id=i) for i in ids])
+            assert job.state == "queued"
             doomed.spawn()
-            running = wait_for(client, job["id"], ("running", "done", "failed"))
+            running = wait_for(client, job.id, ("running", "done", "failed"))
             doomed.kill()  # SIGKILL, and reaped: it writes nothing more
-            assert running["state"] == "running", "the worker finished before it could be killed"
-            assert running["attempts"] == 1
-            orphaned = client.get(f"/jobs/{job['id']}").json()  # no worker is left to change it
-            assert (orphaned["state"], orphaned["attempts"]) == ("running", 1)
+            assert running.state == "running", "the worker finished before it could be killed"
+            assert running.attempts == 1
+            orphaned = client.jobs.get(job.id)  # no worker is left to change it
+            assert (orphaned.state, orphaned.attempts) == ("running", 1)
             rescuer.spawn()
-            done = wait_for(client, job["id"], ("done", "failed"))
-            assert done["state"] == "done", done
-            assert done["attempts"] == 2
-            versions = client.get("/primitives/funnel").json()["versions"]
-            assert [v["number"] for v in versions] == [1]
-            assert versions[0]["job_id"] == job["id"]
-            assert client.get("/primitives/funnel@latest").status_code == 200
-            assert done["finished_at"] >= done["started_at"]
+            done = wait_for(client, job.id, ("done", "failed"))
+            assert done.state == "done", done
+            assert done.attempts == 2
+            versions = client.primitives.versions("funnel")
+            assert [v.number for v in versions] == [1]
+            assert versions[0].job_id == job.id
+            assert client.primitives.by_alias("funnel").number == 1
+            assert done.finished_at is not None
+            assert done.started_at is not None
+            assert done.finished_at >= done.started_at
     finally:
         rescuer.stop()
         doomed.kill()

@@ -17,6 +17,8 @@ from helpers import STARTUP_TIMEOUT_S
 
 from cprim.pipeline.logs import write_demonstration_mcap
 from cprim.pipeline.synthetic.sets import funnel_set
+from cprim.schemas.api import DemonstrationRef
+from cprim.services.client import Client, LearningFailedError
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "api"))
 
@@ -33,10 +35,8 @@ def capped(tmp_path_factory):
     env = {"CPRIM_ADMIN_TOKEN": TOKEN, "CPRIM_LEARN_MEMORY_BYTES": str(CAP_BYTES)}
     server = ServerProcess(data_dir, env=env).start(timeout_s=STARTUP_TIMEOUT_S)
     log = write_demonstration_mcap(data_dir / "funnel.mcap", funnel_set([0.0])[0])
-    with httpx.Client(base_url=server.url, headers=HEADERS, timeout=180) as client:
-        answer = client.post("/logs", files={"file": (log.name, log.read_bytes())})
-        assert answer.status_code == 201, answer.text
-        yield server, client, answer.json()["id"]
+    with Client(server.url, TOKEN, timeout_s=180.0) as client:
+        yield server, client, client.logs.upload(log).id
     server.stop()
 
 
@@ -44,18 +44,23 @@ def test_a_job_over_the_memory_cap_fails_once_and_the_api_lives(capped):
     server, client, log_id = capped
     reset_peak_rss(server.pid)
     before = peak_rss_bytes(server.pid)
-    body = {"name": "runaway", "demonstrations": [{"log_id": log_id}]}
-    answer = client.post("/primitives", params={"wait": 150}, json=body)
-    error = assert_error(answer, 422, "memory_limit")
-    assert f"the limit of {CAP_BYTES} bytes (CPRIM_LEARN_MEMORY_BYTES)" in error["message"]
-    job = client.get(answer.headers["location"]).json()
-    assert (job["state"], job["attempts"]) == ("failed", 1)  # not retried: the limit is the limit
-    assert job["error"]["code"] == "memory_limit"
+    demonstrations = [DemonstrationRef(log_id=log_id)]
+    with pytest.raises(LearningFailedError) as failed:
+        client.primitives.learn("runaway", demonstrations, wait_s=150.0)
+    assert (failed.value.status, failed.value.code) == (422, "memory_limit")
+    assert f"the limit of {CAP_BYTES} bytes (CPRIM_LEARN_MEMORY_BYTES)" in failed.value.message
+    assert failed.value.job_id is not None
+    job = client.jobs.get(failed.value.job_id)
+    assert (job.state, job.attempts) == ("failed", 1)  # not retried: the limit is the limit
+    assert job.error is not None
+    assert job.error.code == "memory_limit"
     assert peak_rss_bytes(server.pid) - before < CAP_BYTES  # the learning was elsewhere
-    assert client.get("/healthz").status_code == 200
-    assert client.get("/logs").status_code == 200
-    again = client.post("/primitives", params={"wait": 150}, json=body)
-    assert_error(again, 422, "memory_limit")  # a fresh child, the same honest answer
+    # Raw HTTP: the client has no route for /healthz (the harness's readiness probe).
+    assert httpx.get(f"{server.url}/healthz", timeout=30.0).status_code == 200
+    client.logs.list()  # answers (the client raises on an error status)
+    with pytest.raises(LearningFailedError) as again:
+        client.primitives.learn("runaway", demonstrations, wait_s=150.0)
+    assert again.value.code == "memory_limit"  # a fresh child, the same honest answer
 
 
 @pytest.mark.parametrize(
@@ -67,8 +72,11 @@ def test_a_job_over_the_memory_cap_fails_once_and_the_api_lives(capped):
     ],
 )
 def test_unbounded_parameters_are_refused_at_submission(capped, params, field):
-    _server, client, log_id = capped
+    server, client, log_id = capped
     body = {"name": "fine", "demonstrations": [{"log_id": log_id}], "params": params}
-    error = assert_error(client.post("/primitives", json=body), 422, "invalid_request", field)
+    # Raw HTTP: the typed client builds LearningParams, whose bounds refuse these values
+    # before a request is sent; this test is about the API refusing them on the wire.
+    answer = httpx.post(f"{server.url}/primitives", json=body, headers=HEADERS, timeout=60.0)
+    error = assert_error(answer, 422, "invalid_request", field)
     assert error["message"].startswith(f"{field}: ")
-    assert client.get("/jobs", params={"name": "fine"}).json()["jobs"] == []
+    assert client.jobs.list(name="fine").jobs == []
