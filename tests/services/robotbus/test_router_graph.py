@@ -74,6 +74,9 @@ def test_a_robot_declares_its_own_graph_tokens_and_no_other_robots(fleet):
         tokens = [r7.liveliness().declare_token(key) for key in [*forged, *own]]
         wait_until(lambda: set(own) <= set(watched), what="the ingest to see robot_7's tokens")
         assert sorted(watched) == sorted(own)
+        # The router's own session hears of them on its own schedule, not the ingest's: wait
+        # for the own tokens there too (the forged, declared first, would be in by then).
+        wait_until(lambda: set(own) <= set(witnessed), what="the router to see the tokens")
         assert sorted(witnessed) == sorted(own)  # what passed the router's ingress
 
         def alive() -> list[str]:
