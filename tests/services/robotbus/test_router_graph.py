@@ -56,14 +56,16 @@ def fleet(request):
 def test_a_robot_declares_its_own_graph_tokens_and_no_other_robots(fleet):
     router, session = fleet
     witnessed: list[str] = []
+    # history=True: a subscriber whose declaration reaches the router after the tokens still
+    # hears of them (without it, which comes first decides the test).
     router.session.liveliness().declare_subscriber(
-        f"{GRAPH}/**", lambda sample: witnessed.append(str(sample.key_expr))
+        f"{GRAPH}/**", lambda sample: witnessed.append(str(sample.key_expr)), history=True
     )
     ingest, r7 = session("ingest"), session(R7)
     watched: list[str] = []
     try:
         ingest.liveliness().declare_subscriber(
-            f"{GRAPH}/**", lambda sample: watched.append(str(sample.key_expr))
+            f"{GRAPH}/**", lambda sample: watched.append(str(sample.key_expr)), history=True
         )
         forged = [
             node_token(R8),  # a node in robot_8's namespace
