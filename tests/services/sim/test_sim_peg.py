@@ -13,7 +13,7 @@ from scipy.spatial.transform import Rotation
 
 from cprim.pipeline.learn_6d import learn_6d
 from cprim.pipeline.logs import read_demonstration
-from cprim.services.errors import InvalidParameterError, SimulationError
+from cprim.services.errors import InvalidArgumentError, SimulationError
 from cprim.services.sim.peg import PegCell
 from cprim.services.sim.peg_scenes import build_peg_scene
 from cprim.services.sim.peg_session import rotation_params_for
@@ -107,7 +107,7 @@ def test_a_start_inside_the_work_is_refused_in_one_line() -> None:
 
 
 def test_chosen_starts_are_refused_for_a_peg_scene(tmp_path) -> None:
-    with pytest.raises(InvalidParameterError, match="has its own starts"):
+    with pytest.raises(InvalidArgumentError, match="has its own starts"):
         record_demonstrations("peg-square", tmp_path, count=1, surface_points_m=[(0, 0, 0)])
 
 
