@@ -31,6 +31,7 @@ from scipy.spatial.transform import Rotation
 from cprim.pipeline.synthetic.hand import drift_walk_n
 from cprim.schemas import Demonstration
 from cprim.schemas.arrays import FloatArray
+from cprim.services.robotbus import pose_law
 from cprim.services.sim.params import SensorParams, TeacherParams
 from cprim.services.sim.peg import PegCell
 from cprim.services.sim.peg_scenes import PegStart
@@ -95,32 +96,6 @@ class PegRun(DemonstrationRun):
     reference_point_m: FloatArray | None = None
 
 
-def _rotvec(relative_xyzw: FloatArray) -> FloatArray:
-    """Rotation vector of a unit quaternion (x, y, z, w), shortest way."""
-    x, y, z, w = relative_xyzw
-    if w < 0.0:
-        x, y, z, w = -x, -y, -z, -w
-    s = math.sqrt(x * x + y * y + z * z)
-    if s < 1e-12:
-        return np.array([2.0 * x, 2.0 * y, 2.0 * z])
-    angle = 2.0 * math.atan2(s, w)
-    return np.array([x, y, z]) * (angle / s)
-
-
-def _relative(q_xyzw: FloatArray, q0_inv: FloatArray) -> FloatArray:
-    """Hamilton product ``q * q0_inv`` of (x, y, z, w) quaternions."""
-    x1, y1, z1, w1 = q_xyzw
-    x2, y2, z2, w2 = q0_inv
-    return np.array(
-        [
-            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-        ]
-    )
-
-
 def _across(direction: FloatArray, rng: np.random.Generator) -> FloatArray:
     helper = np.array([1.0, 0.0, 0.0]) if abs(direction[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     u = np.cross(direction, helper)
@@ -177,7 +152,7 @@ def demonstrate_peg(  # noqa: PLR0915 - one loop over the phases, its state kept
     pushes, lifts = schedule.forces_n(), schedule.forces_n(-1.0)
     start_tip = cell.lowered(start[0], start[1])
     q0 = np.asarray(start[1], dtype=np.float64)
-    q0_inv = np.array([-q0[0], -q0[1], -q0[2], q0[3]]) / float(np.linalg.norm(q0))
+    q0_inv = pose_law.conjugate(q0) / float(np.linalg.norm(q0))
     cell.reset(start_tip - teacher.approach_m * schedule.direction[0], q0)
     goal_radius = min(teacher.goal_radius_m, SEATED_M)
     stall_samples = math.ceil(teacher.stall_time_s * rate - 1e-9)
@@ -207,7 +182,7 @@ def demonstrate_peg(  # noqa: PLR0915 - one loop over the phases, its state kept
         cell.set_damping(float(schedule.damping_n_s_m[index]), hand.angular_damping_nms_rad)
         force_sum, torque_sum = np.zeros(3), np.zeros(3)
         for _ in range(per_sample):
-            turn = _rotvec(_relative(cell.orientation_xyzw, q0_inv))
+            turn = pose_law.log(pose_law.multiply(cell.orientation_xyzw, q0_inv))
             axis = cell.axis
             twist = float(turn @ axis) * axis
             grip = hand.hold_stiffness_nm_rad * (turn - twist) + hand.twist_stiffness_nm_rad * twist
