@@ -29,6 +29,7 @@ from bench.real_metrics import (
     placement_groups,
     segments_of,
 )
+from bench.real_peg6d import peg_rows, peg_table
 from bench.real_report import write_report
 from cprim.pipeline import analyse
 from cprim.pipeline.errors import PipelineError
@@ -168,6 +169,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             "trials": trials, "rows": rows, "segments": segments, "pools": pools,
             "learned": learned, "folds": folds,
         }  # fmt: skip
+    report["peg6d"] = peg_rows(args.data)
+    console.print(peg_table(report["peg6d"]))  # type: ignore[arg-type]
     path = write_report(report)
     console.print(f"report: {path}")
     return 0

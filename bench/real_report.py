@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from bench.real_metrics import OFFSET_DEG, CompensationRow, Fold, Trial, placement_groups
+from bench.real_peg6d import markdown_section
 
 
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
@@ -302,6 +303,8 @@ def write_report(report: dict[str, Any]) -> Path:
         _folds(peg["folds"]),
         "![peg](loo_peg.png)",
     ]
+    if "peg6d" in report:
+        parts.append(markdown_section(report["peg6d"]))
     path = out / "report.md"
     path.write_text("\n\n".join(parts) + "\n", encoding="utf-8")
     return path
