@@ -2,7 +2,9 @@
 
 ``cprim execute REF --api URL [--token T] --backend zenoh|sim ...`` where ``REF`` is
 ``NAME``, ``NAME@ALIAS`` or ``NAME/VERSION`` (or ``--record FILE`` for a local record,
-run without the API and not reported). The body is :mod:`services.executor.command`.
+run without the API and not reported). A version-2 record with a rotational part runs
+on a robot over Zenoh with the 6-D law (``ImpedanceCommandV2``: ``cprim sim robot --scene
+peg-chamfer``). The body is :mod:`services.executor.command`.
 Exit status: 0 when the runs completed (successful or not), 2 on bad input (one line
 ``cprim: error: ...``), 130 on SIGINT (the current run ends with HOLD and is reported).
 """
@@ -96,6 +98,13 @@ def register(app: typer.Typer, *, open_cell: "OpenCell") -> None:
         mass_kg: Annotated[
             float, typer.Option("--mass-kg", help="Tool mass for the damping, kg.")
         ] = 0.5,
+        inertia_kg_m2: Annotated[
+            float,
+            typer.Option(
+                "--inertia-kg-m2",
+                help="Tool's rotational inertia about the reference point, kg m^2 (6-D).",
+            ),
+        ] = 2e-3,
         max_force_n: Annotated[
             float | None,
             typer.Option(
@@ -148,6 +157,7 @@ def register(app: typer.Typer, *, open_cell: "OpenCell") -> None:
                 seed=seed,
                 start=start or [],
                 mass_kg=mass_kg,
+                inertia_kg_m2=inertia_kg_m2,
                 max_force_n=max_force_n,
                 workspace_min=workspace_min,
                 workspace_max=workspace_max,

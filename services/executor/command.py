@@ -7,6 +7,11 @@ gone), the runs that happened are still printed and reported before the error li
 SIGINT ends the current run (``interrupted``: HOLD on a robot), skips the rest, reports,
 and exits 130; a second SIGINT aborts at once.
 
+A version-2 record with a rotational part runs on a robot over Zenoh with the 6-D law
+(:mod:`services.executor.zenoh6d`); its table adds the angle to the goal and the peak
+torque, its JSON rows ``angle_to_goal_deg`` and ``peak_torque_nm``. ``--backend sim``
+(the 3-D cell) refuses it in one line.
+
 Output: a rich table, one row per run, and a summary line (``k/N runs successful``, the
 version and whether it was pulled or cached, what became of the reports); with ``--json``
 one JSON object per run on stdout and the summary on stderr.
@@ -39,6 +44,7 @@ from cprim.services.executor.refs import parse_ref
 from cprim.services.executor.reports import Delivery, post_reports
 from cprim.services.executor.run import RunResult, StopSignal, reports_of, run_local, run_zenoh
 from cprim.services.executor.settings import ExecutorSettings, load_executor_settings
+from cprim.services.executor.zenoh6d import DEFAULT_INERTIA_KG_M2, RunResult6D
 from cprim.services.robotbus.keys import check_robot
 from cprim.services.robotbus.security import BusSecurity, load_security
 from cprim.services.robotbus.session import Mode, check_endpoints
@@ -81,6 +87,8 @@ class ExecuteRequest:
     stale_ms: float
     state_timeout_s: float
     as_json: bool
+    #: ``--inertia-kg-m2``: the tool's rotational inertia about the reference point (6-D).
+    inertia_kg_m2: float = DEFAULT_INERTIA_KG_M2
     #: ``--zenoh-*`` flags (:func:`services.robotbus.security.load_security` keywords).
     credentials: dict[str, Any] = field(default_factory=dict)
 
@@ -133,6 +141,10 @@ def _check(
         raise InvalidArgumentError(f"--mode {request.mode!r}: expected peer or client")
     if not 0.0 < request.mass_kg <= 1000.0:
         raise InvalidArgumentError(f"--mass-kg {request.mass_kg:g}: must be in (0, 1000] kg")
+    if not 0.0 < request.inertia_kg_m2 <= 100.0:
+        raise InvalidArgumentError(
+            f"--inertia-kg-m2 {request.inertia_kg_m2:g}: must be in (0, 100] kg m^2"
+        )
     if not 0.0 < request.state_timeout_s <= 600.0:
         raise InvalidArgumentError(
             f"--state-timeout-s {request.state_timeout_s:g}: must be in (0, 600] s"
@@ -146,8 +158,9 @@ def _check(
 
 
 def _pull(request: ExecuteRequest, settings: ExecutorSettings) -> PulledPrimitive:
+    accept_6d = request.backend == "zenoh"  # the 6-D law runs on a robot over Zenoh
     if request.record is not None:
-        return load_local(request.record)
+        return load_local(request.record, accept_6d=accept_6d)
     assert request.ref is not None
     assert settings.api_url is not None
     return pull(
@@ -156,6 +169,7 @@ def _pull(request: ExecuteRequest, settings: ExecutorSettings) -> PulledPrimitiv
         token=settings.token_value,
         cache_dir=settings.cache_dir,
         timeout_s=settings.api_timeout_s,
+        accept_6d=accept_6d,
     )
 
 
@@ -193,7 +207,7 @@ def _run(
         security=security,
     ) as robot:
         run_zenoh(
-            pulled.record,
+            pulled.runnable,
             robot,
             starts_m=starts_m,
             count=request.starts,
@@ -201,6 +215,7 @@ def _run(
             scene=request.scene,
             options=options,
             mass_kg=request.mass_kg,
+            inertia_kg_m2=request.inertia_kg_m2,
             start_timeout_s=request.state_timeout_s,
             stop=stop,
             on_result=results.append,
@@ -213,21 +228,30 @@ def _mm(vector: FloatArray) -> str:
 
 def print_runs(results: list[RunResult], console: Console) -> None:
     """The runs as a rich table."""
+    six_d = any(isinstance(r, RunResult6D) for r in results)
     table = Table(title="runs", title_justify="left")
-    for name in ("run", "start mm", "success", "stop", "final mm", "to goal mm", "peak N", "s"):
+    names = ["run", "start mm", "success", "stop", "final mm", "to goal mm"]
+    names += ["to goal deg", "peak N", "peak N m", "s"] if six_d else ["peak N", "s"]
+    for name in names:
         table.add_column(name, justify="left" if name in ("stop", "success") else "right")
     for r in results:
         distance = "-" if math.isnan(r.distance_to_goal_m) else f"{1e3 * r.distance_to_goal_m:.2f}"
-        table.add_row(
+        row = [
             str(r.index),
             _mm(r.start_m),
             "yes" if r.success else "no",
             str(r.stop_reason),
             _mm(r.final_m),
             distance,
-            f"{r.peak_force_n:.1f}",
-            f"{r.duration_s:.2f}",
-        )
+        ]
+        if six_d:
+            angle = r.angle_to_goal_deg if isinstance(r, RunResult6D) else math.nan
+            torque = r.peak_torque_nm if isinstance(r, RunResult6D) else math.nan
+            row += ["-" if math.isnan(angle) else f"{angle:.2f}", f"{r.peak_force_n:.1f}"]
+            row.append("-" if math.isnan(torque) else f"{torque:.3f}")
+        else:
+            row.append(f"{r.peak_force_n:.1f}")
+        table.add_row(*row, f"{r.duration_s:.2f}")
     console.print(table)
 
 

@@ -22,7 +22,10 @@ a reference (:mod:`.refs`):
 What runs is :attr:`PulledPrimitive.record`, a version-1 record
 (:func:`~services.executor.records.runnable_record`: a version-2 record without rotation
 runs as its translational record; one with rotation is refused, in one line);
-:attr:`PulledPrimitive.served` is the record as served.
+:attr:`PulledPrimitive.served` is the record as served. With ``accept_6d=True`` (a caller
+that runs the 6-D law: ``cprim execute`` on a robot over Zenoh) a version-2 record with a
+rotational part is not refused: :attr:`PulledPrimitive.six_d` is it, ``record`` its
+translational part, and :attr:`PulledPrimitive.runnable` what to run.
 
 :func:`load_local` reads a record file instead (``cprim execute --record FILE``).
 """
@@ -37,7 +40,7 @@ from pathlib import Path
 from typing import Literal
 
 from cprim.schemas import PrimitiveRecord
-from cprim.schemas.primitive_v2 import AnyRecord
+from cprim.schemas.primitive_v2 import AnyRecord, PrimitiveRecordV2
 from cprim.services.client import Client
 from cprim.services.client.errors import (
     ApiError,
@@ -84,6 +87,9 @@ class PulledPrimitive:
     served
         The record as the API (or the file) has it, version 1 or 2 (``record`` when not
         given).
+    six_d
+        The version-2 record with a rotational part, when pulled with ``accept_6d``
+        (``record`` is then its translational part, not to be run in its place).
     """
 
     record: PrimitiveRecord
@@ -94,6 +100,12 @@ class PulledPrimitive:
     version: int | None = None
     etag: str | None = None
     served: AnyRecord | None = None
+    six_d: PrimitiveRecordV2 | None = None
+
+    @property
+    def runnable(self) -> PrimitiveRecord | PrimitiveRecordV2:
+        """What to run: :attr:`six_d` if there is one, else :attr:`record`."""
+        return self.six_d if self.six_d is not None else self.record
 
     @property
     def from_cache(self) -> bool:
@@ -107,10 +119,20 @@ class PulledPrimitive:
         return f"{self.name} version {self.version} ({self.ref}, {self.source})"
 
 
-def _from_entry(ref: PrimitiveRef, entry: CacheEntry, source: Source) -> PulledPrimitive:
-    record = runnable_record(entry.record, f"{entry.name} version {entry.version} ({ref})")
+def _six_d(record: AnyRecord, accept_6d: bool) -> PrimitiveRecordV2 | None:
+    if accept_6d and isinstance(record, PrimitiveRecordV2) and record.rotation is not None:
+        return record
+    return None
+
+
+def _from_entry(
+    ref: PrimitiveRef, entry: CacheEntry, source: Source, accept_6d: bool = False
+) -> PulledPrimitive:
+    six_d = _six_d(entry.record, accept_6d)
+    where = f"{entry.name} version {entry.version} ({ref})"
+    record = six_d.translational_record() if six_d else runnable_record(entry.record, where)
     return PulledPrimitive(
-        record, source, entry.path, ref, entry.name, entry.version, entry.etag, entry.record
+        record, source, entry.path, ref, entry.name, entry.version, entry.etag, entry.record, six_d
     )
 
 
@@ -122,6 +144,7 @@ def pull(
     cache_dir: str | Path | None = None,
     timeout_s: float = DEFAULT_TIMEOUT_S,
     warn: Warn = warn_on_stderr,
+    accept_6d: bool = False,
 ) -> PulledPrimitive:
     """The record ``ref`` names, from the cache or the API (see the module docstring).
 
@@ -139,6 +162,8 @@ def pull(
         Timeout of the request, seconds.
     warn
         Called with the warning when the cached copy is used because the API is unreachable.
+    accept_6d
+        Do not refuse a version-2 record with a rotational part (module docstring).
 
     Raises
     ------
@@ -150,7 +175,7 @@ def pull(
     cache = PrimitiveCache(cache_dir if cache_dir is not None else default_cache_dir())
     cached = cache.load(ref)
     if cached is not None and ref.immutable:
-        return _from_entry(ref, cached, "cached")
+        return _from_entry(ref, cached, "cached", accept_6d)
     etag = cached.etag if cached is not None else None
     with Client(api_url, token, timeout_s=timeout_s) as client:
         try:
@@ -167,7 +192,7 @@ def pull(
                 f"{error}: running the cached copy of {ref} (version {cached.version}, pulled "
                 f"{cached.fetched_at}) from {cached.path}"
             )
-            return _from_entry(ref, cached, "offline")
+            return _from_entry(ref, cached, "offline", accept_6d)
         except InvalidResponseError as exc:
             raise InvalidRecordError(
                 f"the API's answer for {ref} ({api_url}) {exc.detail}"
@@ -180,7 +205,7 @@ def pull(
             cached = cache.store(
                 ref, name=cached.name, version=answer.number, etag=cached.etag, record=cached.record
             )
-        return _from_entry(ref, cached, "revalidated")
+        return _from_entry(ref, cached, "revalidated", accept_6d)
     name, number = answer.name, answer.number
     record = validate_record(json.loads(answer.body), f"the API's answer for {ref} ({api_url})")
     entry = cache.store(ref, name=name, version=number, etag=answer.etag, record=record)
@@ -188,13 +213,18 @@ def pull(
         cache.store(
             ref.numbered(number), name=name, version=number, etag=answer.etag, record=record
         )
-    return _from_entry(ref, entry, "pulled")
+    return _from_entry(ref, entry, "pulled", accept_6d)
 
 
-def load_local(path: str | Path) -> PulledPrimitive:
-    """A local record file, validated (:func:`~services.executor.records.read_record`)."""
+def load_local(path: str | Path, *, accept_6d: bool = False) -> PulledPrimitive:
+    """A local record file, validated (:func:`~services.executor.records.read_record`).
+
+    ``accept_6d`` as :func:`pull`.
+    """
     served = read_record(path)
-    return PulledPrimitive(runnable_record(served, str(path)), "file", Path(path), served=served)
+    six_d = _six_d(served, accept_6d)
+    record = six_d.translational_record() if six_d else runnable_record(served, str(path))
+    return PulledPrimitive(record, "file", Path(path), served=served, six_d=six_d)
 
 
 __all__ = ["PulledPrimitive", "Source", "load_local", "pull", "warn_on_stderr"]

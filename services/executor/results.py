@@ -30,7 +30,7 @@ from cprim.services.executor.control import StopReason
 #: A run in a scene with a goal succeeds within this distance of it, metres.
 SUCCESS_RADIUS_M = 0.002
 #: Stop rules that end a motion normally.
-NORMAL_STOPS = (StopReason.STALL, StopReason.TRAVEL)
+NORMAL_STOPS = (StopReason.STALL, StopReason.TRAVEL, StopReason.TURN)
 
 
 @dataclass(frozen=True)

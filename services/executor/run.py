@@ -53,12 +53,16 @@ import numpy.typing as npt
 
 from cprim.schemas import PrimitiveRecord
 from cprim.schemas.api import ExecutionReport
+from cprim.schemas.primitive_v2 import AnyRecord, PrimitiveRecordV2
 from cprim.services.executor.backend import CellBackend, execute
 from cprim.services.executor.control import ControllerOptions, ImpedanceController, StopReason
+from cprim.services.executor.control6d import ImpedanceController6D
+from cprim.services.executor.options import RotationOptions
 from cprim.services.executor.pull import PulledPrimitive, load_local, pull
-from cprim.services.executor.records import check_record
+from cprim.services.executor.records import check_record, runnable_record
 from cprim.services.executor.reports import Delivery, post_reports
 from cprim.services.executor.results import RunResult, judge
+from cprim.services.executor.zenoh6d import DEFAULT_INERTIA_KG_M2, Remote6D, is_6d
 from cprim.services.executor.zenoh_backend import RemoteExecution, ZenohRobot
 
 #: The robot's own controller rate assumed by the record checks (the bus contract: 1 kHz).
@@ -81,7 +85,7 @@ class StopSignal:
 
     def __init__(self) -> None:
         self.event = threading.Event()
-        self.controller: ImpedanceController | None = None
+        self.controller: ImpedanceController | ImpedanceController6D | None = None
 
     @property
     def triggered(self) -> bool:
@@ -96,11 +100,20 @@ class StopSignal:
 
 
 def _reset_plans(
-    starts_m: npt.ArrayLike | None, count: int | None, seed: int, scene: str | None
+    starts_m: npt.ArrayLike | None,
+    count: int | None,
+    seed: int,
+    scene: str | None,
+    orientations_xyzw: npt.ArrayLike | None = None,
 ) -> list[dict[str, Any] | None]:
     if starts_m is not None:
         starts = np.asarray(starts_m, dtype=np.float64).reshape(-1, 3)
         plans: list[dict[str, Any] | None] = [{"start_m": start} for start in starts]
+        if orientations_xyzw is not None:
+            turns = np.asarray(orientations_xyzw, dtype=np.float64).reshape(len(starts), 4)
+            for plan, turn in zip(plans, turns, strict=True):
+                assert plan is not None
+                plan["orientation_xyzw"] = [float(v) for v in turn]
     elif count is not None or scene is not None:
         total = 1 if count is None else count
         plans = [
@@ -140,15 +153,18 @@ def _remote_result(index: int, run: RemoteExecution, status: dict[str, Any] | No
 
 
 def run_zenoh(
-    record: PrimitiveRecord,
+    record: AnyRecord,
     robot: ZenohRobot,
     *,
     starts_m: npt.ArrayLike | None = None,
+    orientations_xyzw: npt.ArrayLike | None = None,
     count: int | None = None,
     seed: int = 0,
     scene: str | None = None,
     options: ControllerOptions | None = None,
+    rotation_options: RotationOptions | None = None,
     mass_kg: float = DEFAULT_MASS_KG,
+    inertia_kg_m2: float = DEFAULT_INERTIA_KG_M2,
     start_timeout_s: float = 3.0,
     stop: StopSignal | None = None,
     on_result: Callable[[RunResult], None] | None = None,
@@ -157,16 +173,22 @@ def run_zenoh(
 
     Before anything moves: the first state must come within ``start_timeout_s`` and the
     record must pass :func:`~services.executor.records.check_record` for the robot's
-    frame, ``mass_kg`` and the robot's 1 kHz controller.
+    frame, ``mass_kg`` and the robot's 1 kHz controller. A version-2 record with a
+    rotational part runs with the 6-D law (:mod:`services.executor.zenoh6d`: checked with
+    ``inertia_kg_m2`` too, refused on a simulated robot that follows version 1 only; its
+    results are :class:`~services.executor.zenoh6d.RunResult6D`); any other as version 1.
 
     Parameters
     ----------
     record
-        The primitive (validated).
+        The primitive (validated), version 1 or 2.
     robot
         The connected robot.
     starts_m
-        Shape (N, 3): tool centres to reset to (a simulated robot).
+        Shape (N, 3): tool centres to reset to (a simulated robot; a peg robot: the tip
+        above the work, lowered onto it).
+    orientations_xyzw
+        Shape (N, 4): the orientations of ``starts_m`` (a peg robot; default upright).
     count, seed
         ``count`` random starts of the robot's scene drawn with ``seed`` (a simulated robot).
     scene
@@ -192,39 +214,99 @@ def run_zenoh(
     options = options or ControllerOptions()
     stop = stop or StopSignal()
     state = robot.first_state(start_timeout_s)
-    check_record(
-        record, frame_id=state.frame_id, mass_kg=mass_kg, period_s=ROBOT_PERIOD_S, options=options
-    )
-    controller = ImpedanceController(
-        record, mass_kg=mass_kg, period_s=ROBOT_PERIOD_S, options=options
-    )
+    six_d: Remote6D | None = None
+    if is_6d(record):
+        assert isinstance(record, PrimitiveRecordV2)
+        six_d = Remote6D(
+            record,
+            robot,
+            state,
+            mass_kg=mass_kg,
+            inertia_kg_m2=inertia_kg_m2,
+            period_s=ROBOT_PERIOD_S,
+            options=options,
+            rotation_options=rotation_options,
+        )
+        controller = None
+    else:
+        record3 = runnable_record(record, "the record")
+        check_record(
+            record3,
+            frame_id=state.frame_id,
+            mass_kg=mass_kg,
+            period_s=ROBOT_PERIOD_S,
+            options=options,
+        )
+        controller = ImpedanceController(
+            record3, mass_kg=mass_kg, period_s=ROBOT_PERIOD_S, options=options
+        )
     run_id = uuid.uuid4().hex[:12]
     results: list[RunResult] = []
-    for index, plan in enumerate(_reset_plans(starts_m, count, seed, scene)):
+    for index, plan in enumerate(_reset_plans(starts_m, count, seed, scene, orientations_xyzw)):
         if stop.triggered:
             break
         after_ns = 0
         if plan is not None:
             reply = robot.reset(
-                start_m=plan.get("start_m"), random=plan.get("random"), scene=plan.get("scene")
+                start_m=plan.get("start_m"),
+                random=plan.get("random"),
+                scene=plan.get("scene"),
+                orientation_xyzw=plan.get("orientation_xyzw"),
             )
             after_ns = int(reply.get("stamp_ns", 0))
-        stop.controller = controller
-        run = robot.execute(
-            controller,
-            record.frame_id,
+        result = _run_once(
+            robot,
+            (controller, record.frame_id),
+            six_d,
+            index=index,
             execution_id=f"{run_id}-{index}",
+            after_ns=after_ns,
+            start_timeout_s=start_timeout_s,
+            stop=stop,
+        )
+        results.append(result)
+        if on_result is not None:
+            on_result(result)
+    return results
+
+
+def _run_once(
+    robot: ZenohRobot,
+    law: tuple[ImpedanceController | None, str],
+    six_d: Remote6D | None,
+    *,
+    index: int,
+    execution_id: str,
+    after_ns: int,
+    start_timeout_s: float,
+    stop: StopSignal,
+) -> RunResult:
+    """One run from where the tool is, with the 3-D controller or the 6-D one, and judged."""
+    if six_d is not None:
+        stop.controller = six_d.controller
+        run6 = six_d.execute(
+            execution_id=execution_id,
             after_stamp_ns=after_ns,
             start_timeout_s=start_timeout_s,
             stop_event=stop.event,
         )
         stop.controller = None
-        status = robot.status() if run.stop_reason is not StopReason.STALE_STATE else None
-        result = _remote_result(index, run, status)
-        results.append(result)
-        if on_result is not None:
-            on_result(result)
-    return results
+        stale = run6.stop_reason is StopReason.STALE_STATE
+        return six_d.result(index, run6, None if stale else robot.status())
+    controller, frame_id = law
+    assert controller is not None
+    stop.controller = controller
+    run = robot.execute(
+        controller,
+        frame_id,
+        execution_id=execution_id,
+        after_stamp_ns=after_ns,
+        start_timeout_s=start_timeout_s,
+        stop_event=stop.event,
+    )
+    stop.controller = None
+    status = robot.status() if run.stop_reason is not StopReason.STALE_STATE else None
+    return _remote_result(index, run, status)
 
 
 def run_local(

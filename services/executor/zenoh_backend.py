@@ -12,6 +12,9 @@ own rate with the latest ``impedance/command``. :class:`ZenohRobot` is the execu
   stamp, so on the robot's clock). When a stop rule fires, when neither a new pose nor a new
   wrench came within ``stale_s`` (``stale_state``), or on an interruption, it publishes HOLD
   (:data:`HOLD_REPEATS` times) and returns a :class:`RemoteExecution`.
+- **6-D primitives** (a version-2 record with a rotational part) run in
+  :mod:`services.executor.zenoh6d` on the same link: :meth:`ZenohRobot.command_v2` publishes
+  ``ImpedanceCommandV2`` on ``impedance/command`` under its own type's key.
 - **Simulated robots** also answer ``<robot>/sim/reset`` and ``<robot>/sim/status``
   (:meth:`ZenohRobot.reset`, :meth:`ZenohRobot.status`); a real robot has neither.
 """
@@ -34,8 +37,20 @@ from cprim.services.executor.backend import Execution
 from cprim.services.executor.control import ImpedanceController, StopReason
 from cprim.services.executor.errors import RobotLinkError
 from cprim.services.executor.robot_state import RobotState, StateListener
-from cprim.services.robotbus.keys import COMMAND, publish_key, reset_key, status_key
-from cprim.services.robotbus.messages import CommandMode, ImpedanceCommand, serialize_command
+from cprim.services.robotbus.keys import (
+    COMMAND,
+    COMMAND_V2_TYPE,
+    publish_key,
+    reset_key,
+    status_key,
+)
+from cprim.services.robotbus.messages import (
+    CommandMode,
+    ImpedanceCommand,
+    ImpedanceCommandV2,
+    serialize_command,
+    serialize_command_v2,
+)
 from cprim.services.robotbus.security import BusSecurity
 from cprim.services.robotbus.session import Mode, RmwPublisher, open_session
 
@@ -94,6 +109,9 @@ class ZenohRobot:
         self._owns = owns_session
         self.state = StateListener(session, robot, where=where, velocity_window_s=velocity_window_s)
         self._publisher = RmwPublisher(session, publish_key(robot, COMMAND), os.urandom(16))
+        self._publisher_v2 = RmwPublisher(
+            session, publish_key(robot, COMMAND, ros_type=COMMAND_V2_TYPE), os.urandom(16)
+        )
         self.commands_sent = 0
 
     @classmethod
@@ -142,6 +160,7 @@ class ZenohRobot:
         """Undeclare the subscribers and the publisher (and close an owned session)."""
         self.state.close()
         self._publisher.undeclare()
+        self._publisher_v2.undeclare()
         if self._owns:
             self.session.close()  # type: ignore[no-untyped-call]
 
@@ -169,6 +188,11 @@ class ZenohRobot:
     def command(self, command: ImpedanceCommand) -> None:
         """Publish one command on ``impedance/command``."""
         self._publisher.put(serialize_command(command))
+        self.commands_sent += 1
+
+    def command_v2(self, command: ImpedanceCommandV2) -> None:
+        """Publish one 6-D command on ``impedance/command`` (the ``ImpedanceCommandV2`` key)."""
+        self._publisher_v2.put(serialize_command_v2(command))
         self.commands_sent += 1
 
     def hold(self, frame_id: str, stamp_ns: int, position_m: FloatArray, execution_id: str) -> None:
@@ -299,14 +323,16 @@ class ZenohRobot:
         start_m: FloatArray | None = None,
         random: dict[str, int] | None = None,
         scene: str | None = None,
+        orientation_xyzw: list[float] | None = None,
         timeout_s: float = 10.0,
     ) -> dict[str, Any]:
         """Put a simulated robot's tool at rest at a start (``sim/reset``).
 
         Give ``start_m`` (shape (3,), metres, base frame) or ``random``
-        (``{"count", "seed", "index"}``); ``scene`` swaps the workpiece. Returns the reply
-        ``{"scene", "position_m", "stamp_ns"}``: state stamped at or after ``stamp_ns`` is
-        after the reset.
+        (``{"count", "seed", "index"}``); ``scene`` swaps the workpiece;
+        ``orientation_xyzw`` the start's orientation (a peg robot, with ``start_m``). Returns
+        the reply ``{"scene", "position_m", "stamp_ns", ...}``: state stamped at or after
+        ``stamp_ns`` is after the reset.
 
         Raises
         ------
@@ -320,6 +346,8 @@ class ZenohRobot:
             payload["random"] = random
         if scene is not None:
             payload["scene"] = scene
+        if orientation_xyzw is not None:
+            payload["orientation_xyzw"] = [float(v) for v in orientation_xyzw]
         key = reset_key(self.robot)
         answer = self._query(key, payload, timeout_s)
         if answer is None:

@@ -9,6 +9,11 @@ leaves out the state samples (wrench, pose) of an executing robot: an execution 
 demonstration, and a cell that executes all day would otherwise fill the disk with it.
 Teach events are always recorded.
 
+Both versions of the command count (``cprim_msgs/msg/ImpedanceCommand`` and, on the same
+topic under its own type's key, ``ImpedanceCommandV2`` of a 6-D primitive): the version is
+read from the bytes (:func:`~services.robotbus.messages.command_version`), then the payload
+is decoded as that version; one that does not decode as either is ``bad_command``.
+
 The secured routers that ``provision`` writes let the ingest receive the commands
 (docs/contracts.md#security); on a router that does not, Zenoh drops the subscription
 without an error, the watch sees no command, and every robot is recorded, as without it.
@@ -25,6 +30,7 @@ from typing import Any
 from cprim.pipeline.logs import ros2
 from cprim.services.ingest.errors import BadKeyError
 from cprim.services.ingest.keys import KeyParser
+from cprim.services.robotbus.messages import COMMAND_V2, command_version
 
 #: The executor's command topic and its type (docs/contracts.md#topics-and-messages).
 COMMAND_TOPIC = "impedance/command"
@@ -77,7 +83,9 @@ class ExecutionWatch:
         if robot is None:
             return True
         try:
-            message: Any = ros2.typestore().deserialize_cdr(payload, ros2.IMPEDANCE_COMMAND)
+            version = command_version(payload)
+            msgtype = ros2.IMPEDANCE_COMMAND_V2 if version == COMMAND_V2 else ros2.IMPEDANCE_COMMAND
+            message: Any = ros2.typestore().deserialize_cdr(payload, msgtype)
             mode = int(message.mode)
         except Exception:  # noqa: BLE001 - rosbags raises several types on bad bytes
             return False

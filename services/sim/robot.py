@@ -67,7 +67,12 @@ from cprim.services.sim.robot_control import (
     coast,
     hold_law,
 )
-from cprim.services.sim.robot_services import LoopRequest, ResetTarget, teaching_refusal
+from cprim.services.sim.robot_services import (
+    LoopRequest,
+    ResetTarget,
+    parse_reset,
+    teaching_refusal,
+)
 from cprim.services.sim.robot_teach import TaughtDemonstration, TeachSession
 from cprim.services.sim.scene import Scene
 from cprim.services.sim.scenes import build_scene
@@ -196,6 +201,10 @@ class SimRobot:
     def current_scene(self) -> Scene:
         """The scene now."""
         return self._scene
+
+    def parse_reset(self, payload: bytes | None) -> ResetTarget:
+        """Check a reset payload against the scene now (:func:`~.robot_services.parse_reset`)."""
+        return parse_reset(payload, self._scene, self.cell_params)
 
     def is_teaching(self) -> bool:
         """Whether a teaching session runs (commands and resets are refused)."""
@@ -425,6 +434,7 @@ class SimRobot:
             **self._counts,
             "lag_s": self.lag_s,
             "command_age_ms": self._ages.summary(),
+            "command_versions": [1],
         }
 
 

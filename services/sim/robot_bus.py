@@ -23,17 +23,24 @@ from __future__ import annotations
 import hashlib
 import logging
 from collections.abc import Callable
+from typing import Protocol
 
 import zenoh
 
 from cprim.services.robotbus import keys
 from cprim.services.robotbus.security import BusSecurity
 from cprim.services.robotbus.session import Mode, RmwPublisher, check_endpoints, open_session
-from cprim.services.sim.robot_control import CommandInbox
 from cprim.services.sim.robot_services import RobotServices, ServedRobot
 from cprim.services.sim.streaming import StateMessages
 
 logger = logging.getLogger("cprim.sim.robot")
+
+
+class CommandInbox(Protocol):
+    """Where the subscriber hands each command payload (on Zenoh's threads; never raises)."""
+
+    def receive(self, payload: bytes) -> None:
+        """Decode, check and keep one command."""
 
 
 def publisher_gid(robot: str, topic: str) -> bytes:

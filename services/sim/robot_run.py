@@ -1,7 +1,10 @@
 """The body of ``cprim sim robot`` (imported lazily by :mod:`services.sim.cli`).
 
-Validates the options into the robot's models (a bad value is a one-line
-:class:`~services.errors.ServiceError`, exit status 2), opens the robot on the bus, prints
+A peg scene (:data:`~services.sim.peg_scenes.PEG_SCENES`) runs the peg robot
+(:class:`~services.sim.robot_peg.PegRobot`: 6-D state, commands of either version), any
+other the 3-D :class:`~services.sim.robot.SimRobot`. Validates the options into the
+robot's models (a bad value is a one-line :class:`~services.errors.ServiceError`, exit
+status 2), opens the robot on the bus, prints
 one line when it is ready and one per demonstration taught (stdout, flushed), and runs the
 loop on the main thread until SIGINT or SIGTERM (or the end of teaching with
 ``--exit-after-teach``), then undeclares everything and closes the session.
@@ -25,7 +28,9 @@ from cprim.services.sim.params import (
     choose_teacher,
     make_params,
 )
+from cprim.services.sim.peg_scenes import PEG_SCENES
 from cprim.services.sim.robot import SimRobot
+from cprim.services.sim.robot_peg import PegRobot
 from cprim.services.sim.robot_teach import TaughtDemonstration
 
 
@@ -74,19 +79,33 @@ def run_robot(
     sensor = drawn_sensor or make_params(SensorParams, sensor_values, "sensor parameter")
     security = load_security(**(credentials or {}))
     bus_mode = cast("Mode", mode)  # checked by SimRobot
-    sim = SimRobot(
-        robot,
-        scene,
-        params=params,
-        cell_params=cell,
-        sensor=sensor,
-        teacher=teacher,
-        mode=bus_mode,
-        listen=listen,
-        connect=connect,
-        security=security,
-        on_taught=lambda taught: _say(_taught_line(taught)),
-    )
+    sim: SimRobot | PegRobot
+    if scene in PEG_SCENES:
+        sim = PegRobot(
+            robot,
+            scene,
+            params=params,
+            cell_params=cell,
+            sensor=sensor,
+            mode=bus_mode,
+            listen=listen,
+            connect=connect,
+            security=security,
+        )
+    else:
+        sim = SimRobot(
+            robot,
+            scene,
+            params=params,
+            cell_params=cell,
+            sensor=sensor,
+            teacher=teacher,
+            mode=bus_mode,
+            listen=listen,
+            connect=connect,
+            security=security,
+            on_taught=lambda taught: _say(_taught_line(taught)),
+        )
 
     def stop(_signum: int, _frame: FrameType | None) -> None:
         sim.request_stop()

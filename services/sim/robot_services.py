@@ -233,13 +233,16 @@ class LoopRequest:
 
 
 class ServedRobot(Protocol):
-    """What the services need of the robot (:class:`services.sim.robot.SimRobot`)."""
+    """What the services need of a robot.
+
+    :class:`services.sim.robot.SimRobot`, and the peg robot
+    :class:`services.sim.robot_peg.PegRobot`, whose reset targets are its own.
+    """
 
     robot: str
-    cell_params: CellParams
 
-    def current_scene(self) -> Scene:
-        """The scene now (read on any thread)."""
+    def parse_reset(self, payload: bytes | None) -> Any:
+        """Check a reset payload (a Zenoh thread); the target, or :class:`RequestError`."""
 
     def is_teaching(self) -> bool:
         """Whether the simulated teacher holds the tool."""
@@ -247,7 +250,7 @@ class ServedRobot(Protocol):
     def post(self, request: LoopRequest) -> None:
         """Hand a request to the physics loop."""
 
-    def reset_in_loop(self, target: ResetTarget) -> dict[str, Any]:
+    def reset_in_loop(self, target: Any) -> dict[str, Any]:
         """Do a reset (loop thread); the reply body, or :class:`RequestError`."""
 
     def status_in_loop(self) -> dict[str, Any]:
@@ -292,7 +295,7 @@ class RobotServices:
             payload = None if query.payload is None else query.payload.to_bytes()
             if robot.is_teaching():
                 raise teaching_refusal()
-            target = parse_reset(payload, robot.current_scene(), robot.cell_params)
+            target = robot.parse_reset(payload)
             body = self._in_loop(lambda: robot.reset_in_loop(target))
         except RequestError as exc:
             logger.info("sim robot: reset refused: %s", exc)
