@@ -35,9 +35,7 @@ OPTIONS = ControllerOptions(stale_s=2.0)
 @pytest.fixture(scope="module")
 def peg_record(tmp_path_factory):
     scene = build_peg_scene("peg-chamfer")
-    runs = record_peg_demonstrations(
-        "peg-chamfer", tmp_path_factory.mktemp("peg"), count=2, seed=0
-    )
+    runs = record_peg_demonstrations("peg-chamfer", tmp_path_factory.mktemp("peg"), count=2, seed=0)
     record = learn_6d(
         [run.demonstration for _, run in runs],
         reference_point_m=scene.peg.tip_in_tool_m,
@@ -119,9 +117,9 @@ def test_a_3d_robot_refuses_a_6d_record_in_one_line(peg_record, tmp_path):
                 *("execute", "--record", str(path), "--robot", ROBOT),
                 *("--connect", funnel.endpoint, "--connect", observer.endpoint),
             )
-            with ZenohRobot.connect(ROBOT, connect=[funnel.endpoint]) as link:
-                with pytest.raises(RobotLinkError, match="follows version-1 impedance commands"):
-                    run_zenoh(peg_record, link, count=1)
+            refused = pytest.raises(RobotLinkError, match="follows version-1 impedance commands")
+            with ZenohRobot.connect(ROBOT, connect=[funnel.endpoint]) as link, refused:
+                run_zenoh(peg_record, link, count=1)
             assert funnel.status()["commands"] == 0
         assert observer.seen() == ([], [])  # refused before any motion
     finally:

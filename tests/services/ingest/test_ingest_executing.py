@@ -15,7 +15,9 @@ from cprim.services.robotbus import keys
 from cprim.services.robotbus.messages import (
     CommandMode,
     ImpedanceCommand,
+    ImpedanceCommandV2,
     serialize_command,
+    serialize_command_v2,
     serialize_teach_event,
 )
 
@@ -27,6 +29,23 @@ def wrench(k: int) -> bytes:
 def command(mode: CommandMode) -> bytes:
     return serialize_command(
         ImpedanceCommand(1, "base", mode, (0.4, 0.0, 0.3), (500.0,) * 9, (40.0,) * 9, "run-1")
+    )
+
+
+def command_v2(mode: CommandMode) -> bytes:
+    """A 6-D command (``ImpedanceCommandV2``), as an executor of a peg primitive sends."""
+    return serialize_command_v2(
+        ImpedanceCommandV2(
+            1,
+            "base",
+            mode,
+            (0.0, 0.0, 0.03),
+            (0.0, 0.0, 0.0, 1.0),
+            (0.0, 0.0, -0.06),
+            (100.0,) * 36,
+            (10.0,) * 36,
+            "run-6d",
+        )
     )
 
 
@@ -168,3 +187,48 @@ def test_a_real_idle_stream_is_rotated_and_catalogued(tmp_path, tools, endpoint,
         logs = catalog.list()
     assert [log.message_counts for log in logs] == [{"/robot_4/ft_sensor/wrench": 5}] * 2
     assert len({log.path for log in logs}) == 2
+
+
+def test_a_robot_receiving_6d_commands_is_left_out_until_hold(
+    tmp_path, tools, endpoint, local_publisher
+):
+    # As the test of version 1 above, with ImpedanceCommandV2 on its own type's key; its
+    # HOLD (the version byte 2 sits where version 1 has its mode) must end the execution.
+    settings = load_settings(
+        data_dir=tmp_path / "data", listen=[endpoint], flush_interval_s=0.2, execution_hold_s=60
+    )
+    robot = "peg_robot"
+    key = keys.publish_key(robot, keys.COMMAND, ros_type=keys.COMMAND_V2_TYPE)
+    with Ingest(settings) as ingest:
+        watch = ingest.recorder.watch
+        local_publisher.put(key, command_v2(CommandMode.IMPEDANCE))
+        tools.wait_until(lambda: watch.commands[robot] == 1)
+        for k in range(10):
+            local_publisher.put(key, command_v2(CommandMode.IMPEDANCE))
+            local_publisher.put(keys.publish_key(robot, keys.WRENCH), wrench(k))
+        tools.wait_until(lambda: ingest.stats().executing_skipped.get(robot) == 10)
+        for _ in range(3):
+            local_publisher.put(key, command_v2(CommandMode.HOLD))
+        tools.wait_until(lambda: watch.commands[robot] == 14)
+        for k in range(4):
+            local_publisher.put(keys.publish_key(robot, keys.WRENCH), wrench(100 + k))
+        tools.wait_until(lambda: ingest.stats().messages.get(robot) == 4)
+        stats = ingest.stats()
+    assert stats.executing_skipped == {robot: 10}
+    assert stats.problems == {}
+
+
+def test_a_6d_command_that_does_not_decode_is_counted(tmp_path):
+    (tmp_path / "data").mkdir()
+    settings = load_settings(data_dir=tmp_path / "data", listen=[], execution_hold_s=1.0)
+    command_key = keys.publish_key("robot_7", keys.COMMAND, ros_type=keys.COMMAND_V2_TYPE)
+    truncated = command_v2(CommandMode.IMPEDANCE)[:60]  # the version byte, then cut short
+    t0 = time.time_ns()
+    with Catalog(settings.catalog_url) as catalog:
+        recorder = Recorder(settings, catalog)
+        recorder.command(command_key, truncated, None, t0)
+        recorded = recorder.record(keys.publish_key("robot_7", keys.WRENCH), wrench(0), None, t0)
+        problems = recorder.problems.by_key()
+        recorder.close()
+    assert recorded
+    assert problems == {("bad_command", command_key): 1}
