@@ -30,6 +30,8 @@ nearest-rank percentiles and the maximum over the last 10 000 since the last ``r
 (``count``: all of them since then; the others ``null`` when there is none). A command is
 taken up at the start of a sample period, so an age is a whole number of periods (0: it
 came before the period after its pose began); superseded commands and HOLD are not counted.
+``command_versions``: the command versions the robot follows (``[1]``; the peg robot,
+:mod:`services.sim.robot_peg`, ``[1, 2]`` and its own reset and status keys).
 
 Query handlers run on Zenoh's threads: parsing, building a new scene and compiling its cell
 happen there, but the reset and the status are done by the physics loop between two sample
