@@ -30,6 +30,8 @@ nearest-rank percentiles and the maximum over the last 10 000 since the last ``r
 (``count``: all of them since then; the others ``null`` when there is none). A command is
 taken up at the start of a sample period, so an age is a whole number of periods (0: it
 came before the period after its pose began); superseded commands and HOLD are not counted.
+``command_versions``: the command versions the robot follows (``[1]``; the peg robot,
+:mod:`services.sim.robot_peg`, ``[1, 2]`` and its own reset and status keys).
 
 Query handlers run on Zenoh's threads: parsing, building a new scene and compiling its cell
 happen there, but the reset and the status are done by the physics loop between two sample
@@ -233,13 +235,16 @@ class LoopRequest:
 
 
 class ServedRobot(Protocol):
-    """What the services need of the robot (:class:`services.sim.robot.SimRobot`)."""
+    """What the services need of a robot.
+
+    :class:`services.sim.robot.SimRobot`, and the peg robot
+    :class:`services.sim.robot_peg.PegRobot`, whose reset targets are its own.
+    """
 
     robot: str
-    cell_params: CellParams
 
-    def current_scene(self) -> Scene:
-        """The scene now (read on any thread)."""
+    def parse_reset(self, payload: bytes | None) -> Any:
+        """Check a reset payload (a Zenoh thread); the target, or :class:`RequestError`."""
 
     def is_teaching(self) -> bool:
         """Whether the simulated teacher holds the tool."""
@@ -247,7 +252,7 @@ class ServedRobot(Protocol):
     def post(self, request: LoopRequest) -> None:
         """Hand a request to the physics loop."""
 
-    def reset_in_loop(self, target: ResetTarget) -> dict[str, Any]:
+    def reset_in_loop(self, target: Any) -> dict[str, Any]:
         """Do a reset (loop thread); the reply body, or :class:`RequestError`."""
 
     def status_in_loop(self) -> dict[str, Any]:
@@ -292,7 +297,7 @@ class RobotServices:
             payload = None if query.payload is None else query.payload.to_bytes()
             if robot.is_teaching():
                 raise teaching_refusal()
-            target = parse_reset(payload, robot.current_scene(), robot.cell_params)
+            target = robot.parse_reset(payload)
             body = self._in_loop(lambda: robot.reset_in_loop(target))
         except RequestError as exc:
             logger.info("sim robot: reset refused: %s", exc)
