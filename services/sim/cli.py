@@ -169,7 +169,12 @@ def robot(
         typer.Option("--connect", help="Endpoint to connect to (tcp/127.0.0.1:7447)."),
     ] = None,
     teach: Annotated[
-        int, typer.Option("--teach", help="Demonstrations the scripted teacher gives first.")
+        int,
+        typer.Option(
+            "--teach",
+            help="Demonstrations the scripted teacher gives first (a peg scene: those of "
+            "cprim sim demonstrate --count N --seed S, replayed on the robot's clock).",
+        ),
     ] = 0,
     label: Annotated[
         str | None, typer.Option("--label", help="Label of the teach events (the scene).")

@@ -11,6 +11,8 @@ tool origin) and the torque about it, base frame. Learn them with
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +21,7 @@ from cprim.pipeline.logs import write_demonstration_mcap
 from cprim.schemas.rotation import RotationParams
 from cprim.services.sim.params import SensorParams, StyledTeacher, TeacherParams
 from cprim.services.sim.peg import PegCell, PegCellParams
-from cprim.services.sim.peg_scenes import PegScene, build_peg_scene
+from cprim.services.sim.peg_scenes import PegScene, PegStart, build_peg_scene
 from cprim.services.sim.peg_teacher import PegHandParams, PegRun, demonstrate_peg
 
 #: The precise teacher's free-space speed in these scenes, m/s: a person inserting a peg
@@ -48,6 +50,85 @@ def peg_teacher(teacher: TeacherParams | None) -> TeacherParams:
     return teacher.model_copy(update={"speed_m_s": PEG_SPEED_M_S})
 
 
+@dataclass(frozen=True)
+class PegPlan:
+    """One demonstration of a session before its physics: where it starts, who teaches.
+
+    Attributes
+    ----------
+    index
+        Its position in the session, from 0.
+    start
+        The tip above the work and the orientation (:data:`~.peg_scenes.PegStart`).
+    rng
+        The demonstration's own generator, the teacher's draw (if styled) already taken.
+    teacher, sensor
+        The teacher and the sensor it demonstrates with (``sensor`` ``None``: defaults).
+    """
+
+    index: int
+    start: PegStart
+    rng: np.random.Generator
+    teacher: TeacherParams
+    sensor: SensorParams | None
+
+    def demonstrate(
+        self, cell: PegCell, *, hand: PegHandParams | None = None, source: str = "sim-peg"
+    ) -> PegRun:
+        """Its physics in ``cell`` (:func:`~.peg_teacher.demonstrate_peg`); once per plan.
+
+        Raises
+        ------
+        SimulationError
+            The start is inside the work or above nothing, or the physics diverged.
+        """
+        return demonstrate_peg(
+            cell,
+            self.start,
+            self.rng,
+            teacher=self.teacher,
+            sensor=self.sensor,
+            hand=hand,
+            source=source,
+        )
+
+
+def peg_plans(
+    scene: PegScene,
+    *,
+    count: int,
+    seed: int,
+    teacher: TeacherParams | StyledTeacher | None = None,
+    sensor: SensorParams | None = None,
+    random_starts: bool = False,
+) -> Iterator[PegPlan]:
+    """The ``count`` demonstrations of a session, in order (the one code path of its seeds).
+
+    ``SeedSequence(seed).spawn(count + 1)``: the first generator draws the random starts
+    (``random_starts``; else ``scene.spread(i)``), demonstration ``i`` has the ``i + 1``-th,
+    from which a :class:`~services.sim.params.StyledTeacher` first draws its teacher and
+    sensor; a fixed teacher is slowed by :func:`peg_teacher`. Used by
+    :func:`record_peg_demonstrations` and by the peg robot's teaching
+    (:mod:`services.sim.robot_peg_teach`), so both give the same demonstrations.
+
+    Raises
+    ------
+    InvalidArgumentError
+        A styled teacher's override does not fit its draw.
+    """
+    seeds = np.random.SeedSequence(seed).spawn(count + 1)
+    start_rng = np.random.default_rng(seeds[0])
+    starts = [scene.sample(start_rng) if random_starts else scene.spread(i) for i in range(count)]
+    for index, start in enumerate(starts):
+        rng = np.random.default_rng(seeds[index + 1])
+        this_sensor = sensor
+        if isinstance(teacher, StyledTeacher):
+            fixed, this_sensor = teacher.draw(rng)
+        else:
+            fixed = peg_teacher(teacher)
+        yield PegPlan(index, start, rng, fixed, this_sensor)
+
+
 def record_peg_demonstrations(
     scene_name: str,
     out_dir: str | Path,
@@ -63,28 +144,21 @@ def record_peg_demonstrations(
 ) -> list[tuple[Path, PegRun]]:
     """Demonstrate ``count`` times and write ``<out_dir>/<scene>-NN.mcap``; checked by the caller.
 
-    Seeds as :func:`services.sim.session.record_demonstrations`: the starts from the first
-    spawned generator, each demonstration from its own.
+    The demonstrations are :func:`peg_plans`' (seeds as
+    :func:`services.sim.session.record_demonstrations`: the starts from the first spawned
+    generator, each demonstration from its own).
     """
     scene = build_peg_scene(scene_name)
     cell = PegCell(scene, cell_params)
-    seeds = np.random.SeedSequence(seed).spawn(count + 1)
-    start_rng = np.random.default_rng(seeds[0])
-    starts = [scene.sample(start_rng) if random_starts else scene.spread(i) for i in range(count)]
     directory = Path(out_dir)
     directory.mkdir(parents=True, exist_ok=True)
     written = []
-    for index, start in enumerate(starts):
-        path = directory / f"{scene.name}-{index:02d}.mcap"
-        rng = np.random.default_rng(seeds[index + 1])
-        this_sensor = sensor
-        if isinstance(teacher, StyledTeacher):
-            fixed, this_sensor = teacher.draw(rng)
-        else:
-            fixed = peg_teacher(teacher)
-        run = demonstrate_peg(
-            cell, start, rng, teacher=fixed, sensor=this_sensor, hand=hand, source=str(path)
-        )
+    plans = peg_plans(
+        scene, count=count, seed=seed, teacher=teacher, sensor=sensor, random_starts=random_starts
+    )
+    for plan in plans:
+        path = directory / f"{scene.name}-{plan.index:02d}.mcap"
+        run = plan.demonstrate(cell, hand=hand, source=str(path))
         write_demonstration_mcap(
             path,
             run.demonstration,

@@ -11,40 +11,47 @@ PegCommandInbox`), runs the period's physics steps with its law
 version-1 command's position law with the orientation held where it was when the robot
 began following, a HOLD's or a timeout's pose hold, or no force when idle), answers the
 queries and publishes the state (:class:`~services.sim.robot_peg_state.PegSensorStream`).
-It does not teach (``--teach`` is for the 3-D scenes; peg demonstrations are
-``cprim sim demonstrate --scene peg-...``).
+
+**Teaching** (``--teach N``, :mod:`services.sim.robot_peg_teach`): ``cprim sim demonstrate``'s
+demonstrations, recorded physics replayed on the robot's clock between teach events; commands
+and resets are refused meanwhile; then the peg is at rest and the robot follows commands.
 
 **Reset** (:func:`~services.sim.robot_peg_state.parse_peg_reset`): the reply is ``{"scene",
 "position_m", "orientation_xyzw", "tip_m", "tilt_deg", "stamp_ns"}``, the tool origin (what
 ``tcp_pose`` carries), its orientation, the tip, the tilt from the goal axis.
 
-**Status**: the 3-D robot's keys (``position_m`` and ``velocity_m_s`` of the tool origin,
-``force_command_n`` at the tip, ``distance_to_goal_m`` of the tip to its seated position)
-and ``orientation_xyzw``, ``tip_m``, ``angular_velocity_rad_s``, ``torque_command_nm``
-(about the tip), ``tilt_deg`` (the peg's axis from the goal axis), ``yaw_error_deg`` (the
-square peg's), ``angle_to_goal_deg`` (the smallest rotation onto a seated orientation: the
-tilt, or for the square peg the nearest of its four yaws), ``command_version`` (of the
-command followed, or ``null``) and ``command_versions`` ``[1, 2]``.
+**Status**: the 3-D robot's keys and the peg's (:mod:`services.sim.robot_peg_status`:
+``position_m``, ``orientation_xyzw``, ``tip_m``, the velocities, the commanded wrench, the
+distance and the angles to the goal), ``command_version`` (of the command followed, or
+``null``), ``command_versions`` ``[1, 2]`` and ``teaching`` (``null``, or the session's
+progress, :meth:`~services.sim.robot_peg_teach.PegTeachSession.status`; the pose and
+velocities are then the replayed samples').
 """
 
 from __future__ import annotations
 
 import logging
-import math
 import queue
 import threading
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from cprim.services.errors import InvalidArgumentError, SimulationError
-from cprim.services.robotbus import keys, pose_law
+from cprim.services.robotbus import keys
 from cprim.services.robotbus.messages import CommandMode
 from cprim.services.robotbus.security import BusSecurity
 from cprim.services.robotbus.session import Mode
 from cprim.services.sim.errors import RequestError
-from cprim.services.sim.params import CellParams, RobotParams, SensorParams
+from cprim.services.sim.params import (
+    CellParams,
+    RobotParams,
+    SensorParams,
+    StyledTeacher,
+    TeacherParams,
+)
 from cprim.services.sim.peg import PegCell, PegCellParams
 from cprim.services.sim.peg_scenes import PegScene, build_peg_scene
 from cprim.services.sim.robot_bus import RobotBus
@@ -57,25 +64,18 @@ from cprim.services.sim.robot_peg_control import (
     smallest_inertia_kg_m2,
 )
 from cprim.services.sim.robot_peg_state import PegResetTarget, PegSensorStream, parse_peg_reset
-from cprim.services.sim.robot_services import LoopRequest
+from cprim.services.sim.robot_peg_status import angle_to_goal_deg, peg_status
+from cprim.services.sim.robot_peg_teach import (
+    PegTaughtDemonstration,
+    PegTeachSession,
+    teach_session,
+)
+from cprim.services.sim.robot_services import LoopRequest, teaching_refusal
 
 logger = logging.getLogger("cprim.sim.robot")
 
 #: Behind its schedule by more than this (wall seconds), the loop stops catching up.
 MAX_LAG_S = 0.25
-
-
-def angle_to_goal_deg(scene: PegScene, orientation_xyzw: np.ndarray) -> float:
-    """The smallest rotation onto a seated orientation, degrees (module docstring)."""
-    tilt = scene.tilt_deg(orientation_xyzw)
-    if scene.yaw_period_deg is None:
-        return tilt
-    period = math.radians(scene.yaw_period_deg)
-    turns = round(2.0 * math.pi / period)
-    return min(
-        math.degrees(pose_law.angle_between(pose_law.exp([0.0, 0.0, k * period]), orientation_xyzw))
-        for k in range(turns)
-    )
 
 
 class PegRobot:
@@ -85,17 +85,20 @@ class PegRobot:
     ----------
     robot, scene
         The robot's name and the peg scene (:data:`services.sim.peg_scenes.PEG_SCENES`).
-    params, cell_params, sensor
+    params, cell_params, sensor, teacher
         As :class:`~services.sim.robot.SimRobot`; of ``cell_params`` the peg cell takes
-        ``mu``, ``timestep_s`` and ``frame_id`` (the tool's mass and radius are the peg's).
+        ``mu``, ``timestep_s`` and ``frame_id`` (the tool's mass and radius are the peg's);
+        the teacher's demonstrations are :func:`~services.sim.peg_session.peg_plans`'.
     mode, listen, connect, security
         The Zenoh session.
+    on_taught
+        Called on the loop's thread after each demonstration.
 
     Raises
     ------
     ServiceError
-        A bad robot name or endpoint, an unknown peg scene, ``--teach`` (not here), a sensor
-        rate that does not fit the time step.
+        A bad robot name or endpoint, an unknown peg scene, a sensor rate that does not fit
+        the time step, ``exit_after_teach`` without ``teach``.
     """
 
     def __init__(
@@ -110,6 +113,8 @@ class PegRobot:
         listen: list[str] | None = None,
         connect: list[str] | None = None,
         security: BusSecurity | None = None,
+        teacher: TeacherParams | StyledTeacher | None = None,
+        on_taught: Callable[[PegTaughtDemonstration], None] | None = None,
     ) -> None:
         self.robot = keys.check_robot(robot)
         self.params = params = params or RobotParams()
@@ -119,19 +124,15 @@ class PegRobot:
         )
         if mode not in ("peer", "client"):
             raise InvalidArgumentError(f"invalid mode {mode!r}: peer or client")
-        if params.teach:
-            raise InvalidArgumentError(
-                f"--teach: the peg scene {scene} does not teach on the bus; record peg "
-                "demonstrations with cprim sim demonstrate --scene " + scene
-            )
+        if params.exit_after_teach and not params.teach:
+            raise InvalidArgumentError("--exit-after-teach needs --teach N (N >= 1)")
         self.bus = RobotBus(self.robot, mode, list(listen or []), list(connect or []), security)
         self._scene = build_peg_scene(scene)
         self._cell = PegCell(self._scene, self.cell_params)
         self._dt_s = self._cell.timestep_s
         rng = np.random.default_rng(np.random.SeedSequence([params.seed, 1]))
-        self._sensor = PegSensorStream(
-            self._cell, sensor or SensorParams(), self.cell_params.frame_id, rng
-        )
+        sensor = sensor or SensorParams()
+        self._sensor = PegSensorStream(self._cell, sensor, self.cell_params.frame_id, rng)
         self._steps_per_sample = self._sensor.steps_per_sample
         tip, orientation = self._scene.spread(0)
         self._rest = (self._cell.lowered(tip, orientation), np.asarray(orientation, float))
@@ -141,9 +142,13 @@ class PegRobot:
             smallest_inertia_kg_m2(self._cell),
             self._dt_s,
         )
+        self._teach = teach_session(params, self._scene, self.cell_params, teacher, sensor)
+        self._on_taught = on_taught
+        self.taught: list[PegTaughtDemonstration] = []
+        self._inbox.teaching = self._teach is not None
         self._requests: queue.SimpleQueue[LoopRequest] = queue.SimpleQueue()
         self._stop = threading.Event()
-        self._mode = RobotMode.IDLE
+        self._mode = RobotMode.IDLE if self._teach is None else RobotMode.TEACHING
         self._law: PoseLaw | None = None
         self._seen_version = 0
         self._command_step = 0
@@ -163,11 +168,13 @@ class PegRobot:
         self.bus.open(self._inbox, self)
 
     def close(self) -> None:
-        """Stop the loop if it runs on its own thread, then close the bus."""
+        """Stop the loop if it runs on its own thread, then the teaching, then the bus."""
         self.request_stop()
         if self._thread is not None:
             self._thread.join(timeout=10.0)
             self._thread = None
+        if self._teach is not None:
+            self._teach.close()
         self.bus.close()
 
     def current_scene(self) -> PegScene:
@@ -179,8 +186,8 @@ class PegRobot:
         return parse_peg_reset(payload, self._scene, self.cell_params)
 
     def is_teaching(self) -> bool:
-        """Never: the peg robot does not teach."""
-        return False
+        """Whether a teaching session runs (commands and resets are refused)."""
+        return self._teach is not None
 
     def post(self, request: LoopRequest) -> None:
         """Hand a request to the loop (answered at the end of the current sample period)."""
@@ -208,7 +215,9 @@ class PegRobot:
             logger.exception("sim robot: the loop failed")
 
     def run(self) -> None:
-        """Run the loop on this thread until :meth:`request_stop`."""
+        """Run the loop on this thread until :meth:`request_stop` (or the end of teaching)."""
+        if self._teach is not None:
+            self._teach.start()
         rtf = self.params.real_time_factor
         period_wall_s = self._steps_per_sample * self._dt_s / rtf
         self._t0_ns = time.time_ns()
@@ -251,11 +260,13 @@ class PegRobot:
         self._sensor.restart()
 
     def _idle(self) -> None:
-        self._mode = RobotMode.IDLE
+        self._mode = RobotMode.IDLE if self._teach is None else RobotMode.TEACHING
         self._law = None
         self._seen_version = self._inbox.version
 
     def _take_up_command(self) -> None:
+        if self._teach is not None:
+            return
         inbox = self._inbox
         if inbox.version != self._seen_version:
             version, law = inbox.latest()
@@ -290,9 +301,9 @@ class PegRobot:
 
     def _advance(self) -> None:
         cell, steps, accumulate = self._cell, self._steps_per_sample, self._sensor.accumulate
-        if self._law is not None:
+        if self._law is not None:  # never while teaching: the teacher holds the peg
             self._law.run_period(cell, steps, accumulate)
-        else:
+        elif self._teach is None:
             cell.set_damping(0.0, 0.0)
             cell.apply_wrench(np.zeros(3), np.zeros(3))
             for _ in range(steps):
@@ -313,7 +324,26 @@ class PegRobot:
                 self._requests.get_nowait().execute()
             except queue.Empty:
                 break
-        self._publish_state()
+        if self._teach is None or not self._teach_period(self._teach):
+            self._publish_state()
+
+    def _teach_period(self, teach: PegTeachSession) -> bool:
+        """The period's teaching: whether it published the state (a replayed sample)."""
+        outcome = teach.period(self._cell, self.bus, self._stamp_ns(), self._steps * self._dt_s)
+        self._counts["faults"] += outcome.skipped
+        if outcome.taught is not None:
+            self._sensor.restart()  # the peg is at rest where the recording ended
+            self.taught.append(outcome.taught)
+            self._counts["taught"] += 1
+            if self._on_taught is not None:
+                self._on_taught(outcome.taught)
+        if outcome.over:
+            self._teach = None
+            self._inbox.teaching = False
+            self._idle()
+            if self.params.exit_after_teach:
+                self._stop.set()
+        return outcome.published
 
     def _publish_state(self) -> None:
         self.bus.put_state(self._sensor.sample(self._stamp_ns()))
@@ -322,6 +352,8 @@ class PegRobot:
 
     def reset_in_loop(self, target: PegResetTarget) -> dict[str, Any]:
         """Swap the scene if asked, lower the peg onto the work there, drop any command."""
+        if self._teach is not None:
+            raise teaching_refusal()
         cell = target.cell or self._cell
         try:
             tip = cell.lowered(target.tip_m, target.orientation_xyzw)
@@ -347,27 +379,11 @@ class PegRobot:
 
     def status_in_loop(self) -> dict[str, Any]:
         """The status body (module docstring)."""
-        cell, scene = self._cell, self._scene
-        orientation = cell.orientation_xyzw
-        omega = cell.angular_velocity_rad_s
-        lever = cell.sensor_m - cell.tip_m
-        distance = scene.goal_distance_m(cell.tip_m)
-        applied = cell.data.xfrc_applied[cell.model.body("hand").id]
         return {
             "robot": self.robot,
-            "scene": scene.name,
+            "scene": self._scene.name,
             "mode": str(self._mode),
-            "position_m": cell.sensor_m.tolist(),
-            "orientation_xyzw": orientation.tolist(),
-            "tip_m": cell.tip_m.tolist(),
-            "velocity_m_s": (cell.velocity_m_s + np.cross(omega, lever)).tolist(),
-            "angular_velocity_rad_s": omega.tolist(),
-            "force_command_n": applied[0:3].tolist(),
-            "torque_command_nm": applied[3:6].tolist(),
-            "distance_to_goal_m": None if math.isnan(distance) else distance,
-            "tilt_deg": scene.tilt_deg(orientation),
-            "yaw_error_deg": scene.yaw_error_deg(orientation),
-            "angle_to_goal_deg": angle_to_goal_deg(scene, orientation),
+            **peg_status(self._cell, self._scene),
             "stamp_ns": self._stamp_ns(),
             "commands": self._inbox.version,
             "rejected": self._inbox.rejected(),
@@ -376,6 +392,7 @@ class PegRobot:
             "command_age_ms": self._ages.summary(),
             "command_version": None if self._law is None else (self._law.version or None),
             "command_versions": [1, 2],
+            "teaching": None if self._teach is None else self._teach.status(),
         }
 
 

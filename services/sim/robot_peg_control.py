@@ -197,6 +197,8 @@ class PegCommandInbox:
     ----------
     version
         Number of commands accepted so far (the loop compares it without the lock).
+    teaching
+        Set by the loop while the teacher holds the peg; commands are then rejected.
     """
 
     def __init__(
@@ -210,6 +212,7 @@ class PegCommandInbox:
         self._latest: PoseLaw | None = None
         self._rejected: dict[str, int] = {}
         self.version = 0
+        self.teaching = False
 
     def _decode(self, payload: bytes) -> tuple[str, PoseLaw]:
         if command_version(payload) == COMMAND_V2:
@@ -271,6 +274,9 @@ class PegCommandInbox:
         why = self.unstable(law)
         if why is not None:
             self._reject("unstable_gains", why)
+            return
+        if self.teaching:
+            self._reject("teaching", "the simulated teacher holds the peg")
             return
         with self._lock:
             self._latest = law

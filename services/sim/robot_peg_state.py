@@ -1,4 +1,4 @@
-"""The peg robot's state stream and its reset requests.
+"""The peg robot's state stream, its replay of a demonstration, and its reset requests.
 
 :class:`PegSensorStream` is :class:`~services.sim.streaming.SensorStream` for the cell with
 orientation, the same readings as a peg demonstration (:mod:`services.sim.peg_teacher`):
@@ -8,7 +8,9 @@ the torque about the sensor, i.e. the tool origin) plus white noise (the sensor'
 noise, :attr:`PegHandParams.torque_noise_nm`); ``tcp_pose`` the tool origin (the sensor,
 :attr:`~services.sim.peg_scenes.PegShape.length_m` above the tip) and the peg's orientation
 (the tool frame: z along the peg), with the position noise and
-:attr:`PegHandParams.angle_noise_rad` of orientation noise.
+:attr:`PegHandParams.angle_noise_rad` of orientation noise. While the robot teaches
+(:mod:`services.sim.robot_peg_teach`), :class:`PegReplay` gives the state instead: a
+recorded demonstration's samples, one per period, as recorded.
 
 :func:`parse_peg_reset` reads a ``sim/reset`` payload of the peg robot, exactly one of::
 
@@ -38,7 +40,7 @@ from cprim.services.sim.errors import RequestError
 from cprim.services.sim.params import SensorParams
 from cprim.services.sim.peg import PegCell, PegCellParams
 from cprim.services.sim.peg_scenes import PegScene, build_peg_scene
-from cprim.services.sim.peg_teacher import PegHandParams
+from cprim.services.sim.peg_teacher import PegHandParams, PegRun
 from cprim.services.sim.robot_services import MAX_RANDOM_COUNT
 from cprim.services.sim.sensor import add_noise, steps_per_sample
 from cprim.services.sim.streaming import StateMessages
@@ -103,6 +105,79 @@ class PegSensorStream:
             stamp_ns=stamp_ns,
             wrench=serialize_wrench_stamped(stamp_ns, self.frame_id, force, torque),
             pose=serialize_pose_stamped(stamp_ns, self.frame_id, position, orientation),
+        )
+
+
+class PegReplay:
+    """The demonstration being replayed: its samples, one per sample period.
+
+    Parameters
+    ----------
+    index
+        Its position in the session, from 0.
+    run
+        The recorded demonstration (same sample period as the robot's).
+    tip_in_tool_m
+        Shape (3,): the tip in the tool frame, metres (to place the cell by its tip).
+    frame_id
+        The base frame's name.
+    """
+
+    def __init__(self, index: int, run: PegRun, tip_in_tool_m: FloatArray, frame_id: str) -> None:
+        demo = run.demonstration
+        assert demo.orientation_xyzw is not None
+        assert demo.torque_nm is not None
+        self.index = index
+        self.run = run
+        self.frame_id = frame_id
+        self._position_m = demo.position_m
+        self._orientation_xyzw = demo.orientation_xyzw
+        self._force_n = demo.force_n
+        self._torque_nm = demo.torque_nm
+        self._period_s = float(demo.pose_t_ns[1] - demo.pose_t_ns[0]) / 1e9
+        self._tip_in_tool_m = tip_in_tool_m
+        self.sample = 0
+
+    @property
+    def samples(self) -> int:
+        """How many samples the demonstration has."""
+        return len(self._position_m)
+
+    @property
+    def finished(self) -> bool:
+        """Whether its last sample is published."""
+        return self.sample >= self.samples
+
+    def next_messages(self, stamp_ns: int) -> StateMessages:
+        """The next sample, serialised with ``stamp_ns``; it becomes the published one."""
+        k = self.sample
+        self.sample += 1
+        return StateMessages(
+            stamp_ns=stamp_ns,
+            wrench=serialize_wrench_stamped(
+                stamp_ns, self.frame_id, self._force_n[k], self._torque_nm[k]
+            ),
+            pose=serialize_pose_stamped(
+                stamp_ns, self.frame_id, self._position_m[k], self._orientation_xyzw[k]
+            ),
+        )
+
+    def _tip_m(self, k: int) -> FloatArray:
+        return self._position_m[k] + pose_law.rotate(self._orientation_xyzw[k], self._tip_in_tool_m)
+
+    def place(self, cell: PegCell) -> None:
+        """Put the cell at the published sample's pose, moving as the samples do."""
+        k = max(self.sample - 1, 0)
+        orientation = self._orientation_xyzw[k]
+        cell.reset(self._tip_m(k), orientation)
+        if k == 0:
+            return
+        previous = self._orientation_xyzw[k - 1]
+        omega = pose_law.log(pose_law.multiply(orientation, pose_law.conjugate(previous)))
+        cell.data.qvel[0:3] = (self._tip_m(k) - self._tip_m(k - 1)) / self._period_s
+        # A free joint's angular velocity is in the body frame.
+        cell.data.qvel[3:6] = pose_law.rotate(pose_law.conjugate(orientation), omega) / (
+            self._period_s
         )
 
 
@@ -218,4 +293,4 @@ def parse_peg_reset(
     return PegResetTarget(target_scene, cell, tip, np.asarray(orientation, dtype=np.float64))
 
 
-__all__ = ["PegResetTarget", "PegSensorStream", "parse_peg_reset", "upright_xyzw"]
+__all__ = ["PegReplay", "PegResetTarget", "PegSensorStream", "parse_peg_reset", "upright_xyzw"]

@@ -1,11 +1,14 @@
 """The body of ``cprim sim robot`` (imported lazily by :mod:`services.sim.cli`).
 
 A peg scene (:data:`~services.sim.peg_scenes.PEG_SCENES`) runs the peg robot
-(:class:`~services.sim.robot_peg.PegRobot`: 6-D state, commands of either version), any
-other the 3-D :class:`~services.sim.robot.SimRobot`. Validates the options into the
+(:class:`~services.sim.robot_peg.PegRobot`: 6-D state, commands of either version, its
+teaching a replay of ``cprim sim demonstrate``'s demonstrations), any other the 3-D
+:class:`~services.sim.robot.SimRobot`. Validates the options into the
 robot's models (a bad value is a one-line :class:`~services.errors.ServiceError`, exit
 status 2), opens the robot on the bus, prints
-one line when it is ready and one per demonstration taught (stdout, flushed), and runs the
+one line when it is ready and one per demonstration taught (stdout, flushed: the end reason,
+the duration from the start to the stop event, the distance from the goal, for a peg the tilt
+at the start and at the end of the stroke), and runs the
 loop on the main thread until SIGINT or SIGTERM (or the end of teaching with
 ``--exit-after-teach``), then undeclares everything and closes the session.
 """
@@ -31,6 +34,7 @@ from cprim.services.sim.params import (
 from cprim.services.sim.peg_scenes import PEG_SCENES
 from cprim.services.sim.robot import SimRobot
 from cprim.services.sim.robot_peg import PegRobot
+from cprim.services.sim.robot_peg_teach import PegTaughtDemonstration
 from cprim.services.sim.robot_teach import TaughtDemonstration
 
 
@@ -45,6 +49,8 @@ def _taught_line(taught: TaughtDemonstration) -> str:
     )
     if not math.isnan(taught.distance_to_goal_m):
         line += f", {1e3 * taught.distance_to_goal_m:.1f} mm from the goal"
+    if isinstance(taught, PegTaughtDemonstration):
+        line += f", tilt {taught.start_tilt_deg:.1f} -> {taught.end_tilt_deg:.1f} deg"
     return line
 
 
@@ -91,6 +97,8 @@ def run_robot(
             listen=listen,
             connect=connect,
             security=security,
+            teacher=teacher,
+            on_taught=lambda taught: _say(_taught_line(taught)),
         )
     else:
         sim = SimRobot(
