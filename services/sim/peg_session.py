@@ -7,6 +7,10 @@ here): the same files (``/<robot>/tcp_pose`` PoseStamped with the orientation,
 tool origin) and the torque about it, base frame. Learn them with
 :func:`pipeline.learn_6d.learn_6d` and ``reference_point_m = (0, 0, -length)``, the tip
 (:attr:`PegRun.reference_point_m`), and :func:`rotation_params_for`.
+
+:func:`peg_plans` is the session's one code path of starts, seeds and teacher draws: the
+files here and the peg robot's teaching (:mod:`services.sim.robot_peg_teach`) demonstrate
+the same plans.
 """
 
 from __future__ import annotations

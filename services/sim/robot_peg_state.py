@@ -163,7 +163,8 @@ class PegReplay:
         )
 
     def _tip_m(self, k: int) -> FloatArray:
-        return self._position_m[k] + pose_law.rotate(self._orientation_xyzw[k], self._tip_in_tool_m)
+        turned = pose_law.rotate(self._orientation_xyzw[k], self._tip_in_tool_m)
+        return np.asarray(self._position_m[k] + turned, dtype=np.float64)
 
     def place(self, cell: PegCell) -> None:
         """Put the cell at the published sample's pose, moving as the samples do."""

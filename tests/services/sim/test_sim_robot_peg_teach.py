@@ -17,10 +17,11 @@ from helpers import wait_until
 from typer.testing import CliRunner
 
 from cprim.pipeline.learn_6d import learn_6d
-from cprim.pipeline.logs import read_demonstration
+from cprim.pipeline.logs import read_demonstration, ros2
 from cprim.pipeline.segmentation import cut_span
 from cprim.pipeline.synthetic.person import HUMAN
 from cprim.services.cli import app
+from cprim.services.errors import SimulationError
 from cprim.services.ingest.service import Ingest
 from cprim.services.ingest.settings import load_settings
 from cprim.services.registry import Catalog
@@ -30,7 +31,11 @@ from cprim.services.robotbus.session import open_session
 from cprim.services.sim.params import RobotParams, StyledTeacher
 from cprim.services.sim.peg import PegCell
 from cprim.services.sim.peg_scenes import build_peg_scene
-from cprim.services.sim.peg_session import record_peg_demonstrations, rotation_params_for
+from cprim.services.sim.peg_session import (
+    PegPlan,
+    record_peg_demonstrations,
+    rotation_params_for,
+)
 from cprim.services.sim.robot_peg import PegRobot
 from cprim.services.sim.robot_peg_state import PegReplay
 from cprim.services.sim.robot_peg_status import peg_status
@@ -256,3 +261,38 @@ def test_the_command_teaches_a_peg_and_prints_a_line_per_demonstration():
     assert taught[0].startswith(f"demonstration 1/1 ({SCENE}): goal after ")
     assert " mm from the goal, tilt 8.0 -> 0." in taught[0]
     assert lines[-1] == f"cprim sim robot: {ROBOT} stopped"
+
+
+def test_a_demonstration_whose_physics_fails_is_skipped_without_its_events(monkeypatch):
+    demonstrate = PegPlan.demonstrate
+
+    def failing_first(plan, cell, **kwargs):
+        if plan.index == 0:
+            raise SimulationError("the simulation diverged (injected)")
+        return demonstrate(plan, cell, **kwargs)
+
+    monkeypatch.setattr(PegPlan, "demonstrate", failing_first)
+    params = RobotParams(
+        teach=2, seed=SEED, real_time_factor=50.0, teach_wait_s=0.0, exit_after_teach=True
+    )
+    listen = endpoint()
+    robot = PegRobot(ROBOT, SCENE, params=params, listen=[listen])
+    robot.open()
+    client = open_session("peer", [], [listen])
+    events = []
+    try:
+        client.declare_subscriber(
+            keys.subscribe_key(ROBOT, keys.TEACH),
+            lambda sample: events.append(sample.payload.to_bytes()),
+        )
+        wait_until(lambda: robot.bus.teach_matched, what="the robot to see the subscriber")
+        robot.run()
+        wait_until(lambda: len(events) >= 2, what="the events")
+    finally:
+        client.close()
+        robot.close()
+    decoded = [ros2.typestore().deserialize_cdr(e, ros2.TEACH_EVENT) for e in events]
+    assert [e.event for e in decoded] == ["start", "stop"]  # the second demonstration's
+    assert [taught.index for taught in robot.taught] == [1]
+    status = robot.status_in_loop()
+    assert (status["faults"], status["taught"], status["mode"]) == (1, 1, "idle")
