@@ -6,7 +6,11 @@ same teacher: :func:`services.sim.peg_session.peg_plans` (the one code path of t
 starts, seeds and draws), each demonstrated by
 :func:`~services.sim.peg_teacher.demonstrate_peg` in a cell of the session's own (the
 robot's scene and cell parameters), on a thread of its own, one after the other from the
-moment the robot starts, ahead of the loop.
+moment the robot starts, ahead of the loop. (That thread shares the interpreter with the
+loop: at 1x and 5x real time the loop kept its schedule here (its lag at most 2 ms over a
+two-demonstration session), at the tests' 20-50x it may fall behind
+while a demonstration is computed and say it cannot keep up; the stamps stay on the robot's
+clock either way.)
 
 **The stream is the recorded physics replayed on the robot's clock**, not physics run live
 against the bus: when a demonstration is due the robot publishes the ``start`` event, then
@@ -14,8 +18,9 @@ one recorded sample per sample period (``ft_sensor/wrench`` and ``tcp_pose``, th
 as recorded, their noise included, stamped with the robot's clock), the first sample stamped
 like the ``start`` event and the last like the ``stop`` event (so start to stop is the
 recording's duration, approach and retreat included). Meanwhile the robot's own cell follows
-the replayed pose kinematically (for ``sim/status``: the pose as recorded, the velocities the
-difference of consecutive samples over the sample period), and commands and resets are
+the replayed pose kinematically (for ``sim/status``: the pose as recorded, the velocities from
+consecutive samples, the tip's difference and the turn between them over the sample
+period), and commands and resets are
 refused (``teaching_refusal``). Between demonstrations it reads its own sensor on the peg at
 rest where the previous demonstration left it (the recording cell's true state at its end);
 after the session the peg is at rest there and the robot follows commands.
