@@ -9,24 +9,42 @@ wander of 8-12 degrees) it is the midrange of the demonstrations' offsets, which
 average down with more demonstrations, and one wandering window moves it.
 
 Each window's evidence without the widening is a set ``S_w`` of directions that explain it
-exactly: in contact, the great-circle arc from the motion ``v_a`` to the push ``-F_m``
+exactly: in contact, the great circle through the motion ``v_a`` and the push ``-F_m``
 (every push between them slides the tool along ``v_a``); in free space, ``v_a`` itself.
-A person's error moves the intended direction off ``S_w``, by an error that is the same
-within a demonstration (the bias) and random between them. So the direction chosen here
-is the one nearest to all ``S_w`` in the least-squares sense, each demonstration weighing
-the same::
+A person's error moves what the hand pushes for off the desired direction ``x`` by an
+error that is the same within a demonstration (the bias) and random between them, plus a
+wander from window to window. That is the model fitted here: demonstration ``j`` pushes
+for ``u_j = x + b_j``, and::
 
-    J(x) = sum_j (1 / W_j) sum_{w in j} dist(x, S_w)^2,
+    J(x, b) = sum_j [ sum_{w in j} dist(x + b_j, S_w)^2 + |b_j|^2 ]  +  |x - c|^2,
 
-with ``dist`` the angle, minimised over Phi shrunk by half its Chebyshev radius (so the
-chosen direction keeps a margin of at least half the best one). Where ``J`` is flat
-(directions no window constrains beyond alpha: along a groove's two walls, the arcs overlap
-over tens of degrees) the Chebyshev centre decides, through a term of weight 1: it counts
-as one observation, as one demonstration does. A sliding demonstration cannot show the
-part of the push that lies in its own sliding plane (Coulomb friction fixes ``F_m``
-whatever the push), so with two perpendicular funnel demonstrations each component of the
-answer rests on one of them; more demonstrations, or a free-space approach, average it
-down.
+with ``dist`` the angle (in the projection frame's angular coordinates) and ``c`` Phi's
+Chebyshev centre. The three terms are one window's error about its demonstration's
+intention, one demonstration's error about the desired direction, and the centre's error
+(the paper's estimate, counted as one more demonstration). The paper gives one variance
+for a person's error (``sigma`` = 0.03 rad^2) and no split between the parts, so each term
+is given that same variance, which then cancels: ``J`` has no constant to tune. (On the 128
+human-teacher funnel pairs of ``bench.paper`` E1, seed 2017, a window variance from 1/14 to
+7 times the demonstration variance gives medians of 5.46-5.86 degrees; equal, 5.71.)
+
+Why each demonstration gets its own ``b_j``: a sliding demonstration cannot show the part
+of the push inside its own sliding plane (Coulomb friction fixes ``F_m`` whatever the
+push), so its contact windows pin ``u_j`` across that plane only; along it only its
+free-space approach (the hand bringing the tool along the motion) speaks. Fitting one
+direction to every window at once, the many contact windows of the *other* demonstration
+outvote that approach, and with two perpendicular demonstrations each component of the
+answer rests on one demonstration (the error of a single bias vector, not of the mean of
+two). With ``b_j``, each demonstration first says what it shows of its own ``u_j``, with
+its own precision, and ``x`` is their inverse-variance mean: a demonstration weighs at most
+one (``|b_j|^2``), however many windows it has, and only in the directions it shows.
+
+Eliminating ``b_j`` (a Gaussian marginal), each demonstration adds to the normal equations
+of ``x`` its information ``A_j (A_j + I)^-1`` (``A_j = J_j^T J_j``, its windows' Gauss-Newton
+information about ``u_j``), which is 0 in the directions it does not see. Where no
+demonstration sees (along a groove's two walls, or one wall without an approach) the
+centre decides. ``x`` is minimised by Gauss-Newton over Phi shrunk by half its Chebyshev
+radius (so the chosen direction keeps a margin of at least half the best one), with SLSQP
+when the unconstrained point lies outside.
 """
 
 from __future__ import annotations
@@ -43,6 +61,8 @@ Vector = np.ndarray[tuple[int], np.dtype[np.float64]]
 #: Gauss-Newton iterations; the cost is nearly quadratic within Phi (a few degrees wide),
 #: so 2-3 reach 1e-10 rad.
 GAUSS_NEWTON_STEPS = 6
+#: Step of the central differences of the angular map (rad).
+_STEP_RAD = 1e-7
 
 
 def _quadratic_in(
@@ -62,6 +82,32 @@ def _quadratic_in(
     return np.asarray(result.x, dtype=np.float64) if result.success else None
 
 
+def _tangent(theta: FloatArray) -> FloatArray:
+    """Shape (3, 2): d point / d theta of :func:`angles_to_vectors` at ``theta`` (2,)."""
+    columns = [
+        (angles_to_vectors(theta + _STEP_RAD * unit) - angles_to_vectors(theta - _STEP_RAD * unit))
+        / (2.0 * _STEP_RAD)
+        for unit in np.eye(2)
+    ]
+    return np.stack(columns, axis=1)
+
+
+def _linearised(
+    theta: FloatArray, planes: FloatArray, free_motion: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """One demonstration's windows linearised at its intention ``theta`` (2,).
+
+    Returns the information ``A = J^T J`` (2, 2) and ``a = J^T (J theta - r)`` (2,): the
+    windows' cost is ``|J u - (J theta - r)|^2`` near ``theta``, ``r`` the residuals (the
+    sines to the contact windows' great circles, the chords to the free windows' motions).
+    """
+    point, tangent = angles_to_vectors(theta), _tangent(theta)
+    residual = np.concatenate([planes @ point, (point - free_motion).ravel()])
+    jacobian = np.vstack([planes @ tangent, np.tile(tangent, (len(free_motion), 1))])
+    target = jacobian @ theta - residual
+    return jacobian.T @ jacobian, jacobian.T @ target
+
+
 def agreed_direction(
     direction: FloatArray,
     force_n: FloatArray,
@@ -73,7 +119,7 @@ def agreed_direction(
     center_rad: FloatArray,
     margin_rad: float,
 ) -> FloatArray:
-    """The point of Phi nearest, in least squares, to every inlier window's evidence.
+    """The point of Phi that best explains every demonstration's intention (module doc).
 
     Parameters
     ----------
@@ -104,49 +150,42 @@ def agreed_direction(
     length = np.linalg.norm(plane, axis=1)
     contact[contact] = length > 1e-9  # force along the motion: a free-space window
     plane = plane[length > 1e-9] / length[length > 1e-9, None]
-    # Each demonstration weighs as one observation: its windows share its bias.
-    weight = np.sqrt(1.0 / np.bincount(owner).astype(np.float64)[owner])
-    rows = np.vstack([weight[contact, None] * plane, np.zeros((0, 3))])
-    free = ~contact
-
-    def residuals(theta: FloatArray) -> FloatArray:
-        point = angles_to_vectors(theta)
-        across = rows @ point
-        off = weight[free, None] * (point - motion[free])
-        return np.concatenate([across, off.ravel(), theta - center_rad])
-
-    def jacobian(theta: FloatArray) -> FloatArray:
-        step = 1e-7
-        columns = [
-            (angles_to_vectors(theta + step * unit) - angles_to_vectors(theta - step * unit))
-            / (2.0 * step)
-            for unit in np.eye(2)
-        ]
-        tangent = np.stack(columns, axis=1)  # (3, 2): d point / d theta
-        blocks = [rows @ tangent, np.kron(weight[free, None], tangent), np.eye(2)]
-        return np.vstack(blocks)
-
+    plane_owner = owner[contact]
+    demos = [(plane[plane_owner == j], motion[~contact & (owner == j)]) for j in np.unique(owner)]
+    center: FloatArray = np.asarray(center_rad, dtype=np.float64)
     normals, offsets = halfplanes(phi_rad)
     shrunk = offsets + 0.5 * margin_rad
     inside = LinearConstraint(normals, lb=shrunk, ub=np.inf)
-    theta: FloatArray = np.asarray(center_rad, dtype=np.float64)
+    identity = np.eye(2)
+    theta = center.copy()
+    intentions = [center.copy() for _ in demos]  # u_j = x + b_j
     for _ in range(GAUSS_NEWTON_STEPS):
-        # Gauss-Newton: the residuals linearised at theta, minimised over the shrunk Phi.
-        r0, jac = residuals(theta), jacobian(theta)
-        gram, pull = jac.T @ jac, jac.T @ (r0 - jac @ theta)
+        gram, pull = identity.copy(), -center  # the centre's term |x - c|^2
+        solved = []
+        for u, (planes, free_motion) in zip(intentions, demos, strict=True):
+            info, target = _linearised(u, planes, free_motion)
+            # b_j eliminated: u_j = (A + I)^-1 (a + x); x sees I - (A + I)^-1 of it.
+            inverse = np.linalg.inv(info + identity)
+            gram += identity - inverse
+            pull -= inverse @ target
+            solved.append((inverse, target))
         unconstrained: FloatArray = np.asarray(np.linalg.solve(gram, -pull), dtype=np.float64)
         step_to: FloatArray
         if np.all(normals @ unconstrained >= shrunk):
             step_to = unconstrained
         else:
-            solved = _quadratic_in(gram, pull, theta, inside)
-            if solved is None:
-                return center_rad.copy()
-            step_to = solved
-        if float(np.max(np.abs(step_to - theta))) < 1e-10:
-            theta = step_to
+            inner = _quadratic_in(gram, pull, theta, inside)
+            if inner is None:
+                return center.copy()
+            step_to = inner
+        moved = [inverse @ (target + step_to) for inverse, target in solved]
+        change = max(
+            float(np.max(np.abs(step_to - theta))),
+            *(float(np.max(np.abs(a - b))) for a, b in zip(moved, intentions, strict=True)),
+        )
+        theta, intentions = step_to, moved
+        if change < 1e-10:
             break
-        theta = step_to
     if not np.all(normals @ theta - shrunk >= -1e-9):
-        return center_rad.copy()
+        return center.copy()
     return np.asarray(theta, dtype=np.float64)

@@ -7,12 +7,13 @@ impedance commands in real time. ``cprim sim reproduce`` (deprecated: ``cprim ex
 --backend sim``) runs the executor on the cell, so the root command adds it to this group
 (:mod:`services.cell_run`): the sim imports nothing of the executor.
 
-``--teacher`` (``demonstrate`` and ``robot``) picks the simulated teacher: ``precise`` (the
-default) is the earlier teacher with fixed parameters (constant push, a few degrees of
-error, a clean sensor, the tool starting on the surface); ``human`` draws each
-demonstration's teacher from :data:`pipeline.synthetic.person.HUMAN` (a person's error,
-varying push, pauses, tremor, a free-space approach and retreat, a real sensor's bias,
-drift and gravity residual); the explicit teacher and sensor options override the draw.
+``--teacher`` (``demonstrate`` and ``robot``) picks the simulated teacher: ``human`` (the
+default, as in ``cprim demo`` and ``bench.paper``, issue 10) draws each demonstration's
+teacher from :data:`pipeline.synthetic.person.HUMAN` (a person's error, varying push,
+pauses, tremor, a free-space approach and retreat, a real sensor's bias, drift and gravity
+residual); ``precise`` is the earlier teacher with fixed parameters (constant push, a few
+degrees of error, a clean sensor, the tool starting on the surface), the default before;
+the explicit teacher and sensor options override the draw.
 """
 
 # No `from __future__ import annotations` here: typer reads each command's annotations
@@ -49,7 +50,8 @@ TeacherOption = Annotated[
     str,
     typer.Option(
         "--teacher",
-        help="precise (fixed parameters) or human (each demonstration drawn from a person).",
+        help="human (the default: each demonstration drawn from a person) or precise "
+        "(the earlier fixed, nearly perfect teacher).",
     ),
 ]
 StartOption = Annotated[
@@ -82,15 +84,17 @@ def demonstrate(
     timestep_s: TimestepOption = None,
     tool_mass_kg: MassOption = None,
     tool_radius_m: RadiusOption = None,
-    push_n: Annotated[float | None, typer.Option("--push-n", help="Push, N (7).")] = None,
+    push_n: Annotated[
+        float | None, typer.Option("--push-n", help="Push, N (precise 7; human drawn).")
+    ] = None,
     speed_m_s: Annotated[
-        float | None, typer.Option("--speed-m-s", help="Free-space speed of the push, m/s (0.05).")
+        float | None, typer.Option("--speed-m-s", help="Free-space speed, m/s (precise 0.05).")
     ] = None,
     deviation_deg: Annotated[
-        float | None, typer.Option("--deviation-deg", help="Peak slow deviation, deg (3).")
+        float | None, typer.Option("--deviation-deg", help="Peak slow deviation, deg (precise 3).")
     ] = None,
     bias_deg: Annotated[
-        float | None, typer.Option("--bias-deg", help="Per-demonstration bias, deg (1).")
+        float | None, typer.Option("--bias-deg", help="Per-demonstration bias, deg (precise 1).")
     ] = None,
     duration_s: Annotated[
         float | None, typer.Option("--duration-s", help="Time limit, s (the scene's).")
@@ -112,7 +116,7 @@ def demonstrate(
         str | None, typer.Option("--direction", help="Desired push direction X,Y,Z.")
     ] = None,
     robot: Annotated[str, typer.Option("--robot", help="Robot name (topic namespace).")] = "sim",
-    teacher: TeacherOption = "precise",
+    teacher: TeacherOption = "human",
 ) -> None:
     """Let the simulated teacher demonstrate; one MCAP file each."""
     from rich.console import Console  # noqa: PLC0415
@@ -202,7 +206,7 @@ def robot(
     position_noise_m: Annotated[
         float | None, typer.Option("--position-noise-m", help="Position noise std, m (5e-5).")
     ] = None,
-    teacher: TeacherOption = "precise",
+    teacher: TeacherOption = "human",
     zenoh_user: ZenohUser = None,
     zenoh_password: ZenohPassword = None,
     zenoh_password_file: ZenohPasswordFile = None,

@@ -4,7 +4,12 @@ import pytest
 from cprim.pipeline import analyse
 from cprim.pipeline.agreement import agreed_direction
 from cprim.pipeline.direction import halfplanes
-from cprim.pipeline.geometry import angle_between_deg, angles_to_vectors, vectors_to_angles
+from cprim.pipeline.geometry import (
+    angle_between_deg,
+    angles_to_vectors,
+    vectors_to_angles,
+)
+from cprim.pipeline.geometry import normalize as normalize_rows
 from cprim.pipeline.synthetic import Cone, Teacher, demonstrate
 from cprim.pipeline.synthetic.sets import DOWN
 
@@ -17,9 +22,11 @@ def free_windows(points_deg, per_demo):
     return motion, owner
 
 
-def test_free_space_demonstrations_average_each_counting_once():
-    # Demonstration 0 has 3 windows at (4, 0), demonstration 1 has 1 window at (-2, 6):
-    # each weighs the same, and the centre of Phi counts as one more observation.
+def test_free_space_demonstrations_weigh_by_what_they_show():
+    # Demonstration 0 has 3 windows at (4, 0), demonstration 1 has 1 window at (-2, 6).
+    # k equal windows at m tell the demonstration's intention u = m with information k; u is
+    # the desired x plus a bias of unit variance, so the demonstration tells x with weight
+    # k / (k + 1) (3/4 and 1/2); the centre of Phi (0, 0) counts as one more.
     motion = angles_to_vectors(np.radians([[4.0, 0.0], [4.0, 0.0], [4.0, 0.0], [-2.0, 6.0]]))
     owner = np.array([0, 0, 0, 1])
     chosen = agreed_direction(
@@ -32,8 +39,30 @@ def test_free_space_demonstrations_average_each_counting_once():
         center_rad=np.zeros(2),
         margin_rad=np.radians(20.0),
     )
-    expected = np.radians([4.0 - 2.0 + 0.0, 0.0 + 6.0 + 0.0]) / 3.0
-    np.testing.assert_allclose(chosen, expected, atol=np.radians(0.05))
+    weights = np.array([0.75, 0.5, 1.0])
+    points = np.array([[4.0, 0.0], [-2.0, 6.0], [0.0, 0.0]])
+    expected = np.radians(weights @ points / weights.sum())
+    np.testing.assert_allclose(chosen, expected, atol=np.radians(0.02))
+
+
+def test_many_windows_of_one_demonstration_count_as_one_demonstration():
+    # 40 windows at (6, 0) against one demonstration of 40 windows at (0, 6): the mean of the
+    # two intentions and the centre, each weighing nearly one (40/41), whatever the counts.
+    motion = angles_to_vectors(np.radians([[6.0, 0.0]] * 40 + [[0.0, 6.0]] * 40))
+    owner = np.repeat([0, 1], 40)
+    chosen = agreed_direction(
+        motion,
+        np.zeros((80, 3)),
+        np.ones(80, dtype=bool),
+        owner,
+        projection_from_base=np.eye(3),
+        phi_rad=SQUARE,
+        center_rad=np.zeros(2),
+        margin_rad=np.radians(20.0),
+    )
+    weight = 40.0 / 41.0
+    expected = weight * np.array([6.0, 6.0]) / (2.0 * weight + 1.0)
+    np.testing.assert_allclose(np.degrees(chosen), expected, atol=0.02)
 
 
 def test_a_sliding_window_constrains_only_across_its_plane():
@@ -50,9 +79,51 @@ def test_a_sliding_window_constrains_only_across_its_plane():
         center_rad=np.radians([5.0, 8.0]),
         margin_rad=np.radians(10.0),
     )
-    # x stays at the centre's (no evidence), y is halfway between the window (0) and the
-    # centre (8 degrees): the centre is one observation against one demonstration.
-    np.testing.assert_allclose(np.degrees(chosen), [5.0, 4.0], atol=0.05)
+    # x stays at the centre's (no evidence). In y the window tells its demonstration's
+    # intention (0) with information 1, so the demonstration weighs 1/2 against the
+    # centre's 1 (8 degrees): y = 8 / 1.5.
+    np.testing.assert_allclose(np.degrees(chosen), [5.0, 8.0 / 1.5], atol=0.05)
+
+
+def test_a_sliding_demonstration_leaves_the_push_it_cannot_show_to_its_approach():
+    # Two perpendicular demonstrations, each 30 sliding windows whose plane (motion, push)
+    # holds its intention u_j and one axis (y for 0, x for 1), so they pin only u_0,x and
+    # u_1,y; and 5 free-space approach windows along u_j, which show both components.
+    # u_0 = (3, 4) and u_1 = (-5, 1) degrees; Phi's centre at their mean (-1, 2.5), so only
+    # the demonstrations' weights move the answer. Each demonstration's information is
+    # A_0 = diag(35, 5), A_1 = diag(5, 35) (one per window and component it pins), and it
+    # tells x with weight H = A (A + I)^-1. One direction fitted to every window (each
+    # demonstration's windows weighing 1/35) would give x = 0.6, 1.6 degrees off the mean:
+    # demonstration 0's 30 sliding windows outvote demonstration 1's 5 approach windows.
+    intentions_deg = np.array([[3.0, 4.0], [-5.0, 1.0]])
+    axes = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
+    motion, force, free, owner = [], [], [], []
+    for j, (u_deg, axis) in enumerate(zip(intentions_deg, axes, strict=True)):
+        u = angles_to_vectors(np.radians(u_deg))
+        slide = normalize_rows(u + 2.0 * axis)
+        push = normalize_rows(u - 0.5 * axis)
+        motion += [slide] * 30 + [u] * 5
+        force += [-5.0 * push] * 30 + [np.zeros(3)] * 5
+        free += [False] * 30 + [True] * 5
+        owner += [j] * 35
+    mean_deg = intentions_deg.mean(axis=0)
+    chosen = agreed_direction(
+        np.array(motion),
+        np.array(force),
+        np.array(free),
+        np.array(owner),
+        projection_from_base=np.eye(3),
+        phi_rad=SQUARE,
+        center_rad=np.radians(mean_deg),
+        margin_rad=np.radians(20.0),
+    )
+    weights = [np.diag([35 / 36, 5 / 6]), np.diag([5 / 6, 35 / 36]), np.eye(2)]
+    points = [*intentions_deg, mean_deg]
+    expected = np.linalg.solve(
+        sum(weights), sum(w @ p for w, p in zip(weights, points, strict=True))
+    )
+    np.testing.assert_allclose(np.degrees(chosen), expected, atol=0.05)
+    assert np.degrees(chosen) == pytest.approx(mean_deg, abs=0.25)
 
 
 def test_the_choice_keeps_half_the_margin_inside_phi():

@@ -101,6 +101,8 @@ def test_teach_learn_and_execute_through_a_router(tmp_path, router, postgres_url
                 "--label",
                 "funnel",
                 "--exit-after-teach",
+                "--teacher",
+                "precise",
                 "--real-time-factor",
                 "2",
             ],

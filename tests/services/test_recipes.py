@@ -3,7 +3,9 @@
 The block marked ``recipe: loopback-robots`` is read from the page; each ``cprim`` command
 in it runs as a child process (real ``cprim serve``, a real ingest and two real simulated
 robots on loopback Zenoh), with free ports in place of the recipe's 7447-7449 and 8000 and
-a scratch data directory for ``data``. Both robots' demonstrations must reach the one
+a scratch data directory for ``data``, and ``--teacher precise`` added to the teaching
+robots (the recipe is about the wiring; the default person-like teacher is slower, 1-5 cm/s
+with pauses, approach and lift-off). Both robots' demonstrations must reach the one
 catalog the API serves: two closed logs per robot, with its teach events' label.
 """
 
@@ -54,7 +56,10 @@ def _localised(words: list[str], ports: dict[int, int], data: str) -> list[str]:
     text = shlex.join(words)
     for old, new in ports.items():
         text = re.sub(rf"(?<=[:\s]){old}\b", str(new), text)
-    return [data if w == "data" else w for w in shlex.split(text)]
+    localised = [data if w == "data" else w for w in shlex.split(text)]
+    if localised[:2] == ["sim", "robot"] and "--teach" in localised:
+        localised += ["--teacher", "precise"]  # the fixed, fast teacher (module docstring)
+    return localised
 
 
 def _up(child: ChildProcess, url: str) -> bool:

@@ -42,7 +42,10 @@ def funnel_record(tmp_path_factory):
 
 
 def test_demonstrate_writes_ros2_mcap_that_learns_two_axes_down(tmp_path):
-    result = cprim("sim", "demonstrate", "--scene", "funnel", "--out", tmp_path, "--seed", 3)
+    result = cprim(
+        "sim", "demonstrate", "--scene", "funnel", "--out", tmp_path, "--seed", 3,
+        "--teacher", "precise",
+    )  # fmt: skip
     assert result.returncode == 0, result.stderr
     files = sorted(tmp_path.glob("*.mcap"))
     assert [f.name for f in files] == ["funnel-00.mcap", "funnel-01.mcap"]
@@ -63,6 +66,7 @@ def test_groove_demonstrations_with_options_learn_one_axis(tmp_path):
     result = cprim(
         "sim", "demonstrate", "--scene", "groove", "--out", tmp_path, "--robot", "r7",
         "--mu", "0.3", "--push-n", "8", "--deviation-deg", "2", "--count", "3",
+        "--teacher", "precise",
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
     files = sorted(tmp_path.glob("*.mcap"))

@@ -449,6 +449,8 @@ def test_the_command_runs_teaches_and_exits_cleanly_on_sigterm(tmp_path):
             endpoint(),
             "--teach",
             "1",
+            "--teacher",
+            "precise",
             "--teach-wait-s",
             "0",
             "--real-time-factor",
