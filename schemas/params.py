@@ -48,11 +48,15 @@ class LearningParams(BaseModel):
 
     ``stability_windows_s``: the learning is repeated at these window lengths and the record
     says whether the axis count and the direction hold (``pipeline/stability.py``). Each
-    length re-runs the whole chain (three more runs for :data:`STABILITY_WINDOWS_S`, about
-    4 times the learning time), so it is empty (not checked) by default here, which keeps
-    the learning-speed goals of ``bench/learn_speed.py``; ``cprim learn`` and the API's
-    ``POST /primitives`` check :data:`STABILITY_WINDOWS_S` unless told otherwise. As text,
-    a comma-separated list.
+    length re-runs the whole chain: three more runs for :data:`STABILITY_WINDOWS_S`,
+    measured 2.6x the learning time for 2 human-teacher funnel demonstrations (116 -> 308
+    ms) and 3.6x for 8 (226 -> 823 ms), on the loaded 2-core machine. That is small against
+    an API job, whose learning figure alone took 5.6-6.0 s there, so ``cprim learn`` and
+    every job of ``POST /primitives`` (the worker's only source of jobs) check
+    :data:`STABILITY_WINDOWS_S` unless the request names the field. It stays empty (not
+    checked) by default here, for the callers that learn thousands of sets (``bench.paper``
+    E1-E3) and the learning-speed goals of ``bench/learn_speed.py``. As text, a
+    comma-separated list.
 
     **Bounds on the work.** The vote grid covers the polygons' extent in angular
     coordinates, at most 180 x 180 degrees, so ``grid_deg`` >= 0.1 bounds it at
