@@ -254,8 +254,10 @@ def _claims(data: E1Data, style: TeachingStyle) -> list[Claim]:
     claims += [
         Claim(
             "E1",
-            f"{teacher}, sets of 2/4/8/16 funnel demonstrations, {STARTS}: every error below "
-            f"the {ALPHA_DEG:g}° human-error bound",
+            f"{teacher}, sets of 2/4/8/16 funnel demonstrations, {STARTS}: every set's error "
+            f"below alpha = {ALPHA_DEG:g}°, the cap of the teacher's error per push (any mean "
+            "of the demonstrations' pushes is within it; the learner sees the push along a "
+            "sliding plane only in the approach, so it is a goal, not a guarantee)",
             f"max {largest:.2f}° over {sum(len(v) for v in data.errors.values())} sets",
             f"max < {ALPHA_DEG:g}°",
             largest < ALPHA_DEG,
