@@ -1,5 +1,7 @@
 import numpy as np
 import pytest
+from hypothesis import given, seed, settings
+from hypothesis import strategies as st
 
 from cprim.pipeline import analyse
 from cprim.pipeline.agreement import agreed_direction
@@ -150,8 +152,8 @@ def test_more_funnel_demonstrations_average_the_bias_down():
     # nearer the truth than Phi's Chebyshev centre (set by the extreme constraints).
     cone = Cone(slope_deg=45.0)
     chosen_error, centre_error = [], []
-    for seed in range(12):
-        rng = np.random.default_rng(seed)
+    for draw in range(12):
+        rng = np.random.default_rng(draw)
         demos = [
             demonstrate(
                 cone,
@@ -173,3 +175,91 @@ def test_more_funnel_demonstrations_average_the_bias_down():
             atol=1e-9,
         )
     assert np.median(chosen_error) < np.median(centre_error)
+
+
+def _ring(radius_deg: float, count: int = 64) -> np.ndarray:
+    angle = np.linspace(0.0, 2.0 * np.pi, count, endpoint=False)
+    return np.radians(radius_deg) * np.stack([np.cos(angle), np.sin(angle)], axis=1)
+
+
+demo_points = st.lists(
+    st.tuples(
+        st.floats(-6.0, 6.0), st.floats(-6.0, 6.0), st.integers(1, 12)
+    ),  # (x, y) degrees, windows
+    min_size=1,
+    max_size=6,
+)
+
+
+@seed(10)
+@settings(max_examples=60, deadline=None)
+@given(demos=demo_points, centre=st.tuples(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0)))
+def test_free_space_demonstrations_weigh_k_over_k_plus_one_in_any_order(demos, centre):
+    # Free-space windows only: demonstration j with k_j windows at m_j tells x with weight
+    # k_j / (k_j + 1) (its windows about its intention, its intention about x, equal
+    # variances), the centre with weight 1; the order of the demonstrations does not matter.
+    points = np.array([[x, y] for x, y, _ in demos])
+    counts = np.array([k for _, _, k in demos])
+    motion = angles_to_vectors(np.radians(np.repeat(points, counts, axis=0)))
+    owner = np.repeat(np.arange(len(demos)), counts)
+    arguments = {
+        "projection_from_base": np.eye(3),
+        "phi_rad": _ring(40.0),
+        "center_rad": np.radians(centre),
+        "margin_rad": np.radians(39.0),
+    }
+    free = np.ones(len(owner), dtype=bool)
+    chosen = agreed_direction(motion, np.zeros((len(owner), 3)), free, owner, **arguments)
+    weights = counts / (counts + 1.0)
+    expected = (weights @ points + np.array(centre)) / (weights.sum() + 1.0)
+    # Small angles: the chord is the angular difference to within (6 deg)^2 / 2 relative.
+    np.testing.assert_allclose(np.degrees(chosen), expected, atol=0.03)
+    reverse = len(demos) - 1 - owner
+    flipped = agreed_direction(motion, np.zeros((len(owner), 3)), free, reverse, **arguments)
+    np.testing.assert_allclose(flipped, chosen, atol=1e-9)
+
+
+@seed(12)
+@settings(max_examples=40, deadline=None)
+@given(
+    turn_rad=st.floats(0.0, 2.0 * np.pi),
+    offsets=st.lists(st.tuples(st.floats(-5.0, 5.0), st.floats(-5.0, 5.0)), min_size=2, max_size=4),
+)
+def test_the_choice_turns_with_the_evidence_about_the_projection_axis(turn_rad, offsets):
+    # Sliding and approach windows around a funnel's sides; turning every vector and Phi
+    # about the projection axis turns the chosen point by the same angle.
+    motion, force, free, owner = [], [], [], []
+    for j, offset in enumerate(offsets):
+        side = 2.0 * np.pi * j / len(offsets)
+        radial = np.array([np.cos(side), np.sin(side), 0.0])
+        u = angles_to_vectors(np.radians(np.asarray(offset)))
+        slide = normalize_rows(u + radial)
+        push = normalize_rows(u - 0.5 * radial)
+        motion += [slide] * 6 + [u] * 2
+        force += [-4.0 * push] * 6 + [np.zeros(3)] * 2
+        free += [False] * 6 + [True] * 2
+        owner += [j] * 8
+    c, s = np.cos(turn_rad), np.sin(turn_rad)
+    turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    phi = _ring(30.0, 48) + np.radians([1.0, -2.0])
+    centre = np.radians([0.5, 0.25])
+    common = {"projection_from_base": np.eye(3), "margin_rad": np.radians(25.0)}
+    chosen = agreed_direction(
+        np.array(motion),
+        np.array(force),
+        np.array(free),
+        np.array(owner),
+        phi_rad=phi,
+        center_rad=centre,
+        **common,
+    )
+    turned = agreed_direction(
+        np.array(motion) @ turn.T,
+        np.array(force) @ turn.T,
+        np.array(free),
+        np.array(owner),
+        phi_rad=phi @ turn[:2, :2].T,
+        center_rad=turn[:2, :2] @ centre,
+        **common,
+    )
+    np.testing.assert_allclose(turned, turn[:2, :2] @ chosen, atol=1e-7)
