@@ -246,12 +246,14 @@ def test_contact_force_follows_the_push_range_and_pauses_keep_contact(funnel, pa
 # --- the command line and the robot --------------------------------------------------------
 
 
-def test_cprim_sim_demonstrate_teacher_human_records_approach_and_retreat(tmp_path):
+@pytest.mark.parametrize("teacher", [["--teacher", "human"], []], ids=["human", "default"])
+def test_cprim_sim_demonstrate_teacher_human_records_approach_and_retreat(tmp_path, teacher):
+    # The person-like teacher is the default (issue 10): without --teacher, the same.
     result = CliRunner().invoke(
         app,
         [
             *("sim", "demonstrate", "--scene", "groove", "--out", str(tmp_path)),
-            *("--count", "1", "--teacher", "human", "--seed", "2"),
+            *("--count", "1", *teacher, "--seed", "2"),
         ],
     )
     assert result.exit_code == 0, (result.stdout, result.stderr)
