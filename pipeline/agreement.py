@@ -82,30 +82,44 @@ def _quadratic_in(
     return np.asarray(result.x, dtype=np.float64) if result.success else None
 
 
-def _tangent(theta: FloatArray) -> FloatArray:
-    """Shape (3, 2): d point / d theta of :func:`angles_to_vectors` at ``theta`` (2,)."""
+def _tangents(theta: FloatArray) -> FloatArray:
+    """Shape (W, 3, 2): d point / d theta of :func:`angles_to_vectors` at each ``theta`` (W, 2)."""
     columns = [
         (angles_to_vectors(theta + _STEP_RAD * unit) - angles_to_vectors(theta - _STEP_RAD * unit))
         / (2.0 * _STEP_RAD)
         for unit in np.eye(2)
     ]
-    return np.stack(columns, axis=1)
+    return np.stack(columns, axis=-1)
 
 
-def _linearised(
-    theta: FloatArray, planes: FloatArray, free_motion: FloatArray
+def _information(
+    intentions: FloatArray,
+    planes: FloatArray,
+    plane_owner: IntArray,
+    free_motion: FloatArray,
+    free_owner: IntArray,
 ) -> tuple[FloatArray, FloatArray]:
-    """One demonstration's windows linearised at its intention ``theta`` (2,).
+    """Every demonstration's windows linearised at its intention ``u_j`` (rows of (D, 2)).
 
-    Returns the information ``A = J^T J`` (2, 2) and ``a = J^T (J theta - r)`` (2,): the
-    windows' cost is ``|J u - (J theta - r)|^2`` near ``theta``, ``r`` the residuals (the
-    sines to the contact windows' great circles, the chords to the free windows' motions).
+    Returns the information ``A_j = J_j^T J_j`` (D, 2, 2) and ``a_j = J_j^T (J_j u_j - r_j)``
+    (D, 2): demonstration ``j``'s windows cost ``|J_j u - (J_j u_j - r_j)|^2`` near ``u_j``,
+    ``r_j`` their residuals (the sines to the contact windows' great circles, the chords to
+    the free windows' motions).
     """
-    point, tangent = angles_to_vectors(theta), _tangent(theta)
-    residual = np.concatenate([planes @ point, (point - free_motion).ravel()])
-    jacobian = np.vstack([planes @ tangent, np.tile(tangent, (len(free_motion), 1))])
-    target = jacobian @ theta - residual
-    return jacobian.T @ jacobian, jacobian.T @ target
+    info = np.zeros((len(intentions), 2, 2))
+    target = np.zeros((len(intentions), 2))
+    at = intentions[plane_owner]
+    rows = np.einsum("wk,wki->wi", planes, _tangents(at))  # (Wc, 2)
+    residual = np.einsum("wk,wk->w", planes, angles_to_vectors(at))
+    np.add.at(info, plane_owner, rows[:, :, None] * rows[:, None, :])
+    np.add.at(target, plane_owner, rows * (np.einsum("wi,wi->w", rows, at) - residual)[:, None])
+    at = intentions[free_owner]
+    jacobian = _tangents(at)  # (Wf, 3, 2)
+    residual_f = angles_to_vectors(at) - free_motion
+    np.add.at(info, free_owner, np.einsum("wki,wkj->wij", jacobian, jacobian))
+    aim = np.einsum("wki,wi->wk", jacobian, at) - residual_f
+    np.add.at(target, free_owner, np.einsum("wki,wk->wi", jacobian, aim))
+    return info, target
 
 
 def agreed_direction(
@@ -150,25 +164,23 @@ def agreed_direction(
     length = np.linalg.norm(plane, axis=1)
     contact[contact] = length > 1e-9  # force along the motion: a free-space window
     plane = plane[length > 1e-9] / length[length > 1e-9, None]
-    plane_owner = owner[contact]
-    demos = [(plane[plane_owner == j], motion[~contact & (owner == j)]) for j in np.unique(owner)]
+    _, demo = np.unique(owner, return_inverse=True)  # demonstrations 0 .. D-1
+    demo = demo.reshape(-1)
+    plane_owner, free_owner = demo[contact], demo[~contact]
+    free_motion = motion[~contact]
     center: FloatArray = np.asarray(center_rad, dtype=np.float64)
     normals, offsets = halfplanes(phi_rad)
     shrunk = offsets + 0.5 * margin_rad
     inside = LinearConstraint(normals, lb=shrunk, ub=np.inf)
     identity = np.eye(2)
     theta = center.copy()
-    intentions = [center.copy() for _ in demos]  # u_j = x + b_j
+    intentions = np.tile(center, (int(demo.max()) + 1, 1))  # u_j = x + b_j
     for _ in range(GAUSS_NEWTON_STEPS):
-        gram, pull = identity.copy(), -center  # the centre's term |x - c|^2
-        solved = []
-        for u, (planes, free_motion) in zip(intentions, demos, strict=True):
-            info, target = _linearised(u, planes, free_motion)
-            # b_j eliminated: u_j = (A + I)^-1 (a + x); x sees I - (A + I)^-1 of it.
-            inverse = np.linalg.inv(info + identity)
-            gram += identity - inverse
-            pull -= inverse @ target
-            solved.append((inverse, target))
+        info, target = _information(intentions, plane, plane_owner, free_motion, free_owner)
+        # b_j eliminated: u_j = (A_j + I)^-1 (a_j + x); x sees I - (A_j + I)^-1 of each.
+        inverse = np.linalg.inv(info + identity)
+        gram = identity + np.sum(identity - inverse, axis=0)  # with the centre's |x - c|^2
+        pull = -center - np.einsum("jik,jk->i", inverse, target)
         unconstrained: FloatArray = np.asarray(np.linalg.solve(gram, -pull), dtype=np.float64)
         step_to: FloatArray
         if np.all(normals @ unconstrained >= shrunk):
@@ -178,10 +190,9 @@ def agreed_direction(
             if inner is None:
                 return center.copy()
             step_to = inner
-        moved = [inverse @ (target + step_to) for inverse, target in solved]
+        moved = np.einsum("jik,jk->ji", inverse, target + step_to)
         change = max(
-            float(np.max(np.abs(step_to - theta))),
-            *(float(np.max(np.abs(a - b))) for a, b in zip(moved, intentions, strict=True)),
+            float(np.max(np.abs(step_to - theta))), float(np.max(np.abs(moved - intentions)))
         )
         theta, intentions = step_to, moved
         if change < 1e-10:
