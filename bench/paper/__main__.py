@@ -1,17 +1,23 @@
 """``python -m bench.paper [--quick] [--teacher NAME] [--compare] [--check] [--out DIR]``.
 
+Also ``[--only e1,e2,e3,e4] [--seed N]``.
+
 Runs E1-E4 and the speed measurement with fixed seeds, shows progress bars, prints the
 tables and writes ``report.md``, ``claims.json`` and the PNG figures into ``--out``
 (default ``bench/results/paper``, which git ignores). ``--teacher`` picks the teaching style
 of E1-E3 (``human``, the default, or ``precise``); ``--compare`` runs E1-E3 with both, the
 chosen one first. ``--check`` exits with status 1, naming them, when goals were missed.
 ``--quick`` is a smoke test of the same code with small counts (under a minute); its
-numbers are not the report's.
+numbers are not the report's. ``--only`` runs some experiments (``e4`` includes the speed
+measurement, which reports E4's runs too), for example E1 alone while the estimator
+changes; ``--seed`` draws everything from another seed (the report's is 2017), to check
+that a change holds beyond the report's draw.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from collections.abc import Callable
@@ -40,6 +46,25 @@ from cprim.services.sim.scenes import build_scene
 
 DEFAULT_OUT = Path(__file__).resolve().parents[1] / "results" / "paper"
 SPEED_STARTS = 5
+EXPERIMENTS = ("e1", "e2", "e3", "e4")
+
+
+def experiments(text: str) -> tuple[str, ...]:
+    """``--only``: the experiments named in ``text`` (comma-separated), in the report's order.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        Naming an unknown experiment and the known ones (argparse: one line, exit 2).
+    """
+    named = {item.strip().lower() for item in text.split(",") if item.strip()}
+    unknown = sorted(named - set(EXPERIMENTS))
+    if unknown or not named:
+        raise argparse.ArgumentTypeError(
+            f"unknown experiment(s) {', '.join(unknown) or '(none)'}; "
+            f"known: {','.join(EXPERIMENTS)}"
+        )
+    return tuple(name for name in EXPERIMENTS if name in named)
 
 
 def speed(settings: Settings, data: e4_reproduce.E4Data, advance: Advance) -> Outcome:
@@ -91,6 +116,23 @@ def speed(settings: Settings, data: e4_reproduce.E4Data, advance: Advance) -> Ou
     return outcome
 
 
+def e4_and_speed(
+    settings: Settings, style: TeachingStyle, out: Path, task: Callable[[str, int], Advance]
+) -> list[Outcome]:
+    """E4 (learned from ``style``) and the speed measurement, which reports E4's runs too."""
+    step = task("E4 reproductions", e4_reproduce.work_units(settings))
+    began = time.perf_counter()
+    data = e4_reproduce.collect(settings, step, style)
+    figures = [
+        (e4_figure.trajectories_figure(data, out / "e4_fig12_trajectories.png"), "Fig. 12"),
+        (e4_figure.distance_figure(data, out / "e4_final_distance.png"), "final distances"),
+    ]
+    return [
+        e4_reproduce.outcome(data, figures, time.perf_counter() - began),
+        speed(settings, data, task("speed (bench.sim_speed)", 1)),
+    ]
+
+
 def teachers(name: str, compare: bool) -> list[TeachingStyle]:
     """The styles E1-E3 run with: ``name``'s, then (with ``compare``) every other preset."""
     chosen = STYLES[name]
@@ -110,8 +152,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--check", action="store_true", help="exit 1, naming them, when goals were missed"
     )
+    parser.add_argument(
+        "--only",
+        type=experiments,
+        default=EXPERIMENTS,
+        help="experiments to run, comma-separated (e1,e2,e3,e4; e4 includes the speed)",
+    )
+    parser.add_argument("--seed", type=int, default=None, help="seed of every draw (2017)")
     args = parser.parse_args(argv)
     settings = Settings.quick_run() if args.quick else Settings.full()
+    if args.seed is not None:
+        settings = dataclasses.replace(settings, seed=args.seed)
+    only: tuple[str, ...] = args.only
     styles = teachers(args.teacher, args.compare)
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -131,23 +183,16 @@ def main(argv: list[str] | None = None) -> int:
             advance: Callable[[], None] = lambda: progress.advance(handle)  # noqa: E731
             return advance
 
-        for experiment, label in (
-            (e1_direction, "E1 funnel sessions, sets"),
-            (e2_axes, "E2 free/wall/groove/funnel, sets"),
-            (e3_side, "E3 groove side, pairs"),
+        for name, experiment, label in (
+            ("e1", e1_direction, "E1 funnel sessions, sets"),
+            ("e2", e2_axes, "E2 free/wall/groove/funnel, sets"),
+            ("e3", e3_side, "E3 groove side, pairs"),
         ):
-            for style in styles:
+            for style in styles if name in only else []:
                 step = task(f"{label} ({style.name})", experiment.work_units(settings))
                 outcomes.append(experiment.run(settings, style, out, step))
-        step = task("E4 reproductions", e4_reproduce.work_units(settings))
-        e4_began = time.perf_counter()
-        data = e4_reproduce.collect(settings, step, styles[0])
-        figures = [
-            (e4_figure.trajectories_figure(data, out / "e4_fig12_trajectories.png"), "Fig. 12"),
-            (e4_figure.distance_figure(data, out / "e4_final_distance.png"), "final distances"),
-        ]
-        outcomes.append(e4_reproduce.outcome(data, figures, time.perf_counter() - e4_began))
-        outcomes.append(speed(settings, data, task("speed (bench.sim_speed)", 1)))
+        if "e4" in only:
+            outcomes += e4_and_speed(settings, styles[0], out, task)
     runtime = time.perf_counter() - began
     path = report.write(out, outcomes, styles, settings, runtime)
     report.show(console, outcomes, styles)

@@ -1,11 +1,14 @@
 """bench.paper.__main__: the teachers of a run and the exit status of ``--check``."""
 
+import argparse
 import io
+import re
 
+import pytest
 from rich.console import Console
 
 from bench.paper import Claim, Outcome
-from bench.paper.__main__ import check, teachers
+from bench.paper.__main__ import EXPERIMENTS, check, experiments, teachers
 from cprim.pipeline.synthetic.person import HUMAN, PRECISE
 
 
@@ -36,3 +39,13 @@ def test_check_is_1_and_names_each_missed_goal():
     assert check(Console(file=text, width=80), _outcomes(False)) == 1
     lines = text.getvalue().splitlines()
     assert lines == ["goal missed: E2 [human] wall: 1 axis: 40% (goal >= 95%)"]
+
+
+def test_only_names_experiments_in_the_reports_order_and_refuses_unknown_ones():
+    assert experiments("e3, E1") == ("e1", "e3")
+    assert experiments(",".join(reversed(EXPERIMENTS))) == EXPERIMENTS
+    refused = re.escape("unknown experiment(s) e5, speed; known")
+    with pytest.raises(argparse.ArgumentTypeError, match=refused):
+        experiments("e1,e5,speed")
+    with pytest.raises(argparse.ArgumentTypeError, match=re.escape("unknown experiment(s) (none)")):
+        experiments(" , ")
