@@ -1,7 +1,8 @@
 """Bodies of the REST API (``services/api``): requests it validates and what it answers.
 
-A version's body is not here: it is the :class:`~schemas.primitive.PrimitiveRecord` itself,
-exactly as ``cprim learn --json`` prints it, with the version's identity in headers;
+A version's body is not here: it is the :class:`~schemas.primitive.PrimitiveRecord` (or,
+version 2, the :class:`~schemas.primitive_v2.PrimitiveRecordV2`) itself, exactly as
+``cprim learn --json`` prints it, with the version's identity in headers;
 :data:`PrimitiveOrRecord` is what ``GET /primitives/{ref}`` answers. Each model's JSON schema
 carries examples of real bodies (:mod:`schemas.api_examples`).
 """
@@ -18,13 +19,17 @@ from pydantic import (
     Discriminator,
     Field,
     Tag,
+    ValidationInfo,
+    field_validator,
     model_validator,
 )
 
 from cprim.schemas import api_examples as examples
 from cprim.schemas.params import LearningParams
-from cprim.schemas.primitive import PrimitiveRecord
+from cprim.schemas.primitive import PrimitiveRecord, Vector3
+from cprim.schemas.primitive_v2 import PrimitiveRecordV2, record_tag
 from cprim.schemas.robot import RobotName
+from cprim.schemas.rotation import RotationParams
 from cprim.schemas.tool import ToolModel
 
 #: A primitive's (or an alias's) name.
@@ -104,6 +109,7 @@ class PrimitiveRequest(BaseModel):
         examples.LEARN_FROM_LOGS,
         examples.LEARN_FROM_SEGMENT,
         examples.LEARN_FROM_SPAN,
+        examples.LEARN_6D,
         extra="forbid",
     )
 
@@ -113,6 +119,19 @@ class PrimitiveRequest(BaseModel):
     tool: ToolModel | None = Field(
         None, description="Compensate raw logs with this tool model (none: logs are compensated)."
     )
+    reference_point_m: Vector3 | None = Field(
+        None, description="Version 2: centre of compliance, tool frame, m (none: tool origin)"
+    )
+    rotation_params: RotationParams | None = Field(None, description="Version 2 (defaults)")
+    translation_only: bool = Field(False, description="Version 1 even from data with rotation")
+
+    @field_validator("translation_only")
+    @classmethod
+    def _version_1_alone(cls, value: bool, info: ValidationInfo) -> bool:
+        given = [k for k in ("reference_point_m", "rotation_params") if info.data.get(k)]
+        if value and given:
+            raise ValueError(f"asks for version 1, but {given[0]} is for version 2")
+        return value
 
 
 class JobErrorView(BaseModel):
@@ -345,16 +364,20 @@ class TokenList(BaseModel):
 
 def _primitive_or_record(body: Any) -> str:
     """Which of :data:`PrimitiveOrRecord` a body is: a record has a ``frame_id``."""
-    if isinstance(body, PrimitiveRecord) or (isinstance(body, dict) and "frame_id" in body):
-        return "record"
+    record = isinstance(body, PrimitiveRecord | PrimitiveRecordV2)
+    if record or (isinstance(body, dict) and "frame_id" in body):
+        return "record" if record_tag(body) == "1" else "record_v2"
     return "primitive"
 
 
 #: ``GET /primitives/{ref}``: ``name`` answers the primitive (:class:`PrimitiveView`),
-#: ``name@alias`` the version's body (:class:`~schemas.primitive.PrimitiveRecord`); a record
-#: is told by its ``frame_id`` (OpenAPI: ``oneOf``, the two forbid each other's fields).
+#: ``name@alias`` the version's body (:class:`~schemas.primitive.PrimitiveRecord`, or
+#: :class:`~schemas.primitive_v2.PrimitiveRecordV2` by its ``schema_version``); a record
+#: is told by its ``frame_id`` (OpenAPI: ``oneOf``, the three forbid each other's fields).
 PrimitiveOrRecord = Annotated[
-    Annotated[PrimitiveView, Tag("primitive")] | Annotated[PrimitiveRecord, Tag("record")],
+    Annotated[PrimitiveView, Tag("primitive")]
+    | Annotated[PrimitiveRecord, Tag("record")]
+    | Annotated[PrimitiveRecordV2, Tag("record_v2")],
     Discriminator(_primitive_or_record),
 ]
 

@@ -329,3 +329,33 @@ RECORD: dict[str, Any] = {
         "package_version": "0.1.0",
     },
 }
+
+#: ``POST /primitives`` of peg demonstrations with orientation and torque (version 2): the
+#: centre of compliance at the tip of a 60 mm peg, the contact torque of 2 N at its 8 mm
+#: radius.
+LEARN_6D: dict[str, Any] = {
+    "name": "peg",
+    "demonstrations": [{"log_id": LOG_ID}, {"log_id": OTHER_LOG_ID}],
+    "reference_point_m": [0.0, 0.0, -0.06],
+    "rotation_params": {"contact_torque_nm": 0.016, "torque_residual_nm": 0.008},
+}
+#: A version-2 body: the translation as :data:`RECORD`, and a held orientation compliant
+#: in tilt about the peg's tip (the rotational evidence left out).
+RECORD_V2: dict[str, Any] = {
+    **RECORD,
+    "schema_version": "2",
+    "rotation": {
+        "reference_point_m": [0.0, 0.0, -0.06],
+        "direction": None,
+        "compliant_axes": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+        "execution": {
+            "stiffness_nm_rad": 10.0,
+            "compliant_stiffness_nm_rad": 0.0,
+            "damping_nms_rad": 0.2,
+            "speed_rad_s": 0.0,
+            "travel_rad": 0.0,
+            "torque_limit_nm": 1.0,
+        },
+        "evidence": None,
+    },
+}

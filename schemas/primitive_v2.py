@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
 
 from cprim.schemas.primitive import (
     SCHEMA_VERSION,
@@ -80,6 +80,25 @@ class PrimitiveRecordV2(BaseModel):
 
 
 AnyRecord = PrimitiveRecord | PrimitiveRecordV2
+
+
+def record_tag(body: Any) -> str:
+    """Which of :data:`RecordBody` a body is: ``"2"`` for major version 2, else ``"1"``."""
+    if isinstance(body, BaseModel):
+        version = getattr(body, "schema_version", "")
+    elif isinstance(body, Mapping):
+        version = body.get("schema_version", "")
+    else:
+        version = ""
+    return "2" if str(version).split(".", 1)[0] == SCHEMA_VERSION_2 else "1"
+
+
+#: A record of either version, told by ``schema_version`` (a version's body in the API:
+#: OpenAPI ``oneOf``; a version-1 record forbids ``rotation``, a version-2 one is "2").
+RecordBody = Annotated[
+    Annotated[PrimitiveRecord, Tag("1")] | Annotated[PrimitiveRecordV2, Tag("2")],
+    Discriminator(record_tag),
+]
 
 
 def record_major_version(data: Mapping[str, Any]) -> int:

@@ -85,8 +85,47 @@ def learn(
             "(either end may be empty); FILE@START:END sets one file's own span.",
         ),
     ] = None,
+    reference_point: Annotated[
+        str | None,
+        typer.Option(
+            "--reference-point",
+            help="Version 2: the centre of compliance X,Y,Z in the tool frame, m "
+            "(default: the tool origin; a peg's tip, 0,0,-LENGTH).",
+        ),
+    ] = None,
+    translation_only: Annotated[
+        bool,
+        typer.Option(
+            "--translation-only", help="Learn the version-1 record even from data with rotation."
+        ),
+    ] = False,
+    contact_torque_nm: Annotated[
+        float | None, typer.Option(help="Version 2: free space below this torque, N m (0.05).")
+    ] = None,
+    torque_residual_nm: Annotated[
+        float | None, typer.Option(help="Version 2: torque the sensor may be off by, N m.")
+    ] = None,
+    min_rotation_deg: Annotated[
+        float | None, typer.Option(help="Version 2: a window turns at least this, degrees.")
+    ] = None,
+    sigma_rad2: Annotated[
+        float | None, typer.Option(help="Version 2: error of the rotation axis, rad^2.")
+    ] = None,
+    hold_sigma_rad2: Annotated[
+        float | None, typer.Option(help="Version 2: orientation drift of a held tool, rad^2.")
+    ] = None,
+    min_total_rotation_deg: Annotated[
+        float | None, typer.Option(help="Version 2: a demonstration turning less holds, deg.")
+    ] = None,
+    driven_share: Annotated[
+        float | None,
+        typer.Option(help="Version 2: above this share of the turn, the teacher's (0-1)."),
+    ] = None,
 ) -> None:
     """Learn a primitive from demonstrations and print it.
+
+    Version 2 (with a rotational part) when every file carries orientation and torque (not
+    identity and zeros throughout), else version 1; --json says which in schema_version.
 
     MCAP decoding is bounded by CPRIM_MAX_CHUNK_BYTES and CPRIM_MAX_DECOMPRESSED_BYTES.
     """
@@ -95,11 +134,24 @@ def learn(
     from cprim.pipeline.logs import read_demonstration
     from cprim.schemas import LearningWarning
     from cprim.schemas.params import STABILITY_WINDOWS_S
-    from cprim.services.cli_inputs import learning_params
+    from cprim.services.cli_inputs import learning_params, require_rotation, rotation_choices
     from cprim.services.limits import decode_limits_from_env
 
     console = Console(stderr=as_json)
     with one_line_errors():
+        point, rotation, flag = rotation_choices(
+            reference_point,
+            translation_only,
+            {
+                "contact_torque_nm": contact_torque_nm,
+                "torque_residual_nm": torque_residual_nm,
+                "min_rotation_deg": min_rotation_deg,
+                "sigma_rad2": sigma_rad2,
+                "hold_sigma_rad2": hold_sigma_rad2,
+                "min_total_rotation_deg": min_total_rotation_deg,
+                "driven_share": driven_share,
+            },
+        )
         items = param or []
         # A person reads this record: check the window lengths unless told otherwise.
         if not any(item.partition("=")[0].strip() == "stability_windows_s" for item in items):
@@ -120,10 +172,27 @@ def learn(
             chosen = own if own is not None else span  # a file's own span wins over --span
             demo = item.demonstration
             demonstrations.append(demo if chosen is None else cut_seconds(demo, chosen, str(path)))
-        from cprim.pipeline import analyse  # the learning stack: only once the inputs are read
+        if flag is not None:
+            require_rotation(demonstrations, flag)
+        from cprim.pipeline.learn_any import learn_any  # the learning stack: only now
 
-        result = analyse(demonstrations, params)
-        record = result.record
+        learned = learn_any(
+            demonstrations,
+            params,
+            reference_point_m=point,
+            rotation_params=rotation,
+            translation_only=translation_only,
+        )
+        result = learned.translation
+        record = learned.record
+        if learned.lacking and len(learned.lacking) < len(demonstrations):
+            source, what = learned.lacking[0]
+            others = len(demonstrations) - len(learned.lacking)
+            print(
+                f"cprim: note: learning version 1: {source} has no {what}, while {others} "
+                "other file(s) have orientation and torque",
+                file=sys.stderr,
+            )
         read_warnings = [
             LearningWarning(code="log_read", message=message)
             for item in loaded

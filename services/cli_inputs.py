@@ -1,7 +1,8 @@
 """The learning inputs given on the command line: ``--param NAME=VALUE`` and spans.
 
 ``cprim learn`` (local files) and ``cprim primitives learn`` (through the API) share
-:func:`learning_params`; ``cprim learn`` cuts its files with :func:`split_file_span`,
+:func:`learning_params`; ``cprim learn`` takes the rotational thresholds as flags
+(:func:`rotation_params`) and cuts its files with :func:`split_file_span`,
 :func:`parse_span` and :func:`cut_seconds`. Every error is one line naming the flag or the
 file, and a ``--param`` that fails several ways names each problem.
 
@@ -22,6 +23,8 @@ from cprim.services.errors import InvalidArgumentError
 
 if TYPE_CHECKING:
     from cprim.schemas import Demonstration, LearningParams
+    from cprim.schemas.arrays import FloatArray
+    from cprim.schemas.rotation import RotationParams
 
 
 def _parse_params(items: list[str]) -> dict[str, str]:
@@ -56,6 +59,82 @@ def learning_params(items: list[str]) -> LearningParams:
             for name, message in validation_problems(exc)
         ]
         raise InvalidArgumentError("; ".join(problems)) from None
+
+
+def rotation_params(values: dict[str, float | None]) -> RotationParams | None:
+    """The rotational thresholds given as flags (``{field: value or None}``); None if none.
+
+    A flag is the field's name in kebab case (``contact_torque_nm`` is
+    ``--contact-torque-nm``); the fields not given keep their defaults.
+
+    Raises
+    ------
+    InvalidArgumentError
+        One line naming every flag out of range.
+    """
+    from pydantic import ValidationError  # noqa: PLC0415 - not at `cprim --help`
+
+    from cprim.schemas.rotation import RotationParams  # noqa: PLC0415
+
+    given = {name: value for name, value in values.items() if value is not None}
+    if not given:
+        return None
+    try:
+        return RotationParams.model_validate(given)
+    except ValidationError as exc:
+        problems = [
+            f"--{name.replace('_', '-')} {given.get(name, '')}: {message}"
+            for name, message in validation_problems(exc)
+        ]
+        raise InvalidArgumentError("; ".join(problems)) from None
+
+
+def rotation_choices(
+    reference_point: str | None, translation_only: bool, values: dict[str, float | None]
+) -> tuple[FloatArray | None, RotationParams | None, str | None]:
+    """``cprim learn``'s version-2 flags: (point, rotational thresholds, first flag given).
+
+    The flag is ``None`` when neither ``--reference-point`` nor a threshold was given.
+
+    Raises
+    ------
+    InvalidArgumentError
+        A bad point or threshold, or either beside ``--translation-only``.
+    """
+    from cprim.services.cli_errors import parse_point  # noqa: PLC0415 - numpy
+
+    rotation = rotation_params(values)
+    point = None if reference_point is None else parse_point(reference_point, "--reference-point")
+    flag = None
+    if point is not None:
+        flag = "--reference-point"
+    elif rotation is not None:
+        flag = "--" + sorted(rotation.model_fields_set)[0].replace("_", "-")
+    if translation_only and flag is not None:
+        raise InvalidArgumentError(
+            f"{flag}: only for a version-2 record, and --translation-only asks for version 1"
+        )
+    return point, rotation, flag
+
+
+def require_rotation(demonstrations: list[Demonstration], flag: str) -> None:
+    """A version-2 ``flag`` was given: every demonstration must carry the rotation.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming the flag, the first demonstration without it and what it lacks
+        (:func:`pipeline.learn_any.missing_rotation`).
+    """
+    from cprim.pipeline.learn_any import missing_rotation  # noqa: PLC0415 - numpy
+
+    for demo in demonstrations:
+        what = missing_rotation(demo)
+        if what is not None:
+            raise InvalidArgumentError(
+                f"{flag}: only for a version-2 record, and {demo.source} has no {what} "
+                "(identity or zeros throughout): it learns version 1"
+            )
 
 
 #: ``FILE@START:END``: a trailing span (no ``/`` or ``@`` in it) after the last ``@``.
@@ -131,5 +210,8 @@ __all__ = [
     "cut_seconds",
     "learning_params",
     "parse_span",
+    "require_rotation",
+    "rotation_choices",
+    "rotation_params",
     "split_file_span",
 ]

@@ -35,6 +35,7 @@ The whole tree of the services (``tests/test_errors.py`` keeps it true)::
     |-- ClientError                       services/client/errors.py (public: cprim.*)
     |   |-- UnreachableError
     |   |-- InvalidResponseError
+    |   |   '-- UnsupportedRecordError
     |   |-- JobTimeoutError
     |   '-- ApiError
     |       |-- BadRequestError, UnauthorizedError, ForbiddenError, NotFoundError

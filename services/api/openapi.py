@@ -5,8 +5,9 @@ error body on every error status, :mod:`services.api.responses`) and then:
 
 - the bearer security scheme on every route that takes a token
   (:func:`~services.api.auth.add_security_scheme`);
-- the primitive record's example (a real record, :data:`schemas.api_examples.RECORD`): the
-  record is the pipeline's model and carries no example of its own;
+- the primitive records' examples (a real record, :data:`schemas.api_examples.RECORD`, and
+  :data:`~schemas.api_examples.RECORD_V2`): the records are the pipeline's models and carry
+  no example of their own;
 - on every request and response body whose schema is a model with ``examples``, those
   examples on the media type (one as its ``example``, several as its named ``examples``),
   where Swagger UI and ReDoc show them;
@@ -24,7 +25,7 @@ from fastapi import FastAPI
 from fastapi.openapi.utils import get_openapi
 from fastapi.routing import APIRoute
 
-from cprim.schemas.api_examples import RECORD
+from cprim.schemas.api_examples import RECORD, RECORD_V2
 from cprim.services.api.auth import add_security_scheme
 from cprim.services.api.head import add_head_operations
 
@@ -48,6 +49,8 @@ def build_openapi(app: FastAPI, public_paths: tuple[str, ...]) -> dict[str, Any]
     components = schema.get("components", {}).get("schemas", {})
     if "PrimitiveRecord" in components:
         components["PrimitiveRecord"]["examples"] = [RECORD]
+    if "PrimitiveRecordV2" in components:
+        components["PrimitiveRecordV2"]["examples"] = [RECORD_V2]
     add_media_examples(schema)
     add_head_operations(schema)
     return schema

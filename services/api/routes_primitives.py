@@ -10,6 +10,11 @@ its short look at the job every poll.
 ``GET /primitives/{name}`` is the primitive with its versions' metadata;
 ``GET /primitives/{name}@{alias}`` (``latest`` always exists once there is a version) and
 ``GET /primitives/{name}/versions/{n}`` are the version's body (:mod:`services.api.views`).
+
+The worker learns version 2 (:class:`~schemas.primitive_v2.PrimitiveRecordV2`) when every
+demonstration carries orientation and torque (:mod:`pipeline.learn_any`), about the
+request's ``reference_point_m`` with its ``rotation_params``; version 1 otherwise, or with
+``translation_only``. A version's body is served as stored, of its own version.
 """
 
 from __future__ import annotations
@@ -33,7 +38,7 @@ from cprim.schemas.api import (
     PrimitiveSummaryView,
 )
 from cprim.schemas.params import STABILITY_WINDOWS_S, LearningParams
-from cprim.schemas.primitive import PrimitiveRecord
+from cprim.schemas.primitive_v2 import RecordBody
 from cprim.services.api.auth import Principal, authorize, require
 from cprim.services.api.errors import RouteError
 from cprim.services.api.etag import conditional
@@ -81,6 +86,10 @@ _LEARN_EXAMPLES: dict[str, Any] = {
     "span": {
         "summary": "A span of a log (its epoch stamps, ns)",
         "value": examples.LEARN_FROM_SPAN,
+    },
+    "6d": {
+        "summary": "Version 2: logs with orientation and torque, about a peg's tip",
+        "value": examples.LEARN_6D,
     },
 }
 
@@ -157,6 +166,15 @@ def _submit(state: AppState, body: PrimitiveRequest) -> JobInfo:
         "params": _job_params(body.params),
         "tool": body.tool.model_dump(mode="json") if body.tool else None,
     }
+    # The version-2 choices, only when given: a version-1 request is stored as before.
+    if body.reference_point_m is not None:
+        job_request["reference_point_m"] = list(body.reference_point_m)
+    if body.rotation_params is not None:
+        job_request["rotation_params"] = body.rotation_params.model_dump(
+            mode="json", exclude_unset=True
+        )
+    if body.translation_only:
+        job_request["translation_only"] = True
     return submit_job(state.database, body.name, job_request)
 
 
@@ -166,7 +184,7 @@ def _submit(state: AppState, body: PrimitiveRequest) -> JobInfo:
     response_model=JobView,
     responses={
         201: {
-            "model": PrimitiveRecord,
+            "model": RecordBody,
             "description": "With ?wait=: learning finished in time; the version's body",
             "headers": {**VERSION_HEADERS, **LOCATION},
         },
@@ -249,8 +267,8 @@ def list_all(
     responses={
         200: {
             "description": "`name`: the primitive (PrimitiveView); `name@alias`: the version's "
-            "primitive record (PrimitiveRecord, with the version's headers); a record is the "
-            "one with `frame_id`",
+            "primitive record (PrimitiveRecord or PrimitiveRecordV2 by its `schema_version`, "
+            "with the version's headers); a record is the one with `frame_id`",
             "headers": VERSION_HEADERS,
             "content": {
                 "application/json": {
@@ -259,6 +277,10 @@ def list_all(
                         "name@alias": {
                             "summary": "GET /primitives/funnel@latest",
                             "value": examples.RECORD,
+                        },
+                        "name@alias, version 2": {
+                            "summary": "GET /primitives/peg@latest",
+                            "value": examples.RECORD_V2,
                         },
                     }
                 }
@@ -301,9 +323,13 @@ def _by_number(request: Request, state: AppState, name: str, number: int) -> Res
 
 @router.get(
     "/primitives/{name}/versions/{number}",
-    response_model=PrimitiveRecord,
+    response_model=RecordBody,
     responses={
-        200: {"description": "The version's primitive record", "headers": VERSION_HEADERS},
+        200: {
+            "description": "The version's primitive record, of its own version "
+            "(`schema_version` 1: PrimitiveRecord, 2: PrimitiveRecordV2)",
+            "headers": VERSION_HEADERS,
+        },
         **NOT_MODIFIED,
         **_GET_ERRORS,
     },

@@ -38,6 +38,7 @@ if TYPE_CHECKING:
         NotFoundError,
         UnauthorizedError,
         UnreachableError,
+        UnsupportedRecordError,
     )
     from cprim.services.client.primitives import NotModified, VersionRecord
 
@@ -59,6 +60,7 @@ _WHERE = {
             "NotFoundError",
             "UnauthorizedError",
             "UnreachableError",
+            "UnsupportedRecordError",
         ),
         "cprim.services.client.errors",
     ),
@@ -86,5 +88,6 @@ __all__ = [  # loaded by __getattr__
     "NotModified",
     "UnauthorizedError",
     "UnreachableError",
+    "UnsupportedRecordError",
     "VersionRecord",
 ]

@@ -12,7 +12,9 @@
   :class:`InvalidRequestError` 422 (:class:`LearningFailedError` when it is a learning job
   that failed), :class:`ServerError` 5xx (503 database unavailable, 507 disk full).
 - :class:`InvalidResponseError`: an answer this client cannot read (not the documented
-  body, a header missing): the server is not cprim, or not this version of it.
+  body, a header missing): the server is not cprim, or not this version of it;
+  :class:`UnsupportedRecordError` when it is a primitive record of a major version this
+  client does not know (update cprim).
 - :class:`JobTimeoutError`: a job was still queued or running when a wait ended.
 
 Every one is a :class:`~services.errors.ServiceError` (the tree of every service is drawn
@@ -24,6 +26,7 @@ classes have names of their own (``RouteError``, ``RegistryNotFoundError``)::
     '-- ClientError
         |-- UnreachableError
         |-- InvalidResponseError
+        |   '-- UnsupportedRecordError
         |-- JobTimeoutError
         '-- ApiError
             |-- BadRequestError, UnauthorizedError, ForbiddenError, NotFoundError
@@ -64,6 +67,10 @@ class InvalidResponseError(ClientError):
     def __init__(self, method: str, path: str, detail: str) -> None:
         super().__init__(f"the API's answer to {method} {path} {detail}")
         self.detail = detail
+
+
+class UnsupportedRecordError(InvalidResponseError):
+    """A primitive record of a major version this client does not know (``detail`` names it)."""
 
 
 class ApiError(ClientError):
@@ -201,6 +208,7 @@ __all__ = [
     "ServerError",
     "UnauthorizedError",
     "UnreachableError",
+    "UnsupportedRecordError",
     "error_for",
     "validation_problem",
 ]

@@ -1,6 +1,9 @@
 """``client.primitives``: learn versions, list primitives, pull records, aliases, figures.
 
-A version's body is the :class:`~schemas.primitive.PrimitiveRecord` itself; its identity
+A version's body is the record itself, of its own version: parsed with
+:func:`schemas.primitive_v2.parse_record`, a :class:`~schemas.primitive.PrimitiveRecord`
+(version 1) or a :class:`~schemas.primitive_v2.PrimitiveRecordV2` (version 2); a major
+version this client does not know is an :class:`~.errors.UnsupportedRecordError`. Its identity
 comes in headers (``Cprim-Primitive``, ``Cprim-Version``, ``ETag``, ...), so a pulled
 version is a :class:`VersionRecord`. :meth:`Primitives.fetch` sends ``If-None-Match`` with
 the ETag of a copy the caller has, and answers :class:`NotModified` when it is current.
@@ -17,8 +20,8 @@ from typing import Any
 from urllib.parse import quote
 
 import httpx
+from pydantic import ValidationError
 
-from cprim.schemas import PrimitiveRecord
 from cprim.schemas.api import (
     AliasView,
     DemonstrationRef,
@@ -30,8 +33,15 @@ from cprim.schemas.api import (
     VersionView,
 )
 from cprim.schemas.params import LearningParams
+from cprim.schemas.primitive_v2 import AnyRecord, UnknownRecordVersionError, parse_record
+from cprim.schemas.rotation import RotationParams
 from cprim.schemas.tool import ToolModel
-from cprim.services.client.errors import InvalidResponseError, LearningFailedError
+from cprim.services.client.errors import (
+    InvalidResponseError,
+    LearningFailedError,
+    UnsupportedRecordError,
+    validation_problem,
+)
 from cprim.services.client.runs import Jobs
 from cprim.services.client.transport import Transport
 
@@ -53,7 +63,7 @@ class VersionRecord:
     etag
         The ETag of the body (send it back to :meth:`Primitives.fetch`).
     record
-        The validated record.
+        The validated record, of its own version (1 or 2).
     body
         The body exactly as the API sent it (``cprim learn --json``'s form).
     job_id, created_at
@@ -63,10 +73,31 @@ class VersionRecord:
     name: str
     number: int
     etag: str
-    record: PrimitiveRecord
+    record: AnyRecord
     body: bytes
     job_id: str | None = None
     created_at: datetime | None = None
+
+
+@dataclass(frozen=True)
+class _Rotation:
+    """The version-2 choices of a learning request (only those given are sent)."""
+
+    reference_point_m: Sequence[float] | None = None
+    rotation_params: RotationParams | None = None
+    translation_only: bool = False
+
+    def body(self) -> dict[str, Any]:
+        fields: dict[str, Any] = {}
+        if self.reference_point_m is not None:
+            fields["reference_point_m"] = [float(v) for v in self.reference_point_m]
+        if self.rotation_params is not None:
+            fields["rotation_params"] = self.rotation_params.model_dump(
+                mode="json", exclude_unset=True
+            )
+        if self.translation_only:
+            fields["translation_only"] = True
+        return fields
 
 
 @dataclass(frozen=True)
@@ -90,6 +121,20 @@ def _name(name: str) -> str:
     return quote(name, safe="")
 
 
+def _record(response: httpx.Response) -> AnyRecord:
+    """A version's body as the record of its own version (module docstring)."""
+    method, path = response.request.method, response.request.url.path
+    try:
+        return parse_record(response.content)
+    except UnknownRecordVersionError as exc:
+        raise UnsupportedRecordError(method, path, str(exc)) from None
+    except ValidationError as exc:
+        detail = f"is not a {exc.title}: {validation_problem(exc)}"
+        raise InvalidResponseError(method, path, detail) from None
+    except ValueError as exc:  # not JSON, or not an object
+        raise InvalidResponseError(method, path, f"is not a primitive record: {exc}") from None
+
+
 class Primitives:
     """The ``/primitives`` routes.
 
@@ -107,6 +152,7 @@ class Primitives:
         demonstrations: Sequence[Demonstration],
         params: LearningParams | None,
         tool: ToolModel | None,
+        rotation: _Rotation | None = None,
     ) -> dict[str, Any]:
         body: dict[str, Any] = {
             "name": name,
@@ -116,6 +162,8 @@ class Primitives:
             body["params"] = params.model_dump(mode="json", exclude_unset=True)
         if tool is not None:
             body["tool"] = tool.model_dump(mode="json")
+        if rotation is not None:
+            body.update(rotation.body())
         return body
 
     def submit(
@@ -125,6 +173,9 @@ class Primitives:
         *,
         params: LearningParams | None = None,
         tool: ToolModel | None = None,
+        reference_point_m: Sequence[float] | None = None,
+        rotation_params: RotationParams | None = None,
+        translation_only: bool = False,
     ) -> JobView:
         """``POST /primitives``: queue learning a new version of ``name``; the job.
 
@@ -139,6 +190,11 @@ class Primitives:
             Learning parameters; only those set are sent (the API's defaults for the rest).
         tool
             Compensate raw logs with this tool model.
+        reference_point_m, rotation_params
+            Version 2 (data with orientation and torque): the centre of compliance in the
+            tool frame (m) and the rotational thresholds; the API's defaults if not given.
+        translation_only
+            Learn version 1 whatever the data carries.
 
         Raises
         ------
@@ -146,7 +202,8 @@ class Primitives:
             An unknown log or segment, a log still recording, an invalid request; ``field``
             names the demonstration (``demonstrations[1].segment_id``).
         """
-        body = self._request(name, demonstrations, params, tool)
+        rotation = _Rotation(reference_point_m, rotation_params, translation_only)
+        body = self._request(name, demonstrations, params, tool, rotation)
         return self._transport.send("POST", "/primitives", JobView, json=body)
 
     def learn(
@@ -156,6 +213,9 @@ class Primitives:
         *,
         params: LearningParams | None = None,
         tool: ToolModel | None = None,
+        reference_point_m: Sequence[float] | None = None,
+        rotation_params: RotationParams | None = None,
+        translation_only: bool = False,
         wait_s: float = 300.0,
         on_change: Callable[[JobView], None] | None = None,
     ) -> VersionRecord:
@@ -171,7 +231,8 @@ class Primitives:
         JobTimeoutError
             If it is still queued or running after ``wait_s``.
         """
-        body = self._request(name, demonstrations, params, tool)
+        rotation = _Rotation(reference_point_m, rotation_params, translation_only)
+        body = self._request(name, demonstrations, params, tool, rotation)
         deadline_s = time.monotonic() + wait_s
         response = self._transport.request(
             "POST",
@@ -266,7 +327,7 @@ class Primitives:
             name=response.headers.get("cprim-primitive", name),
             number=int(number),
             etag=etag,
-            record=self._transport.model(response, PrimitiveRecord),
+            record=_record(response),
             body=response.content,
             job_id=response.headers.get("cprim-job") or None,
             created_at=datetime.fromisoformat(created) if created else None,

@@ -15,6 +15,8 @@ from rich.text import Text
 
 from cprim.schemas import PrimitiveRecord
 from cprim.schemas.primitive import WindowStability
+from cprim.schemas.primitive_v2 import AnyRecord
+from cprim.schemas.rotation import RotationalPart
 
 _MODEL_NAMES = ("0 axes (stiff)", "1 axis", "2 axes")
 
@@ -23,7 +25,7 @@ def _vector(values: tuple[float, ...] | list[float]) -> str:
     return "[" + ", ".join(f"{v:+.3f}" for v in values) + "]"
 
 
-def _stability_table(record: PrimitiveRecord, stability: WindowStability) -> Table:
+def _stability_table(record: AnyRecord, stability: WindowStability) -> Table:
     """The learning at each window length, and whether it holds."""
     verdict = "[green]stable[/]" if stability.stable else "[bold yellow]depends on window_s[/]"
     table = Table(
@@ -53,11 +55,54 @@ def _stability_table(record: PrimitiveRecord, stability: WindowStability) -> Tab
     return table
 
 
-def record_panel(record: PrimitiveRecord, title: str = "learned primitive") -> Panel:
-    """A panel with direction, axes, margin, the BIC table and the warnings."""
+def rotation_table(rotation: RotationalPart | None) -> Table:
+    """A version-2 record's rotational part: direction, axes, reference point, gains."""
+    table = Table(title="rotation", title_justify="left", box=None, padding=(0, 2))
+    table.add_column(style="bold")
+    table.add_column()
+    if rotation is None:
+        table.add_row("rotational part", "none (the demonstrations carry no rotation)")
+        return table
+    table.add_row("reference point", _vector(rotation.reference_point_m) + " m, tool frame")
+    if rotation.direction is None:
+        table.add_row("angular direction", "none (the orientation is held)")
+    else:
+        table.add_row("angular direction", _vector(rotation.direction))
+    table.add_row("rotational compliant axes", str(rotation.n_compliant_axes))
+    for index, axis in enumerate(rotation.compliant_axes):
+        table.add_row(f"  axis {index + 1}", _vector(axis))
+    gains = rotation.execution
+    table.add_row(
+        "gains",
+        f"{gains.stiffness_nm_rad:g} N m/rad (compliant {gains.compliant_stiffness_nm_rad:g}), "
+        f"damping {gains.damping_nms_rad:g} N m s/rad",
+    )
+    table.add_row(
+        "turn",
+        f"{gains.speed_rad_s:.3f} rad/s over {np.degrees(gains.travel_rad):.1f} deg, "
+        f"stop above {gains.torque_limit_nm:g} N m",
+    )
+    evidence = rotation.evidence
+    if evidence is not None:
+        table.add_row(
+            "rotation windows",
+            f"{evidence.n_inliers} of {evidence.n_windows} agree, "
+            f"{100.0 * evidence.driven_share:.0f} % of the turn not the contact's",
+        )
+    return table
+
+
+def record_panel(record: AnyRecord, title: str = "learned primitive") -> Panel:
+    """A panel with direction, axes, margin, the BIC table and the warnings.
+
+    A version-2 record also shows its rotational part (:func:`rotation_table`) and its
+    warnings.
+    """
     head = Table.grid(padding=(0, 2))
     head.add_column(style="bold")
     head.add_column()
+    if not isinstance(record, PrimitiveRecord):
+        head.add_row("schema version", record.schema_version)
     head.add_row("frame", record.frame_id)
     head.add_row("direction", _vector(record.direction))
     head.add_row("compliant axes", str(record.n_compliant_axes))
@@ -95,11 +140,16 @@ def record_panel(record: PrimitiveRecord, title: str = "learned primitive") -> P
         parts.extend(
             Text(f"warning [{w.code}]: {w.message}", style="yellow") for w in evidence.warnings
         )
+    if not isinstance(record, PrimitiveRecord):
+        parts.append(rotation_table(record.rotation))
+        if record.rotation is not None and record.rotation.evidence is not None:
+            parts.extend(
+                Text(f"warning [{w.code}]: {w.message}", style="yellow")
+                for w in record.rotation.evidence.warnings
+            )
     return Panel(Group(*parts), title=title, expand=False)
 
 
-def print_record(
-    record: PrimitiveRecord, console: Console, title: str = "learned primitive"
-) -> None:
+def print_record(record: AnyRecord, console: Console, title: str = "learned primitive") -> None:
     """Print :func:`record_panel` to ``console``."""
     console.print(record_panel(record, title))

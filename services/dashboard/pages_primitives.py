@@ -6,7 +6,9 @@
 - ``/ui/primitives/{name}/versions/{n}``: the version's record as people read it: the
   direction and compliant axes in the record's frame, the margin of the feasible region,
   the warnings, the window stability, each demonstration's share, the execution
-  parameters; the learning figures; and the reports of its executions, newest first, the
+  parameters; for a version-2 record its rotational part (the angular direction or none,
+  the rotational compliant axes, the reference point, the gains); the learning figures;
+  and the reports of its executions, newest first, the
   last one in full;
 - ``/ui/primitives/{name}/versions/{n}/figure.png``: the figures the worker drew when it
   learned the version (stored with it; the same bytes as the API's ``figure.png``), for the
@@ -24,7 +26,12 @@ from fastapi import APIRouter, Request, Response
 from pydantic import ValidationError
 
 from cprim.schemas.api import MAX_VERSION, NAME_PATTERN, ExecutionView
-from cprim.schemas.primitive import PrimitiveRecord
+from cprim.schemas.primitive_v2 import (
+    AnyRecord,
+    PrimitiveRecordV2,
+    UnknownRecordVersionError,
+    parse_record,
+)
 from cprim.services.api.etag import conditional
 from cprim.services.api.state import app_state
 from cprim.services.dashboard.render import PageRoute, dashboard
@@ -97,10 +104,10 @@ def version_page(request: Request, name: str, number: str) -> Response:
     key = version_key(database, name, n)
     meta = _meta(get_primitive(database, name), n)
     body = version_body(database, key.id)
-    record: PrimitiveRecord | None
+    record: AnyRecord | None
     try:
-        record = PrimitiveRecord.model_validate_json(body)
-    except ValidationError:
+        record = parse_record(body)
+    except (UnknownRecordVersionError, ValidationError):
         record = None  # written by another release of the schema: shown as stored
     rows = list_executions(database, name, n, MAX_EXECUTIONS)
     executions = [ExecutionView.model_validate(row) for row in rows]
@@ -108,6 +115,8 @@ def version_page(request: Request, name: str, number: str) -> Response:
         "name": name,
         "meta": meta,
         "record": record,
+        "rotation_v2": isinstance(record, PrimitiveRecordV2),
+        "rotation": record.rotation if isinstance(record, PrimitiveRecordV2) else None,
         "body": body,
         "executions": executions,
         "source_logs": source_logs(meta),

@@ -7,7 +7,9 @@ several, on PostgreSQL on several hosts) or as a thread of ``cprim serve``. For 
    lease every third of it while the job runs;
 2. read the demonstrations (:mod:`services.worker.inputs`: cut, compensated; MCAP decoding
    bounded by ``WorkerOptions.decode``);
-3. ``pipeline.analyse`` them with the job's parameters; draw the figures. Steps 2-3 run in
+3. learn them with the job's parameters (``pipeline.learn_any``: version 2 when every
+   demonstration carries orientation and torque, about the request's
+   ``reference_point_m``, else version 1); draw the figures. Steps 2-3 run in
    a child process with an address-space limit (:mod:`services.worker.isolate`) unless
    ``WorkerOptions.memory_bytes`` is ``None``;
 4. write the version and mark the job done in one transaction
@@ -36,7 +38,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from cprim.schemas import LearningParams, LearningWarning, PrimitiveRecord
+from cprim.schemas import LearningParams, LearningWarning
+from cprim.schemas.primitive_v2 import AnyRecord
+from cprim.schemas.rotation import RotationParams
 from cprim.services.registry.catalog import Catalog
 from cprim.services.registry.database import Database
 from cprim.services.registry.errors import (
@@ -147,13 +151,22 @@ def learn_version(
     PipelineError
         If the job cannot succeed as asked.
     """
-    from cprim.pipeline import analyse  # noqa: PLC0415 - the learning stack loads once, on demand
+    # the learning stack loads once, on demand
+    from cprim.pipeline.learn_any import learn_any  # noqa: PLC0415
     from cprim.services.worker.inputs import load_inputs  # noqa: PLC0415
 
     inputs = load_inputs(paths, request, decode)
     params = LearningParams.model_validate(request.get("params") or {})
-    result = analyse(inputs.demonstrations, params)
-    record: PrimitiveRecord = result.record
+    rotation = request.get("rotation_params")
+    learned = learn_any(
+        inputs.demonstrations,
+        params,
+        reference_point_m=request.get("reference_point_m"),
+        rotation_params=RotationParams.model_validate(rotation) if rotation is not None else None,
+        translation_only=bool(request.get("translation_only", False)),
+    )
+    result = learned.translation
+    record: AnyRecord = learned.record
     if inputs.warnings and record.evidence is not None:
         read_warnings = [LearningWarning(code="log_read", message=m) for m in inputs.warnings]
         evidence = record.evidence.model_copy(
