@@ -339,23 +339,23 @@ LEARN_6D: dict[str, Any] = {
     "reference_point_m": [0.0, 0.0, -0.06],
     "rotation_params": {"contact_torque_nm": 0.016, "torque_residual_nm": 0.008},
 }
-#: A version-2 body: the translation as :data:`RECORD`, and a held orientation compliant
-#: in tilt about the peg's tip (the rotational evidence left out).
+#: A version-2 body: the translation as :data:`RECORD`, and a square peg's turn about the
+#: hole's axis to find its yaw, compliant in tilt about its tip (the rotational evidence
+#: left out).
 RECORD_V2: dict[str, Any] = {
     **RECORD,
     "schema_version": "2",
     "rotation": {
         "reference_point_m": [0.0, 0.0, -0.06],
-        "direction": None,
+        "direction": [0.0, 0.0, 1.0],
         "compliant_axes": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
         "execution": {
             "stiffness_nm_rad": 10.0,
             "compliant_stiffness_nm_rad": 0.0,
             "damping_nms_rad": 0.2,
-            "speed_rad_s": 0.0,
-            "travel_rad": 0.0,
+            "speed_rad_s": 0.1,
+            "travel_rad": 0.35,
             "torque_limit_nm": 1.0,
         },
-        "evidence": None,
     },
 }

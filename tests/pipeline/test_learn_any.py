@@ -12,6 +12,7 @@ import pytest
 
 from cprim.pipeline import analyse
 from cprim.pipeline.errors import InvalidParameterError
+from cprim.pipeline.learn_6d import learn_6d
 from cprim.pipeline.learn_any import (
     PLACEHOLDER_TOLERANCE,
     carries_rotation,
@@ -20,7 +21,6 @@ from cprim.pipeline.learn_any import (
     learn_any,
     missing_rotation,
 )
-from cprim.pipeline.learn_6d import learn_6d
 from cprim.pipeline.synthetic.rotation import TIP_M, contact_tilt
 from cprim.pipeline.synthetic.sets import funnel_set
 from cprim.schemas import PrimitiveRecord

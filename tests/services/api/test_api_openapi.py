@@ -13,7 +13,8 @@ from pydantic import BaseModel, TypeAdapter
 import cprim.schemas.api
 from cprim.schemas import PrimitiveRecord
 from cprim.schemas.api import ErrorBody, PrimitiveOrRecord, PrimitiveView
-from cprim.schemas.api_examples import RECORD
+from cprim.schemas.api_examples import RECORD, RECORD_V2
+from cprim.schemas.primitive_v2 import PrimitiveRecordV2, RecordBody
 
 REF = "#/components/schemas/"
 METHODS = ("get", "head", "post", "put", "delete", "patch")
@@ -24,7 +25,9 @@ MODELS: dict[str, type[BaseModel]] = {
     if isinstance(model, type)
     and issubclass(model, BaseModel)
     and model.__module__ == "cprim.schemas.api"
-} | {"PrimitiveRecord": PrimitiveRecord}
+} | {"PrimitiveRecord": PrimitiveRecord, "PrimitiveRecordV2": PrimitiveRecordV2}
+#: A version's body, either version (OpenAPI ``oneOf``).
+RECORDS = {"oneOf": [{"$ref": REF + "PrimitiveRecord"}, {"$ref": REF + "PrimitiveRecordV2"}]}
 
 
 @pytest.fixture(scope="module")
@@ -102,13 +105,24 @@ def test_head_beside_every_get_and_unique_operation_ids(document):
 def test_the_primitive_routes_say_the_truth(document):
     paths = document["paths"]
     version = paths["/primitives/{name}/versions/{number}"]["get"]["responses"]["200"]
-    assert media_schemas(version) == [{"$ref": REF + "PrimitiveRecord"}]
+    (served,) = media_schemas(version)
+    assert served["oneOf"] == RECORDS["oneOf"]  # a version's body is of its own version
     assert {"ETag", "Cprim-Version", "Content-Location"} <= set(version["headers"])
     learned = paths["/primitives"]["post"]["responses"]
-    assert media_schemas(learned["201"]) == [{"$ref": REF + "PrimitiveRecord"}]
+    (created,) = media_schemas(learned["201"])
+    assert created["oneOf"] == RECORDS["oneOf"]
     assert media_schemas(learned["202"]) == [{"$ref": REF + "JobView"}]
     (by_ref,) = media_schemas(paths["/primitives/{ref}"]["get"]["responses"]["200"])
-    assert by_ref["oneOf"] == [{"$ref": REF + "PrimitiveView"}, {"$ref": REF + "PrimitiveRecord"}]
+    assert by_ref["oneOf"] == [
+        {"$ref": REF + "PrimitiveView"},
+        {"$ref": REF + "PrimitiveRecord"},
+        {"$ref": REF + "PrimitiveRecordV2"},
+    ]
+    # The two records forbid each other: a v1 record has no rotation, a v2 one is "2".
+    records = document["components"]["schemas"]
+    assert records["PrimitiveRecord"]["additionalProperties"] is False
+    assert "rotation" not in records["PrimitiveRecord"]["properties"]
+    assert records["PrimitiveRecordV2"]["properties"]["schema_version"]["const"] == "2"
     figure = paths["/primitives/{name}/versions/{number}/figure.png"]["get"]["responses"]["200"]
     assert figure["content"]["image/png"]["schema"]["format"] == "binary"
     metrics = paths["/metrics"]["get"]["responses"]["200"]
@@ -118,6 +132,12 @@ def test_the_primitive_routes_say_the_truth(document):
 def test_the_union_tells_a_record_from_a_primitive():
     union = TypeAdapter(PrimitiveOrRecord)
     assert isinstance(union.validate_python(RECORD), PrimitiveRecord)
+    assert isinstance(union.validate_python(RECORD_V2), PrimitiveRecordV2)
+    records = TypeAdapter(RecordBody)
+    assert isinstance(records.validate_python(RECORD), PrimitiveRecord)
+    assert isinstance(records.validate_python(RECORD_V2), PrimitiveRecordV2)
+    with pytest.raises(ValueError, match="schema_version"):  # v1 refuses a later major
+        records.validate_python({**RECORD, "schema_version": "3"})
     view = cprim.schemas.api.PrimitiveView.model_json_schema()["examples"][0]
     assert isinstance(union.validate_python(view), PrimitiveView)
     with pytest.raises(ValueError, match="frame_id"):  # a record's failure, not a view's
@@ -130,6 +150,8 @@ def test_every_model_example_validates():
         examples = model.model_json_schema().get("examples", [])
         if name == "PrimitiveRecord":
             examples = [RECORD]
+        if name == "PrimitiveRecordV2":
+            examples = [RECORD_V2]
         for example in examples:
             model.model_validate(example)
             counted += 1
