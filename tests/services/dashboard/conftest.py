@@ -84,3 +84,27 @@ def learned(api, taught):
 def admin_ui(dash_server):
     with sign_in(dash_server, ADMIN_TOKEN) as client:
         yield client
+
+
+@pytest.fixture(scope="session")
+def learned_peg(api, peg_recordings):
+    """A version-2 primitive learned through the API from the peg cell's recordings."""
+    demonstrations = []
+    for path in peg_recordings.paths:
+        answer = api.post("/logs", files={"file": (path.name, path.read_bytes())})
+        assert answer.status_code == 201, answer.text
+        demonstrations.append({"log_id": answer.json()["id"]})
+    name = unique("peg")
+    answer = api.post(
+        "/primitives",
+        params={"wait": 120},
+        json={
+            "name": name,
+            "demonstrations": demonstrations,
+            "reference_point_m": list(peg_recordings.reference_point_m),
+            "rotation_params": peg_recordings.rotation_params.model_dump(mode="json"),
+        },
+    )
+    assert answer.status_code == 201, answer.text
+    assert answer.json()["schema_version"] == "2"
+    return Learned(name, answer.json(), {})

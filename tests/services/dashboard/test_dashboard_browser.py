@@ -177,6 +177,31 @@ def test_a_primitive_learned_by_post_appears_with_its_figure(
     assert console_errors(browser) == []
 
 
+def test_a_version_2_page_shows_its_rotation_on_a_desktop_and_a_phone(
+    browser, dash_server, learned_peg, shots
+):
+    console_errors(browser)
+    page = f"/ui/primitives/{learned_peg.name}/versions/1"
+    open_page(browser, dash_server.url + page)
+    if "/ui/login" in browser.current_url:  # run alone: sign in first
+        sign_in(browser, dash_server, ADMIN_TOKEN, page)
+    for device, metrics in (("desktop", DESKTOP), ("phone", PHONE)):
+        screen(browser, metrics)
+        open_page(browser, dash_server.url + page)
+        wait_until(lambda: figure_width(browser) > 0, TIMEOUT_S, "the figure")
+        point = browser.find_element(By.ID, "reference-point").text
+        assert point.startswith("(0.000, 0.000, -0.060) m"), point
+        count = len(learned_peg.record["rotation"]["compliant_axes"])
+        assert browser.find_element(By.ID, "rotational-axes").text.startswith(str(count))
+        width = browser.execute_script(
+            "return [document.documentElement.scrollWidth, window.innerWidth]"
+        )
+        assert width[0] <= width[1], (device, width)
+        capture(browser, shots / f"version-6d-{device}.png")
+        assert console_errors(browser) == [], device
+    screen(browser, DESKTOP)
+
+
 def test_logging_out_closes_the_dashboard(browser, dash_server):
     open_page(browser, dash_server.url + "/ui/")
     if "/ui/login" in browser.current_url:

@@ -244,3 +244,32 @@ def test_assets_are_packaged_and_pinned(dash_server, admin_ui):
         assert all(link.startswith(("/", "data:", "{{")) for link in links), (template, links)
     schema = httpx.get(dash_server.url + "/openapi.json", timeout=60.0).json()
     assert not [path for path in schema["paths"] if path.startswith("/ui")]
+
+
+def _vector(values) -> str:
+    return "(" + ", ".join(f"{v:.3f}" for v in values) + ")"
+
+
+def test_a_version_2_page_shows_the_rotation(admin_ui, learned_peg, learned):
+    record, name = learned_peg.record, learned_peg.name
+    rotation = record["rotation"]
+    page = admin_ui.get(f"/ui/primitives/{name}/versions/1")
+    assert page.status_code == 200
+    text = _text(page)
+    assert f"Direction {_vector(record['direction'])} in base" in text  # the translation
+    point = _vector(rotation["reference_point_m"])
+    assert f"Reference point {point} m, in the tool frame (the centre of compliance)" in text
+    if rotation["direction"] is None:
+        assert "Angular direction none: the orientation is held" in text
+    else:
+        assert f"Angular direction {_vector(rotation['direction'])} in base" in text
+    axes = " ".join(_vector(a) for a in rotation["compliant_axes"])
+    assert f"Rotational compliant axes {len(rotation['compliant_axes'])} {axes}".strip() in text
+    gains = rotation["execution"]
+    assert f"Gains {gains['stiffness_nm_rad']:g} N m/rad" in text
+    evidence = rotation["evidence"]
+    assert f"Rotation windows {evidence['n_inliers']} of {evidence['n_windows']} agree" in text
+    # A version-1 page has no rotation section.
+    flat = _text(admin_ui.get(f"/ui/primitives/{learned.name}/versions/1"))
+    assert "Rotation" not in flat
+    assert "Reference point" not in flat
