@@ -161,7 +161,7 @@ def _job_params(given: LearningParams | None) -> dict[str, Any]:
 
 
 def _submit(state: AppState, body: PrimitiveRequest) -> JobInfo:
-    job_request = {
+    job_request: dict[str, Any] = {
         "demonstrations": _resolve_demonstrations(state, body),
         "params": _job_params(body.params),
         "tool": body.tool.model_dump(mode="json") if body.tool else None,
