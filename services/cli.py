@@ -17,7 +17,20 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from cprim.services.cli_errors import CliError, one_line_errors
-from cprim.services.cli_inputs import cut_seconds, parse_span, split_file_span
+from cprim.services.cli_inputs import (
+    ContactTorqueOption,
+    DrivenShareOption,
+    HoldSigmaOption,
+    MinRotationOption,
+    MinTotalRotationOption,
+    ReferencePointOption,
+    RotationSigmaOption,
+    TorqueResidualOption,
+    TranslationOnlyOption,
+    cut_seconds,
+    parse_span,
+    split_file_span,
+)
 from cprim.services.sim.cli import MassOption, MuOption, RadiusOption, SceneOption, TimestepOption
 
 if TYPE_CHECKING:
@@ -85,42 +98,15 @@ def learn(
             "(either end may be empty); FILE@START:END sets one file's own span.",
         ),
     ] = None,
-    reference_point: Annotated[
-        str | None,
-        typer.Option(
-            "--reference-point",
-            help="Version 2: the centre of compliance X,Y,Z in the tool frame, m "
-            "(default: the tool origin; a peg's tip, 0,0,-LENGTH).",
-        ),
-    ] = None,
-    translation_only: Annotated[
-        bool,
-        typer.Option(
-            "--translation-only", help="Learn the version-1 record even from data with rotation."
-        ),
-    ] = False,
-    contact_torque_nm: Annotated[
-        float | None, typer.Option(help="Version 2: free space below this torque, N m (0.05).")
-    ] = None,
-    torque_residual_nm: Annotated[
-        float | None, typer.Option(help="Version 2: torque the sensor may be off by, N m.")
-    ] = None,
-    min_rotation_deg: Annotated[
-        float | None, typer.Option(help="Version 2: a window turns at least this, degrees.")
-    ] = None,
-    sigma_rad2: Annotated[
-        float | None, typer.Option(help="Version 2: error of the rotation axis, rad^2.")
-    ] = None,
-    hold_sigma_rad2: Annotated[
-        float | None, typer.Option(help="Version 2: orientation drift of a held tool, rad^2.")
-    ] = None,
-    min_total_rotation_deg: Annotated[
-        float | None, typer.Option(help="Version 2: a demonstration turning less holds, deg.")
-    ] = None,
-    driven_share: Annotated[
-        float | None,
-        typer.Option(help="Version 2: above this share of the turn, the teacher's (0-1)."),
-    ] = None,
+    reference_point: ReferencePointOption = None,
+    translation_only: TranslationOnlyOption = False,
+    contact_torque_nm: ContactTorqueOption = None,
+    torque_residual_nm: TorqueResidualOption = None,
+    min_rotation_deg: MinRotationOption = None,
+    sigma_rad2: RotationSigmaOption = None,
+    hold_sigma_rad2: HoldSigmaOption = None,
+    min_total_rotation_deg: MinTotalRotationOption = None,
+    driven_share: DrivenShareOption = None,
 ) -> None:
     """Learn a primitive from demonstrations and print it.
 

@@ -6,8 +6,9 @@
 :func:`parse_span` and :func:`cut_seconds`. Every error is one line naming the flag or the
 file, and a ``--param`` that fails several ways names each problem.
 
-Only the standard library is imported at module level: pydantic, the schemas and the
-pipeline load inside the functions, so that ``cprim --help`` (which imports this module's
+Only the standard library and typer (for the version-2 flags' declarations, shared by both
+commands) are imported at module level: pydantic, the schemas and the pipeline load inside
+the functions, so that ``cprim --help`` (which imports this module's
 users) stays fast.
 """
 
@@ -16,7 +17,9 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Annotated
+
+import typer
 
 from cprim.services.cli_errors import CliError, validation_problems
 from cprim.services.errors import InvalidArgumentError
@@ -25,6 +28,45 @@ if TYPE_CHECKING:
     from cprim.schemas import Demonstration, LearningParams
     from cprim.schemas.arrays import FloatArray
     from cprim.schemas.rotation import RotationParams
+
+
+# The version-2 flags of `cprim learn` and `cprim primitives learn` (rotation_choices).
+ReferencePointOption = Annotated[
+    str | None,
+    typer.Option(
+        "--reference-point",
+        help="Version 2: the centre of compliance X,Y,Z in the tool frame, m "
+        "(default: the tool origin; a peg's tip, 0,0,-LENGTH).",
+    ),
+]
+TranslationOnlyOption = Annotated[
+    bool,
+    typer.Option(
+        "--translation-only", help="Learn the version-1 record even from data with rotation."
+    ),
+]
+ContactTorqueOption = Annotated[
+    float | None, typer.Option(help="Version 2: free space below this torque, N m (0.05).")
+]
+TorqueResidualOption = Annotated[
+    float | None, typer.Option(help="Version 2: torque the sensor may be off by, N m.")
+]
+MinRotationOption = Annotated[
+    float | None, typer.Option(help="Version 2: a window turns at least this, degrees.")
+]
+RotationSigmaOption = Annotated[
+    float | None, typer.Option(help="Version 2: error of the rotation axis, rad^2.")
+]
+HoldSigmaOption = Annotated[
+    float | None, typer.Option(help="Version 2: orientation drift of a held tool, rad^2.")
+]
+MinTotalRotationOption = Annotated[
+    float | None, typer.Option(help="Version 2: a demonstration turning less holds, deg.")
+]
+DrivenShareOption = Annotated[
+    float | None,
+    typer.Option(help="Version 2: above this share of the turn, the teacher's (0-1)."),
+]
 
 
 def _parse_params(items: list[str]) -> dict[str, str]:
@@ -207,6 +249,15 @@ def cut_seconds(demo: Demonstration, text: str, where: str) -> Demonstration:
 
 
 __all__ = [
+    "ContactTorqueOption",
+    "DrivenShareOption",
+    "HoldSigmaOption",
+    "MinRotationOption",
+    "MinTotalRotationOption",
+    "ReferencePointOption",
+    "RotationSigmaOption",
+    "TorqueResidualOption",
+    "TranslationOnlyOption",
     "cut_seconds",
     "learning_params",
     "parse_span",

@@ -15,6 +15,17 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from cprim.services.cli_inputs import (
+    ContactTorqueOption,
+    DrivenShareOption,
+    HoldSigmaOption,
+    MinRotationOption,
+    MinTotalRotationOption,
+    ReferencePointOption,
+    RotationSigmaOption,
+    TorqueResidualOption,
+    TranslationOnlyOption,
+)
 from cprim.services.client.cli_common import (
     JsonOption,
     TokenOption,
@@ -134,21 +145,45 @@ def learn(
         bool, typer.Option("--wait", help="Wait for the version and print it.")
     ] = False,
     wait_s: Annotated[float, typer.Option(min=0.0, help="Wait at most this long, s.")] = 300.0,
+    reference_point: ReferencePointOption = None,
+    translation_only: TranslationOnlyOption = False,
+    contact_torque_nm: ContactTorqueOption = None,
+    torque_residual_nm: TorqueResidualOption = None,
+    min_rotation_deg: MinRotationOption = None,
+    sigma_rad2: RotationSigmaOption = None,
+    hold_sigma_rad2: HoldSigmaOption = None,
+    min_total_rotation_deg: MinTotalRotationOption = None,
+    driven_share: DrivenShareOption = None,
     as_json: JsonOption = False,
     url: UrlOption = None,
     token: TokenOption = None,
 ) -> None:
     """Learn a new version of NAME; print its job, or the version.
 
-    Scope primitives:write.
+    Scope primitives:write. Version 2 when every demonstration carries orientation and
+    torque (as cprim learn), about --reference-point.
 
     --since/--until: ISO 8601 (local unless zoned) or ago (90s, 30m, 2h, 1d), on log times.
     """
-    from cprim.services.cli_inputs import learning_params
+    from cprim.services.cli_inputs import learning_params, rotation_choices
     from cprim.services.client.summary import print_record
     from cprim.services.client.tables import jobs_table
 
     with failures():
+        point, rotation, _flag = rotation_choices(
+            reference_point,
+            translation_only,
+            {
+                "contact_torque_nm": contact_torque_nm,
+                "torque_residual_nm": torque_residual_nm,
+                "min_rotation_deg": min_rotation_deg,
+                "sigma_rad2": sigma_rad2,
+                "hold_sigma_rad2": hold_sigma_rad2,
+                "min_total_rotation_deg": min_total_rotation_deg,
+                "driven_share": driven_share,
+            },
+        )
+        reference_point_m = None if point is None else [float(v) for v in point]
         if robot is None and (since or until or label):
             raise InvalidArgumentError(
                 "--since, --until and --label select among --robot's logs: give --robot"
@@ -163,12 +198,22 @@ def learn(
             demonstrations += _by_id("--segment", "segment_id", segment or [])
             demonstrations += _by_id("--log", "log_id", log or [])
             if not wait:
-                job = client.primitives.submit(name, demonstrations, params=params)
+                job = client.primitives.submit(
+                    name,
+                    demonstrations,
+                    params=params,
+                    reference_point_m=reference_point_m,
+                    rotation_params=rotation,
+                    translation_only=translation_only,
+                )
             else:
                 version = client.primitives.learn(
                     name,
                     demonstrations,
                     params=params,
+                    reference_point_m=reference_point_m,
+                    rotation_params=rotation,
+                    translation_only=translation_only,
                     wait_s=wait_s,
                     on_change=lambda j: note(f"job {j.id}: {j.state}"),
                 )

@@ -1,4 +1,4 @@
-"""The client and ``cprim primitives show`` read both record versions from live servers.
+"""The client, `cprim primitives learn` and `show` read and learn both record versions, live.
 
 A version's body is parsed as the record of its own version (``parse_record``): version 2
 from peg logs, version 1 from funnel logs; a major version this client does not know is an
@@ -52,17 +52,35 @@ def test_the_client_learns_and_reads_both_versions(api, peg_recordings, mcap_fil
     assert api.primitives.by_alias(flat.name).record == flat.record
 
 
-def test_cprim_primitives_show_prints_the_rotation(tmp_path, sqlite_server, peg_recordings):
+def test_cprim_primitives_learn_and_show_the_rotation(tmp_path, sqlite_server, peg_recordings):
     env = {"CPRIM_API_URL": sqlite_server.url, "CPRIM_TOKEN": ADMIN_TOKEN}
     with Client(sqlite_server.url, ADMIN_TOKEN, timeout_s=120.0) as client:
-        logs = [client.logs.upload(path) for path in peg_recordings.paths]
-        learned = client.primitives.learn(
-            unique("peg"),
-            logs,
-            reference_point_m=peg_recordings.reference_point_m,
-            rotation_params=peg_recordings.rotation_params,
-            wait_s=120.0,
-        )
+        logs = [client.logs.upload(path).id for path in peg_recordings.paths]
+    params = peg_recordings.rotation_params
+    flags = [
+        "--reference-point",
+        ",".join(f"{v:g}" for v in peg_recordings.reference_point_m),
+        "--contact-torque-nm",
+        repr(params.contact_torque_nm),
+        "--torque-residual-nm",
+        repr(params.torque_residual_nm),
+    ]
+    name = unique("peg")
+    logged = [flag for log_id in logs for flag in ("--log", log_id)]
+    made = cprim(
+        tmp_path, "primitives", "learn", name, *logged, *flags, "--wait", "--json", env=env
+    )
+    assert made.returncode == 0, made.stderr
+    body = json.loads(made.stdout)
+    assert body["schema_version"] == "2"
+    assert body["rotation"]["reference_point_m"] == list(peg_recordings.reference_point_m)
+    assert body["rotation"]["evidence"]["params"]["contact_torque_nm"] == params.contact_torque_nm
+    with Client(sqlite_server.url, ADMIN_TOKEN) as client:
+        learned = client.primitives.version(name, 1)
+    refused = cprim(
+        tmp_path, "primitives", "learn", name, *logged, "--translation-only", *flags, env=env
+    )
+    assert_one_line_error(refused, "--reference-point: only for a version-2 record")
     shown = cprim(
         tmp_path, "primitives", "show", f"{learned.name}/1", env={**env, "COLUMNS": "100"}
     )
