@@ -331,13 +331,13 @@ RECORD: dict[str, Any] = {
 }
 
 #: ``POST /primitives`` of peg demonstrations with orientation and torque (version 2): the
-#: centre of compliance at the tip of a 60 mm peg, the contact torque of 2 N at its 8 mm
+#: centre of compliance at the tip of a 60 mm peg, the contact torque of 2 N at its 5 mm
 #: radius.
 LEARN_6D: dict[str, Any] = {
     "name": "peg",
     "demonstrations": [{"log_id": LOG_ID}, {"log_id": OTHER_LOG_ID}],
     "reference_point_m": [0.0, 0.0, -0.06],
-    "rotation_params": {"contact_torque_nm": 0.016, "torque_residual_nm": 0.008},
+    "rotation_params": {"contact_torque_nm": 0.01, "torque_residual_nm": 0.005},
 }
 #: A version-2 body: the translation as :data:`RECORD`, and a square peg's turn about the
 #: hole's axis to find its yaw, compliant in tilt about its tip (the rotational evidence

@@ -1,4 +1,4 @@
-"""The client, `cprim primitives learn` and `show` read and learn both record versions, live.
+"""The client, ``cprim primitives learn`` and ``show``: both record versions, live servers.
 
 A version's body is parsed as the record of its own version (``parse_record``): version 2
 from peg logs, version 1 from funnel logs; a major version this client does not know is an
