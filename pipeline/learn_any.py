@@ -18,8 +18,9 @@ them writes identity and zeros (``pipeline.logs.write_demonstration_mcap`` does)
   :data:`PLACEHOLDER_TOLERANCE` N m of zero: a force/torque sensor's resolution is about
   1e-3 N m (noise shows far above 1e-9), so an all-zero stream is a sensor without torque.
 
-Some demonstrations carrying it and others not is version-1 data (the rotation cannot be
-learned from some of them): :attr:`Learned.lacking` names those that do not.
+Some demonstrations carrying it and others not is version-1 data (the rotation is learned
+from all of them or none): :attr:`Learned.lacking` names those that do not, and the
+record's evidence warns (``rotation_not_learned``).
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ import numpy.typing as npt
 from cprim.pipeline.errors import InvalidParameterError
 from cprim.pipeline.learn import LearningResult, analyse
 from cprim.pipeline.learn_6d import analyse_6d
-from cprim.schemas import Demonstration, LearningParams
+from cprim.schemas import Demonstration, LearningParams, LearningWarning
 from cprim.schemas.primitive_v2 import AnyRecord
 from cprim.schemas.rotation import RotationParams
 
@@ -170,7 +171,22 @@ def _version_1(
     lacking: tuple[tuple[str, str], ...],
 ) -> Learned:
     result = analyse(demonstrations, params)
-    return Learned(result.record, result, lacking)
+    record = result.record
+    others = len(demonstrations) - len(lacking)
+    if lacking and others and record.evidence is not None:  # some with, some without
+        source, what = lacking[0]
+        more = f" (and {len(lacking) - 1} more)" if len(lacking) > 1 else ""
+        warning = LearningWarning(
+            code="rotation_not_learned",
+            message=f"version 1: {source}{more} has no {what}, while {others} other "
+            "demonstration(s) have orientation and torque; the rotation is learned from all "
+            "of them or none: leave it out to learn version 2",
+        )
+        evidence = record.evidence.model_copy(
+            update={"warnings": [*record.evidence.warnings, warning]}
+        )
+        record = record.model_copy(update={"evidence": evidence})
+    return Learned(record, result, lacking)
 
 
 __all__ = [

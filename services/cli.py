@@ -171,14 +171,6 @@ def learn(
         )
         result = learned.translation
         record = learned.record
-        if learned.lacking and len(learned.lacking) < len(demonstrations):
-            source, what = learned.lacking[0]
-            others = len(demonstrations) - len(learned.lacking)
-            print(
-                f"cprim: note: learning version 1: {source} has no {what}, while {others} "
-                "other file(s) have orientation and torque",
-                file=sys.stderr,
-            )
         read_warnings = [
             LearningWarning(code="log_read", message=message)
             for item in loaded

@@ -112,6 +112,12 @@ def test_some_without_the_rotation_is_version_1_naming_them(funnel, tilt):
     learned = learn_any(mixed)
     assert isinstance(learned.record, PrimitiveRecord)
     assert learned.lacking == (("flat.mcap", "orientation and torque"),)
+    (warning,) = [w for w in learned.record.evidence.warnings if w.code == "rotation_not_learned"]
+    assert warning.message.startswith("version 1: flat.mcap has no orientation and torque")
+    # Only the warning differs from the plain version-1 learning.
+    plain = analyse(mixed).record
+    assert learned.record.evidence.warnings == [*plain.evidence.warnings, warning]
+    assert learned.record.model_copy(update={"evidence": plain.evidence}) == plain
 
 
 def test_translation_only_gives_version_1_from_data_with_the_rotation(tilt):

@@ -90,7 +90,7 @@ def test_translation_only_learns_version_1_from_peg_files(peg_recordings):
     assert result.stdout == expected.model_dump_json() + "\n"
 
 
-def test_a_file_without_the_rotation_among_peg_files_is_version_1_with_a_note(
+def test_a_file_without_the_rotation_among_peg_files_is_version_1_with_a_warning(
     peg_recordings, tmp_path
 ):
     demo = read_demonstration(peg_recordings.paths[2]).demonstration
@@ -98,11 +98,15 @@ def test_a_file_without_the_rotation_among_peg_files_is_version_1_with_a_note(
     stripped = write_demonstration_mcap(tmp_path / "flat.mcap", flat)  # identity and zeros
     result = cprim("learn", *peg_recordings.paths[:2], stripped, "--json")
     assert result.returncode == 0, result.stderr
-    assert json.loads(result.stdout)["schema_version"] == "1"
-    assert result.stderr == (
-        f"cprim: note: learning version 1: {stripped} has no orientation and torque, while 2 "
-        "other file(s) have orientation and torque\n"
+    record = json.loads(result.stdout)
+    assert record["schema_version"] == "1"
+    (warning,) = [w for w in record["evidence"]["warnings"] if w["code"] == "rotation_not_learned"]
+    assert warning["message"].startswith(
+        f"version 1: {stripped} has no orientation and torque, while 2 other demonstration(s) "
+        "have orientation and torque"
     )
+    summary = cprim("learn", *peg_recordings.paths[:2], stripped)
+    assert "warning [rotation_not_learned]" in summary.stdout
 
 
 def test_version_2_flags_are_checked_in_one_line(funnel_files, peg_recordings):
