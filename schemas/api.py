@@ -26,10 +26,10 @@ from pydantic import (
 
 from cprim.schemas import api_examples as examples
 from cprim.schemas.params import LearningParams
-from cprim.schemas.primitive import PrimitiveRecord, Vector3
+from cprim.schemas.primitive import PrimitiveRecord
 from cprim.schemas.primitive_v2 import PrimitiveRecordV2, record_tag
 from cprim.schemas.robot import RobotName
-from cprim.schemas.rotation import RotationParams
+from cprim.schemas.rotation import ReferencePoint, RotationParams
 from cprim.schemas.tool import ToolModel
 
 #: A primitive's (or an alias's) name.
@@ -119,7 +119,7 @@ class PrimitiveRequest(BaseModel):
     tool: ToolModel | None = Field(
         None, description="Compensate raw logs with this tool model (none: logs are compensated)."
     )
-    reference_point_m: Vector3 | None = Field(
+    reference_point_m: ReferencePoint | None = Field(
         None, description="Version 2: centre of compliance, tool frame, m (none: tool origin)"
     )
     rotation_params: RotationParams | None = Field(None, description="Version 2 (defaults)")

@@ -7,6 +7,8 @@ of the demonstrations' poses): it is a point fixed on the tool.
 
 from __future__ import annotations
 
+from typing import Annotated
+
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from cprim.schemas.primitive import (
@@ -16,6 +18,16 @@ from cprim.schemas.primitive import (
     Vector3,
     check_axes,
 )
+
+#: How far from the tool origin a centre of compliance may be, metres, per coordinate: a
+#: point on a tool a robot holds is within its reach (1-3 m); 10 m is generous, and farther
+#: the torque it refers to (``tau - (R p) x f``) is a lever no tool has.
+MAX_REFERENCE_OFFSET_M = 10.0
+ReferenceCoordinate = Annotated[
+    float, Field(ge=-MAX_REFERENCE_OFFSET_M, le=MAX_REFERENCE_OFFSET_M, allow_inf_nan=False)
+]
+#: A centre of compliance as a request gives it: tool frame, metres, within the bound.
+ReferencePoint = tuple[ReferenceCoordinate, ReferenceCoordinate, ReferenceCoordinate]
 
 
 class RotationParams(BaseModel):

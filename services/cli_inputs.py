@@ -143,10 +143,16 @@ def rotation_choices(
     InvalidArgumentError
         A bad point or threshold, or either beside ``--translation-only``.
     """
+    from cprim.schemas.rotation import MAX_REFERENCE_OFFSET_M  # noqa: PLC0415
     from cprim.services.cli_errors import parse_point  # noqa: PLC0415 - numpy
 
     rotation = rotation_params(values)
     point = None if reference_point is None else parse_point(reference_point, "--reference-point")
+    if point is not None and abs(point).max() > MAX_REFERENCE_OFFSET_M:
+        raise InvalidArgumentError(
+            f"--reference-point {reference_point!r}: a point on the tool, within "
+            f"{MAX_REFERENCE_OFFSET_M:g} m of its origin in each coordinate"
+        )
     flag = None
     if point is not None:
         flag = "--reference-point"

@@ -122,6 +122,10 @@ def test_version_2_flags_are_checked_in_one_line(funnel_files, peg_recordings):
         cprim("learn", *peg_recordings.paths, "--reference-point", "0,0"), "--reference-point"
     )
     assert_one_line_error(
+        cprim("learn", *peg_recordings.paths, "--reference-point", "0,0,1e300"),
+        "--reference-point '0,0,1e300': a point on the tool, within 10 m of its origin",
+    )
+    assert_one_line_error(
         cprim("learn", *peg_recordings.paths, "--contact-torque-nm", "-1", "--driven-share", "1"),
         "--contact-torque-nm -1.0: Input should be greater than or equal to 0",
         "--driven-share 1.0: Input should be less than 1",

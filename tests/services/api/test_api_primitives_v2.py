@@ -83,6 +83,7 @@ def test_version_1_data_still_learns_version_1(client, logs):
     [
         ({"reference_point_m": [0.0, 0.0]}, "reference_point_m[2]"),
         ({"reference_point_m": [0.0, "nan", 0.0]}, "reference_point_m[1]"),
+        ({"reference_point_m": [0.0, 0.0, -10.5]}, "reference_point_m[2]"),  # off the tool
         ({"rotation_params": {"contact_torque_nm": -1.0}}, "rotation_params.contact_torque_nm"),
         ({"rotation_params": {"no_such": 1.0}}, "rotation_params.no_such"),
         ({"reference_point_m": [0.0, 0.0, -0.06], "translation_only": True}, "translation_only"),
