@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from cprim.pipeline.errors import InvalidParameterError
+from cprim.pipeline.errors import EmptyIntersectionError, InvalidParameterError
 from cprim.pipeline.learn import LearningResult, analyse
 from cprim.pipeline.learn_6d import analyse_6d
 from cprim.schemas import Demonstration, LearningParams, LearningWarning
@@ -40,6 +40,12 @@ from cprim.schemas.rotation import RotationParams
 
 #: Samples this close to identity (quaternion components) or to zero (N m) are placeholders.
 PLACEHOLDER_TOLERANCE = 1e-9
+#: What to try when the rotational chain finds no answer.
+ROTATION_HINT = (
+    "refer the wrench to the tool's centre of compliance and scale the torque threshold to "
+    "its radius (reference_point_m, rotation_params; cprim learn --reference-point, "
+    "--contact-torque-nm), or learn version 1 (translation_only, --translation-only)"
+)
 
 
 def has_orientation(demo: Demonstration) -> bool:
@@ -130,6 +136,9 @@ def learn_any(
         A reference point or rotational parameters for a version-1 learning: with
         ``translation_only``, or data without the rotation (naming the first demonstration
         that lacks it and what it lacks).
+    EmptyIntersectionError
+        The rotational chain's (``rotation: ...``) with the reference point and torque
+        threshold it used, and :data:`ROTATION_HINT`.
     pipeline.errors.PipelineError
         As :func:`pipeline.learn.analyse` and :func:`pipeline.learn_6d.analyse_6d`.
     """
@@ -161,7 +170,16 @@ def learn_any(
             )
         return _version_1(demonstrations, params, lacking)
     point = (0.0, 0.0, 0.0) if reference_point_m is None else reference_point_m
-    learned = analyse_6d(demonstrations, params, point, rotation_params)
+    try:
+        learned = analyse_6d(demonstrations, params, point, rotation_params)
+    except EmptyIntersectionError as exc:
+        if not str(exc).startswith("rotation:"):
+            raise
+        threshold = (rotation_params or RotationParams()).contact_torque_nm
+        raise EmptyIntersectionError(
+            f"{exc} (learned about the reference point {tuple(map(float, point))} m, tool "
+            f"frame, with contact_torque_nm = {threshold:g}: {ROTATION_HINT})"
+        ) from None
     return Learned(learned.record, learned.translation, ())
 
 
@@ -191,6 +209,7 @@ def _version_1(
 
 __all__ = [
     "PLACEHOLDER_TOLERANCE",
+    "ROTATION_HINT",
     "Learned",
     "carries_rotation",
     "has_orientation",

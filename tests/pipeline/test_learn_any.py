@@ -11,17 +11,18 @@ import numpy as np
 import pytest
 
 from cprim.pipeline import analyse
-from cprim.pipeline.errors import InvalidParameterError
+from cprim.pipeline.errors import EmptyIntersectionError, InvalidParameterError
 from cprim.pipeline.learn_6d import learn_6d
 from cprim.pipeline.learn_any import (
     PLACEHOLDER_TOLERANCE,
+    ROTATION_HINT,
     carries_rotation,
     has_orientation,
     has_torque,
     learn_any,
     missing_rotation,
 )
-from cprim.pipeline.synthetic.rotation import TIP_M, contact_tilt
+from cprim.pipeline.synthetic.rotation import TIP_M, contact_tilt, rotational_funnel
 from cprim.pipeline.synthetic.sets import funnel_set
 from cprim.schemas import PrimitiveRecord
 from cprim.schemas.primitive_v2 import PrimitiveRecordV2
@@ -138,3 +139,20 @@ def test_version_2_choices_for_version_1_learning_are_refused(funnel, tilt, kwar
         learn_any(funnel, **kwargs)
     with pytest.raises(InvalidParameterError, match=f"^{needle}: .*translation_only"):
         learn_any(tilt, translation_only=True, **kwargs)
+
+
+def test_a_rotation_that_cannot_be_learned_says_what_it_was_learned_with():
+    # Two turns about opposite axes share no angular direction: the rotational chain fails.
+    turns = [
+        *rotational_funnel((0.0, 0.0, 1.0), sides_deg=(0.0,), face_deg=90.0),
+        *rotational_funnel((0.0, 0.0, -1.0), sides_deg=(0.0,), face_deg=90.0, seed=1),
+    ]
+    with pytest.raises(EmptyIntersectionError) as caught:
+        learn_any(turns, reference_point_m=TIP_M)
+    message = str(caught.value)
+    assert message.startswith("rotation: ")
+    assert "(learned about the reference point (0.0, 0.0, -0.1) m, tool frame, with " in message
+    assert "contact_torque_nm = 0.05" in message
+    assert message.endswith(ROTATION_HINT + ")")
+    # Version 1 is still there to be had.
+    assert learn_any(turns, translation_only=True).schema_version == "1"
