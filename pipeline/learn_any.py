@@ -177,10 +177,14 @@ def learn_any(
             raise
         threshold = (rotation_params or RotationParams()).contact_torque_nm
         raise EmptyIntersectionError(
-            f"{exc} (learned about the reference point {tuple(map(float, point))} m, tool "
+            f"{exc} (learned about the reference point {_point(point)} m, tool "
             f"frame, with contact_torque_nm = {threshold:g}: {ROTATION_HINT})"
         ) from None
     return Learned(learned.record, learned.translation, ())
+
+
+def _point(point: npt.ArrayLike) -> tuple[float, ...]:
+    return tuple(float(v) for v in np.asarray(point, dtype=np.float64).reshape(-1))
 
 
 def _version_1(
