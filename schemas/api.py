@@ -1,10 +1,9 @@
 """Bodies of the REST API (``services/api``): requests it validates and what it answers.
 
-A version's body is not here: it is the :class:`~schemas.primitive.PrimitiveRecord` (or,
-version 2, the :class:`~schemas.primitive_v2.PrimitiveRecordV2`) itself, exactly as
-``cprim learn --json`` prints it, with the version's identity in headers;
-:data:`PrimitiveOrRecord` is what ``GET /primitives/{ref}`` answers. Each model's JSON schema
-carries examples of real bodies (:mod:`schemas.api_examples`).
+A version's body is not here: it is the record (``PrimitiveRecord``, ``PrimitiveRecordV2``)
+exactly as ``cprim learn --json`` prints it, its identity in headers; ``GET
+/primitives/{ref}`` answers :data:`PrimitiveOrRecord`. Each model's JSON schema carries
+examples of real bodies (:mod:`schemas.api_examples`).
 """
 
 from __future__ import annotations
@@ -176,7 +175,8 @@ class VersionView(BaseModel):
     created_at: datetime
     job_id: str | None
     etag: str
-    n_compliant_axes: int
+    n_compliant_axes: int = Field(description="translational (both record versions)")
+    schema_version: str | None = Field(None, description="its record's: 1, 2 (older: none)")
     aliases: list[str]
     sources: list[dict[str, Any]]
     params: dict[str, Any]

@@ -127,6 +127,7 @@ VERSION: dict[str, Any] = {
     "job_id": JOB_ID,
     "etag": '"c2d20e11ecf2046366a3507e2579c026"',
     "n_compliant_axes": 2,
+    "schema_version": "1",
     "aliases": ["latest", "production"],
     "sources": [{**d, "source": f"log:{d['log_id']}"} for d in _DEMONSTRATIONS],
     "params": _PARAMS,

@@ -116,6 +116,7 @@ def primitive_view(info: PrimitiveInfo) -> PrimitiveView:
             job_id=v.job_id,
             etag=v.etag,
             n_compliant_axes=v.n_compliant_axes,
+            schema_version=v.schema_version,
             aliases=v.aliases,
             sources=v.sources,
             params=v.params,

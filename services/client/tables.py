@@ -138,14 +138,15 @@ def primitives_table(body: PrimitiveList) -> Table:
 
 
 def versions_table(body: PrimitiveView) -> Group:
-    """A primitive's versions: number, when, axes, aliases, runs reported."""
+    """A primitive's versions: number, when, record version, axes, aliases, runs reported."""
     aliases = ", ".join(f"{alias} -> {n}" for alias, n in sorted(body.aliases.items()))
     title = Text(f"{body.name}: {len(body.versions)} version(s); {aliases or 'no aliases'}")
-    table = _table(None, "#", "created", "axes", "aliases", "runs", "last run")
+    table = _table(None, "#", "created", "record", "axes", "aliases", "runs", "last run")
     for version in body.versions:
         table.add_row(
             str(version.number),
             when(version.created_at),
+            f"v{version.schema_version}" if version.schema_version else "-",
             str(version.n_compliant_axes),
             ", ".join(version.aliases) or "-",
             f"{version.successes}/{version.runs} ok" if version.runs else "-",

@@ -8,6 +8,7 @@ which callers may cache for ever by version id.
 
 from __future__ import annotations
 
+import re
 import uuid
 from dataclasses import dataclass
 from datetime import datetime
@@ -77,6 +78,23 @@ class VersionMeta:
     runs: int = 0
     successes: int = 0
     last_run_at: datetime | None = None
+    schema_version: str | None = None
+
+
+def body_schema_version(head: str | None) -> str | None:
+    """The ``schema_version`` a stored body opens with (``"1"``, ``"2"``), or None.
+
+    Every body the worker writes is a record dumped with ``schema_version`` first
+    (``{"schema_version":"2",...``): its first characters say the version without reading
+    the whole body (:data:`SCHEMA_HEAD_CHARS` of them are selected).
+    """
+    match = _SCHEMA_HEAD.match(head or "")
+    return match["version"] if match else None
+
+
+#: How many leading characters of a body :func:`body_schema_version` reads.
+SCHEMA_HEAD_CHARS = 40
+_SCHEMA_HEAD = re.compile(r'^\{\s*"schema_version"\s*:\s*"(?P<version>[0-9]+(?:\.[0-9]+)?)"')
 
 
 @dataclass(frozen=True)
@@ -191,6 +209,7 @@ def get_primitive(database: Database, name: str) -> PrimitiveInfo:
                 _V.c.params,
                 _V.c.package_version,
                 _V.c.figure_png.is_not(None).label("has_figure"),
+                func.substr(_V.c.record_json, 1, SCHEMA_HEAD_CHARS).label("head"),
             )
             .where(_V.c.primitive_id == row.id)
             .order_by(_V.c.number)
@@ -223,6 +242,7 @@ def get_primitive(database: Database, name: str) -> PrimitiveInfo:
             runs=runs.get(int(v.number), (0, 0, None))[0],
             successes=runs.get(int(v.number), (0, 0, None))[1],
             last_run_at=runs.get(int(v.number), (0, 0, None))[2],
+            schema_version=body_schema_version(v.head),
         )
         for v in version_rows
     ]

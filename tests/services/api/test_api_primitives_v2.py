@@ -10,6 +10,22 @@ from api_helpers import assert_error, unique, upload
 
 from cprim.schemas import PrimitiveRecord
 from cprim.schemas.primitive_v2 import PrimitiveRecordV2
+from cprim.services.registry.versions import body_schema_version
+
+
+@pytest.mark.parametrize(
+    ("head", "version"),
+    [
+        ('{"schema_version":"2","frame_id":"base"', "2"),
+        ('{"schema_version":"1","frame_id":"base"', "1"),
+        ('{ "schema_version" : "1.3", "frame_id"', "1.3"),
+        ('{"frame_id":"base","schema_version":"1"', None),  # not written by cprim
+        ("", None),
+        (None, None),
+    ],
+)
+def test_the_version_is_read_from_the_head_of_the_body(head, version):
+    assert body_schema_version(head) == version
 
 
 @pytest.fixture
@@ -59,6 +75,7 @@ def test_peg_logs_learn_a_version_2_record_served_by_number_and_alias(
     assert again.status_code == 304
     (version,) = client.get(f"/primitives/{name}").json()["versions"]
     assert version["n_compliant_axes"] == record.n_compliant_axes  # translational, as v1
+    assert version["schema_version"] == "2"  # read from the stored body's head
 
 
 def test_peg_logs_learn_version_1_when_asked(client, peg_logs):
@@ -71,11 +88,14 @@ def test_peg_logs_learn_version_1_when_asked(client, peg_logs):
 
 def test_version_1_data_still_learns_version_1(client, logs):
     demonstrations = [{"log_id": logs["funnel-0"]}, {"log_id": logs["funnel-90"]}]
-    answer = learn(client, unique("funnel"), demonstrations)
+    name = unique("funnel")
+    answer = learn(client, name, demonstrations)
     assert answer.status_code == 201, answer.text
     assert answer.json()["schema_version"] == "1"
     assert "rotation" not in answer.json()
     PrimitiveRecord.model_validate(answer.json())
+    (version,) = client.get(f"/primitives/{name}").json()["versions"]
+    assert version["schema_version"] == "1"
 
 
 @pytest.mark.parametrize(

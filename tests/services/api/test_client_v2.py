@@ -75,6 +75,10 @@ def test_cprim_primitives_learn_and_show_the_rotation(tmp_path, sqlite_server, p
     assert body["schema_version"] == "2"
     assert body["rotation"]["reference_point_m"] == list(peg_recordings.reference_point_m)
     assert body["rotation"]["evidence"]["params"]["contact_torque_nm"] == params.contact_torque_nm
+    listed = cprim(tmp_path, "primitives", "versions", name, env={**env, "COLUMNS": "100"})
+    assert listed.returncode == 0, listed.stderr
+    (row,) = [line for line in listed.stdout.splitlines() if line.strip().startswith("1 ")]
+    assert " v2 " in row, row  # the record's version, beside the translational axes
     with Client(sqlite_server.url, ADMIN_TOKEN) as client:
         learned = client.primitives.version(name, 1)
     refused = cprim(

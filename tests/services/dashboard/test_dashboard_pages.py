@@ -269,7 +269,10 @@ def test_a_version_2_page_shows_the_rotation(admin_ui, learned_peg, learned):
     assert f"Gains {gains['stiffness_nm_rad']:g} N m/rad" in text
     evidence = rotation["evidence"]
     assert f"Rotation windows {evidence['n_inliers']} of {evidence['n_windows']} agree" in text
-    # A version-1 page has no rotation section.
+    listed = _text(admin_ui.get(f"/ui/primitives/{name}"))
+    assert re.search(r"v1 6-D \S+ \S+ UTC latest", listed), listed  # tagged in the versions
+    # A version-1 page has no rotation section, nor its version the tag.
+    assert "6-D" not in _text(admin_ui.get(f"/ui/primitives/{learned.name}"))
     flat = _text(admin_ui.get(f"/ui/primitives/{learned.name}/versions/1"))
     assert "Rotation" not in flat
     assert "Reference point" not in flat
