@@ -202,7 +202,7 @@ def _version_1(
             code="rotation_not_learned",
             message=f"version 1: {source}{more} has no {what}, while {others} other "
             "demonstration(s) have orientation and torque; the rotation is learned from all "
-            "of them or none: leave it out to learn version 2",
+            "of them or none: leave those without out to learn version 2",
         )
         evidence = record.evidence.model_copy(
             update={"warnings": [*record.evidence.warnings, warning]}
