@@ -127,6 +127,7 @@ VERSION: dict[str, Any] = {
     "job_id": JOB_ID,
     "etag": '"c2d20e11ecf2046366a3507e2579c026"',
     "n_compliant_axes": 2,
+    "schema_version": "1",
     "aliases": ["latest", "production"],
     "sources": [{**d, "source": f"log:{d['log_id']}"} for d in _DEMONSTRATIONS],
     "params": _PARAMS,
@@ -327,5 +328,35 @@ RECORD: dict[str, Any] = {
         ],
         "params": _PARAMS,
         "package_version": "0.1.0",
+    },
+}
+
+#: ``POST /primitives`` of peg demonstrations with orientation and torque (version 2): the
+#: centre of compliance at the tip of a 60 mm peg, the contact torque of 2 N at its 5 mm
+#: radius.
+LEARN_6D: dict[str, Any] = {
+    "name": "peg",
+    "demonstrations": [{"log_id": LOG_ID}, {"log_id": OTHER_LOG_ID}],
+    "reference_point_m": [0.0, 0.0, -0.06],
+    "rotation_params": {"contact_torque_nm": 0.01, "torque_residual_nm": 0.005},
+}
+#: A version-2 body: the translation as :data:`RECORD`, and a square peg's turn about the
+#: hole's axis to find its yaw, compliant in tilt about its tip (the rotational evidence
+#: left out).
+RECORD_V2: dict[str, Any] = {
+    **RECORD,
+    "schema_version": "2",
+    "rotation": {
+        "reference_point_m": [0.0, 0.0, -0.06],
+        "direction": [0.0, 0.0, 1.0],
+        "compliant_axes": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+        "execution": {
+            "stiffness_nm_rad": 10.0,
+            "compliant_stiffness_nm_rad": 0.0,
+            "damping_nms_rad": 0.2,
+            "speed_rad_s": 0.1,
+            "travel_rad": 0.35,
+            "torque_limit_nm": 1.0,
+        },
     },
 }

@@ -17,7 +17,20 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from cprim.services.cli_errors import CliError, one_line_errors
-from cprim.services.cli_inputs import cut_seconds, parse_span, split_file_span
+from cprim.services.cli_inputs import (
+    ContactTorqueOption,
+    DrivenShareOption,
+    HoldSigmaOption,
+    MinRotationOption,
+    MinTotalRotationOption,
+    ReferencePointOption,
+    RotationSigmaOption,
+    TorqueResidualOption,
+    TranslationOnlyOption,
+    cut_seconds,
+    parse_span,
+    split_file_span,
+)
 from cprim.services.sim.cli import MassOption, MuOption, RadiusOption, SceneOption, TimestepOption
 
 if TYPE_CHECKING:
@@ -85,8 +98,20 @@ def learn(
             "(either end may be empty); FILE@START:END sets one file's own span.",
         ),
     ] = None,
+    reference_point: ReferencePointOption = None,
+    translation_only: TranslationOnlyOption = False,
+    contact_torque_nm: ContactTorqueOption = None,
+    torque_residual_nm: TorqueResidualOption = None,
+    min_rotation_deg: MinRotationOption = None,
+    sigma_rad2: RotationSigmaOption = None,
+    hold_sigma_rad2: HoldSigmaOption = None,
+    min_total_rotation_deg: MinTotalRotationOption = None,
+    driven_share: DrivenShareOption = None,
 ) -> None:
     """Learn a primitive from demonstrations and print it.
+
+    Version 2 (with a rotational part) when every file carries orientation and torque (not
+    identity and zeros throughout), else version 1; --json says which in schema_version.
 
     MCAP decoding is bounded by CPRIM_MAX_CHUNK_BYTES and CPRIM_MAX_DECOMPRESSED_BYTES.
     """
@@ -95,11 +120,24 @@ def learn(
     from cprim.pipeline.logs import read_demonstration
     from cprim.schemas import LearningWarning
     from cprim.schemas.params import STABILITY_WINDOWS_S
-    from cprim.services.cli_inputs import learning_params
+    from cprim.services.cli_inputs import learning_params, require_rotation, rotation_choices
     from cprim.services.limits import decode_limits_from_env
 
     console = Console(stderr=as_json)
     with one_line_errors():
+        point, rotation, flag = rotation_choices(
+            reference_point,
+            translation_only,
+            {
+                "contact_torque_nm": contact_torque_nm,
+                "torque_residual_nm": torque_residual_nm,
+                "min_rotation_deg": min_rotation_deg,
+                "sigma_rad2": sigma_rad2,
+                "hold_sigma_rad2": hold_sigma_rad2,
+                "min_total_rotation_deg": min_total_rotation_deg,
+                "driven_share": driven_share,
+            },
+        )
         items = param or []
         # A person reads this record: check the window lengths unless told otherwise.
         if not any(item.partition("=")[0].strip() == "stability_windows_s" for item in items):
@@ -120,10 +158,19 @@ def learn(
             chosen = own if own is not None else span  # a file's own span wins over --span
             demo = item.demonstration
             demonstrations.append(demo if chosen is None else cut_seconds(demo, chosen, str(path)))
-        from cprim.pipeline import analyse  # the learning stack: only once the inputs are read
+        if flag is not None:
+            require_rotation(demonstrations, flag)
+        from cprim.pipeline.learn_any import learn_any  # the learning stack: only now
 
-        result = analyse(demonstrations, params)
-        record = result.record
+        learned = learn_any(
+            demonstrations,
+            params,
+            reference_point_m=point,
+            rotation_params=rotation,
+            translation_only=translation_only,
+        )
+        result = learned.translation
+        record = learned.record
         read_warnings = [
             LearningWarning(code="log_read", message=message)
             for item in loaded
