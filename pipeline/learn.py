@@ -147,7 +147,7 @@ def analyse(
         for w, p, name in zip(windows, phases, names, strict=True)
     ]
     choices = [
-        choose_primitive(w, p, name, t0, params.window_s)
+        choose_primitive(w, p, name, t0, params.window_s, max_retrace_deg=2.0 * params.alpha_deg)
         for w, p, name, t0 in zip(windows, phases, names, t0_ns, strict=True)
     ]
     windows = tuple(

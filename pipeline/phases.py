@@ -31,6 +31,15 @@ direction the contacts on both sides admit: in the bench's E1 (human teacher, pa
 funnel demonstrations) one such window in a slide put every point of Phi 18-24 degrees
 from the axis. A lead-in is not eased: before the first contact the tool is in the air.
 
+A recording that began with a free-space approach and ends by moving back the way it came
+ends with a **withdrawal** (the hand taking the tool out: a peg pulled back out of its
+hole, a tool lifted off a funnel), not a stroke back: the trailing phases that move within
+``2 alpha`` of the reversed approach (each is a person's motion, within alpha of what was
+meant) are set aside before the rule above is applied, whether or not they touch (a peg
+rubs the hole's walls on its way out), and cut as a ``lead_out``. A stroke back moves
+along the surface the approach came down onto, across the approach, and is not taken for
+one; a recording without a free-space approach has nothing to retrace.
+
 Times in messages are seconds from the demonstration's first sample, as ``FILE@START:END``.
 """
 
@@ -224,8 +233,32 @@ def _reason(phase: Phase, main: Phase, kept: tuple[int, int], contact_from: int)
     return ""
 
 
+def withdrawal_start(phases: list[Phase], max_retrace_deg: float) -> int:
+    """Index of the first phase of the trailing withdrawal, ``len(phases)`` without one.
+
+    The approach is the leading free-space phase, if the recording has one and something
+    after it; the withdrawal, the longest run of trailing phases each moving within
+    ``max_retrace_deg`` of the reversed approach (module docstring), and not the whole
+    rest of the recording.
+    """
+    if len(phases) < 3 or phases[0].kind != "free":
+        return len(phases)
+    back = -phases[0].direction
+    limit = math.cos(math.radians(max_retrace_deg))
+    start = len(phases)
+    while start > 2 and float(phases[start - 1].direction @ back) >= limit:
+        start -= 1
+    return start
+
+
 def choose_primitive(
-    windows: Windows, phases: list[Phase], where: str, t0_ns: int, window_s: float
+    windows: Windows,
+    phases: list[Phase],
+    where: str,
+    t0_ns: int,
+    window_s: float,
+    *,
+    max_retrace_deg: float = 40.0,
 ) -> PhaseChoice:
     """The windows that are the primitive, by the rule of the module docstring.
 
@@ -241,6 +274,9 @@ def choose_primitive(
         Time of its first sample, for messages.
     window_s
         The window length, seconds.
+    max_retrace_deg
+        How far a withdrawal may move from the reversed approach (:func:`withdrawal_start`),
+        degrees: twice the paper's alpha.
 
     Raises
     ------
@@ -248,11 +284,20 @@ def choose_primitive(
         When the phases against the main motion hold more than ``1 / DOMINANCE`` of the
         agreeing phases' windows.
     """
+    tail = withdrawal_start(phases, max_retrace_deg)
+    withdrawal, phases = phases[tail:], phases[:tail]
     candidates = [p for p in phases if p.kind == "contact"] or [
         p for p in phases if p.kind == "free"
     ]
-    if not candidates:  # only releases: nothing to choose, keep everything
-        return PhaseChoice(np.ones(len(windows), dtype=bool), [])
+    if not candidates:  # only releases: nothing to choose, keep everything but a withdrawal
+        kept = np.ones(len(windows), dtype=bool)
+        if withdrawal:
+            kept[withdrawal[0].start :] = False
+            return PhaseChoice(
+                kept,
+                [(*_span_ns(windows, withdrawal[0].start, len(windows), window_s), "withdrawal")],
+            )
+        return PhaseChoice(kept, [])
     main = max(candidates, key=len)
     # A release ends the primitive: the hand let go. Look no further than the releases
     # on either side of the main phase.
@@ -274,6 +319,8 @@ def choose_primitive(
         reason = _reason(phase, main, (first, last), agree[0].stop)
         keep[phase.start : phase.stop] = not reason
         reasons.extend([reason] * len(phase))
+    for phase in withdrawal:
+        reasons.extend(["lead_out"] * len(phase))
     cut: list[tuple[int, int, str]] = []
     for i, reason in enumerate(reasons):
         if not reason:

@@ -208,3 +208,50 @@ def test_free_windows_after_the_last_contact_are_a_lead_out_not_eased():
     force[late] *= 0.2
     evidence = analyse([demo.model_copy(update={"force_n": force})]).record.evidence
     assert [c.reason for c in evidence.demonstrations[0].cut] == ["lead_out"]
+
+
+def hole_recording(withdrawal_m_s, source="peg.mcap"):
+    """Down through free space, into a hole, out: inside, a side wall presses 3 N along +x
+    and rubs (mu = 0.25) against the motion.
+
+    The withdrawal rubs the wall too and is 1.5 times as long as the insertion: by length
+    and contact alone it would be the primitive, or the two undecided.
+    """
+    rng = np.random.default_rng(3)
+    parts = [((0.0, 0.0, -0.02), 1.0, 0.0), ((0.0, 0.0, -0.01), 2.0, 3.0)]
+    parts.append((withdrawal_m_s, 3.0, 3.0))
+    velocity = np.vstack([np.tile(v, (round(d * RATE_HZ), 1)) for v, d, _ in parts])
+    rub = np.concatenate([np.full(round(d * RATE_HZ), f) for _, d, f in parts])
+    position = np.vstack([np.zeros(3), np.cumsum(velocity / RATE_HZ, axis=0)])
+    velocity = np.vstack([velocity, velocity[-1:]])
+    rub = np.append(rub, rub[-1])
+    unit = velocity / np.linalg.norm(velocity, axis=1, keepdims=True)
+    force = rub[:, None] * (np.array([1.0, 0.0, 0.0]) - MU * unit)
+    t_ns = np.round(np.arange(len(position)) * 1e9 / RATE_HZ).astype(np.int64)
+    return Demonstration(
+        frame_id="base",
+        source=source,
+        pose_t_ns=t_ns,
+        position_m=position + rng.normal(0.0, 5e-5, position.shape),
+        wrench_t_ns=t_ns.copy(),
+        force_n=force + rng.normal(0.0, 0.1, force.shape),
+    )
+
+
+def test_a_withdrawal_back_the_way_the_approach_came_is_a_lead_out():
+    # Pulled back out along the approach, a little askew (30 degrees, within 2 alpha): the
+    # insertion is the primitive, the longer withdrawal is cut after it.
+    askew = 0.01 * np.array([0.0, np.sin(np.radians(30.0)), np.cos(np.radians(30.0))])
+    result = analyse([hole_recording(tuple(askew))])
+    evidence = result.record.evidence.demonstrations[0]
+    assert [c.reason for c in evidence.cut] == ["lead_out"]
+    assert evidence.cut[0].start_ns == pytest.approx(3.0e9, abs=0.2e9)
+    # Learned from the insertion: down, leaning into the wall's push by less than alpha.
+    assert angle_between_deg(np.asarray(result.record.direction), np.array([0, 0, -1.0])) < 20.0
+
+
+def test_a_way_out_across_the_approach_is_not_a_withdrawal():
+    # 50 degrees from the reversed approach (more than 2 alpha): a stroke back, undecided.
+    across = 0.01 * np.array([0.0, np.sin(np.radians(130.0)), -np.cos(np.radians(130.0))])
+    with pytest.raises(AmbiguousPhasesError):
+        analyse([hole_recording(tuple(across))])
