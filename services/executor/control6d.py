@@ -189,6 +189,11 @@ class ImpedanceController6D:
         self.held_periods = self.held_rotation_periods = 0
 
     @property
+    def time_limit_s(self) -> float:
+        """The motion's time limit (the record's ``time_limit_s``), seconds."""
+        return self.execution.time_limit_s
+
+    @property
     def setpoint(self) -> tuple[FloatArray, FloatArray]:
         """The set-point: position (3,) metres and orientation (4,) ``(x, y, z, w)``."""
         return self._position_sp.copy(), self._orientation_sp.copy()

@@ -12,6 +12,11 @@ the goal: the rest point at the funnel's bottom, or the rest line along the groo
 wall) a run succeeds when it ended by the travel rule: it went the primitive's whole way
 without stalling or hitting a limit. On a robot that cannot say whether there is a goal (a
 real one, without ``sim/status``) a run succeeds by a normal stop.
+
+**Seated** (:func:`judge_6d`, a 6-D run on a cell with a goal pose: the peg-in-hole of
+issue 14): a normal stop (stall, travel, or the turn rule) with the tool within
+:data:`SEATED_RADIUS_M` = 1 mm of its goal position and :data:`SEATED_ANGLE_DEG` = 1 degree
+of its goal orientation (the round hole's play lets a seated peg tilt 0.66 degrees).
 """
 
 from __future__ import annotations
@@ -25,12 +30,16 @@ import numpy as np
 from cprim.schemas.api import ExecutionReport
 from cprim.schemas.arrays import FloatArray
 from cprim.services.executor.backend import Trace
+from cprim.services.executor.backend6d import Trace6D
 from cprim.services.executor.control import StopReason
 
 #: A run in a scene with a goal succeeds within this distance of it, metres.
 SUCCESS_RADIUS_M = 0.002
 #: Stop rules that end a motion normally.
-NORMAL_STOPS = (StopReason.STALL, StopReason.TRAVEL)
+NORMAL_STOPS = (StopReason.STALL, StopReason.TRAVEL, StopReason.TURN)
+#: A 6-D run with a goal pose is seated within this distance and angle of it.
+SEATED_RADIUS_M = 0.001
+SEATED_ANGLE_DEG = 1.0
 
 
 @dataclass(frozen=True)
@@ -61,7 +70,13 @@ class RunResult:
     final_orientation_xyzw
         Shape (4,): the tool's orientation at the stop, if the backend measures it.
     trace
-        The sampled motion, if asked for.
+        The sampled motion, if asked for (a 3-D ``Trace``, or a 6-D ``Trace6D``).
+    final_angle_error_deg
+        A 6-D run: the tool's final angle from the goal orientation, degrees (``nan``: no
+        goal); ``None`` for a 3-D run.
+    peak_torque_nm
+        A 6-D run: the largest measured torque about the reference point, N m; ``None``
+        for a 3-D run.
     """
 
     index: int
@@ -75,7 +90,9 @@ class RunResult:
     held_periods: int
     scene: str | None = None
     final_orientation_xyzw: FloatArray | None = None
-    trace: Trace | None = None
+    trace: Trace | Trace6D | None = None
+    final_angle_error_deg: float | None = None
+    peak_torque_nm: float | None = None
 
     def report(self, robot: str) -> ExecutionReport:
         """The execution report of this run by ``robot`` (``POST .../executions``)."""
@@ -99,9 +116,19 @@ class RunResult:
         )
 
     def as_dict(self) -> dict[str, Any]:
-        """A JSON-ready dict (no trace; ``null`` for an unknown distance or orientation)."""
+        """A JSON-ready dict (no trace; ``null`` for an unknown distance or orientation).
+
+        A 6-D run adds ``final_angle_error_deg`` and ``peak_torque_nm`` (a 3-D run's dict is
+        as before).
+        """
         distance = None if math.isnan(self.distance_to_goal_m) else self.distance_to_goal_m
         orientation = self.final_orientation_xyzw
+        extra: dict[str, Any] = {}
+        if self.final_angle_error_deg is not None:
+            angle = self.final_angle_error_deg
+            extra["final_angle_error_deg"] = None if math.isnan(angle) else angle
+        if self.peak_torque_nm is not None:
+            extra["peak_torque_nm"] = self.peak_torque_nm
         return {
             "index": self.index,
             "scene": self.scene,
@@ -114,6 +141,7 @@ class RunResult:
             "duration_s": self.duration_s,
             "stop_reason": str(self.stop_reason),
             "held_periods": self.held_periods,
+            **extra,
         }
 
 
@@ -160,6 +188,25 @@ def judge(stop_reason: StopReason, distance_to_goal_m: float | None, has_goal: b
     return stop_reason in NORMAL_STOPS and distance_to_goal_m <= SUCCESS_RADIUS_M
 
 
+def judge_6d(
+    stop_reason: StopReason,
+    distance_to_goal_m: float | None,
+    angle_to_goal_deg: float | None,
+    has_goal: bool | None,
+) -> bool:
+    """Whether a 6-D run that ended so is a success (seated: the module docstring).
+
+    Without a known goal pose it is :func:`judge`'s rule for the position alone.
+    """
+    if not has_goal or distance_to_goal_m is None or angle_to_goal_deg is None:
+        return judge(stop_reason, distance_to_goal_m, has_goal)
+    return (
+        stop_reason in NORMAL_STOPS
+        and distance_to_goal_m <= SEATED_RADIUS_M
+        and angle_to_goal_deg <= SEATED_ANGLE_DEG
+    )
+
+
 def summarize(results: list[RunResult]) -> ReproductionSummary:
     """Success count, median final distance and the largest peak force of ``results``."""
     distances = [r.distance_to_goal_m for r in results if not math.isnan(r.distance_to_goal_m)]
@@ -173,9 +220,12 @@ def summarize(results: list[RunResult]) -> ReproductionSummary:
 
 __all__ = [
     "NORMAL_STOPS",
+    "SEATED_ANGLE_DEG",
+    "SEATED_RADIUS_M",
     "SUCCESS_RADIUS_M",
     "ReproductionSummary",
     "RunResult",
     "judge",
+    "judge_6d",
     "summarize",
 ]

@@ -46,6 +46,10 @@ class PegCellParams(BaseModel):
         Physics time step, seconds.
     hand_mass_kg
         Mass of the hand body (the flange), kilograms; small beside the peg's.
+    hand_inertia_kg_m2
+        Rotational inertia of the hand body about the tip, each axis, kg m^2: a person's
+        hand adds almost none (the default); a robot's flange adds its wrist's
+        (:mod:`services.sim.peg_backend`).
     solref_s
         Time constant of the contacts (MuJoCo's ``solref``, critically damped), seconds:
         0.004 s sinks the tip 0.05 mm under a 7 N push where the default 0.02 s sinks it
@@ -59,6 +63,7 @@ class PegCellParams(BaseModel):
     mu: float = Field(0.25, ge=0.0, le=2.0, allow_inf_nan=False)
     timestep_s: float = Field(0.001, gt=0.0, le=0.005, allow_inf_nan=False)
     hand_mass_kg: float = Field(0.01, gt=0.0, le=1.0, allow_inf_nan=False)
+    hand_inertia_kg_m2: float = Field(1e-7, gt=0.0, le=1.0, allow_inf_nan=False)
     solref_s: float = Field(0.004, gt=0.0, le=0.1, allow_inf_nan=False)
     frame_id: str = Field("base", min_length=1)
 
@@ -66,6 +71,7 @@ class PegCellParams(BaseModel):
 def peg_cell_xml(scene: PegScene, params: PegCellParams) -> str:
     """The MJCF of the cell: the workpiece, the hand and the peg with its sensors."""
     peg = scene.peg
+    inertia = " ".join([f"{params.hand_inertia_kg_m2:.9g}"] * 3)
     return f"""<mujoco model="cprim-peg-{scene.name}">
   <option timestep="{params.timestep_s:.9g}" cone="elliptic" gravity="0 0 {-GRAVITY_M_S2}"/>
   <default>
@@ -76,7 +82,7 @@ def peg_cell_xml(scene: PegScene, params: PegCellParams) -> str:
     {scene.mjcf()}
     <body name="hand" gravcomp="1">
       <freejoint name="hand"/>
-      <inertial pos="0 0 0" mass="{params.hand_mass_kg:.9g}" diaginertia="1e-7 1e-7 1e-7"/>
+      <inertial pos="0 0 0" mass="{params.hand_mass_kg:.9g}" diaginertia="{inertia}"/>
       <body name="peg" gravcomp="1">
         {peg.mjcf()}
         <site name="sensor" pos="0 0 {peg.length_m:.9g}"/>
