@@ -2,9 +2,11 @@
 
 E1 (Fig. 8) direction error against the number of demonstrations, E2 (Figs. 9a-c) the
 number of compliant axes, E3 (Fig. 11) sliding along the side of the groove, E4 (Fig. 12)
-reproduction on changed funnels against a stiff controller and a DMP, and the speed of the
-simulation. Each experiment module returns an :class:`Outcome` (claims, tables, figures,
-notes) that :mod:`bench.paper.report` turns into ``report.md`` and rich tables.
+reproduction on changed funnels against a stiff controller and a DMP, E5 (issue 14) a
+6-D primitive inserting a tilted peg against the 3-D primitive, a stiff controller and a
+DMP, and the speed of the simulation. Each experiment module returns an :class:`Outcome`
+(claims, tables, figures, notes) that :mod:`bench.paper.report` turns into ``report.md``
+and rich tables.
 
 This module holds what the experiments share: the run's sizes (:class:`Settings`), the
 teacher and sensor of one demonstration (:func:`demonstration_params`, from a
@@ -52,15 +54,16 @@ class Settings:
     e3_set: int
     e4_starts: int
     speed_reps: int
+    e5_starts: int = 50
     seed: int = SEED
 
     @classmethod
     def full(cls) -> Settings:
-        return cls(False, 8, 64, 100, 100, 30, 100, 5)
+        return cls(False, 8, 64, 100, 100, 30, 100, 5, 50)
 
     @classmethod
     def quick_run(cls) -> Settings:
-        return cls(True, 1, 16, 10, 8, 8, 6, 1)
+        return cls(True, 1, 16, 10, 8, 8, 6, 1, 8)
 
     def rng(self, experiment: int, *more: int) -> np.random.Generator:
         """An independent, reproducible random stream for ``experiment`` (and sub-streams)."""

@@ -1,6 +1,6 @@
 """``python -m bench.paper [--quick] [--teacher NAME] [--compare] [--check] [--out DIR]``.
 
-Runs E1-E4 and the speed measurement with fixed seeds, shows progress bars, prints the
+Runs E1-E5 and the speed measurement with fixed seeds, shows progress bars, prints the
 tables and writes ``report.md``, ``claims.json`` and the PNG figures into ``--out``
 (default ``bench/results/paper``, which git ignores). ``--teacher`` picks the teaching style
 of E1-E3 (``human``, the default, or ``precise``); ``--compare`` runs E1-E3 with both, the
@@ -32,6 +32,7 @@ from bench.paper import (
     e3_side,
     e4_figure,
     e4_reproduce,
+    e5_peg,
     report,
 )
 from bench.sim_speed import GOAL_RT, controller_run, rt_factors
@@ -147,6 +148,8 @@ def main(argv: list[str] | None = None) -> int:
             (e4_figure.distance_figure(data, out / "e4_final_distance.png"), "final distances"),
         ]
         outcomes.append(e4_reproduce.outcome(data, figures, time.perf_counter() - e4_began))
+        step = task("E5 peg-in-hole runs", e5_peg.work_units(settings))
+        outcomes.append(e5_peg.run(settings, styles[0], step))
         outcomes.append(speed(settings, data, task("speed (bench.sim_speed)", 1)))
     runtime = time.perf_counter() - began
     path = report.write(out, outcomes, styles, settings, runtime)

@@ -281,7 +281,7 @@ def execute_6d(
             break
         lever = pose_law.rotate(at_point.orientation_xyzw, point)
         force = wrench[:3]
-        backend.command(force, wrench[3:] + np.cross(lever, force))
+        backend.command(force, wrench[3:] + pose_law.cross(lever, force))
         backend.step()
         state = backend.read_state()
         at_point = at_reference_point(_tool_state(state), point)

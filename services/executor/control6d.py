@@ -101,10 +101,10 @@ def at_reference_point(tool: PoseState, reference_point_m: npt.ArrayLike) -> Pos
     return PoseState(
         _vec3(tool.position_m) + r,
         q,
-        _vec3(tool.velocity_m_s) + np.cross(omega, r),
+        _vec3(tool.velocity_m_s) + pose_law.cross(omega, r),
         omega,
         force,
-        _vec3(tool.torque_nm) - np.cross(r, force),
+        _vec3(tool.torque_nm) - pose_law.cross(r, force),
     )
 
 

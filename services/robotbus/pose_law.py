@@ -99,12 +99,19 @@ def exp(rotation_vector: npt.ArrayLike) -> FloatArray:
     return np.array([r[0] * s, r[1] * s, r[2] * s, math.cos(0.5 * angle)])
 
 
+def cross(a: npt.ArrayLike, b: npt.ArrayLike) -> FloatArray:
+    """``a x b`` of two 3-vectors (``numpy.cross`` without its per-call overhead, ~20x)."""
+    ax, ay, az = np.asarray(a, dtype=np.float64).reshape(3).tolist()
+    bx, by, bz = np.asarray(b, dtype=np.float64).reshape(3).tolist()
+    return np.array([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx])
+
+
 def rotate(q: FloatArray, vector: npt.ArrayLike) -> FloatArray:
     """``vector`` rotated by ``q`` (``R(q) v``)."""
     v = np.asarray(vector, dtype=np.float64).reshape(3)
     u = q[:3]
-    t = 2.0 * np.cross(u, v)
-    rotated: FloatArray = v + q[3] * t + np.cross(u, t)
+    t = 2.0 * cross(u, v)
+    rotated: FloatArray = v + q[3] * t + cross(u, t)
     return rotated
 
 
@@ -161,6 +168,7 @@ __all__ = [
     "angle_between",
     "command_wrench",
     "conjugate",
+    "cross",
     "exp",
     "log",
     "multiply",

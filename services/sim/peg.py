@@ -30,6 +30,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from cprim.schemas.arrays import FloatArray
 from cprim.services.errors import SimulationError
+from cprim.services.robotbus import pose_law
 from cprim.services.sim.peg_scenes import START_GAP_M, PegScene
 
 GRAVITY_M_S2 = 9.81
@@ -208,7 +209,7 @@ class PegCell:
         reading = self.data.sensordata
         lever = self.data.xipos[self._peg] - self.data.site_xpos[self._site]
         force = -(rotation @ reading[0:3]) - self._weight_n
-        torque = -(rotation @ reading[3:6]) - np.cross(lever, self._weight_n)
+        torque = -(rotation @ reading[3:6]) - pose_law.cross(lever, self._weight_n)
         return force, torque
 
     def contact_wrench(self) -> tuple[FloatArray, FloatArray]:

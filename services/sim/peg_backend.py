@@ -34,6 +34,7 @@ from scipy.spatial.transform import Rotation
 
 from cprim.schemas.arrays import FloatArray
 from cprim.services.errors import InvalidArgumentError
+from cprim.services.robotbus import pose_law
 from cprim.services.sim.peg import PegCell, PegCellParams
 from cprim.services.sim.peg_scenes import PegScene, build_peg_scene
 
@@ -140,7 +141,7 @@ class PegBackend:
         state.time_s = cell.time_s
         state.position_m = sensor
         state.orientation_xyzw = cell.orientation_xyzw
-        state.velocity_m_s = cell.velocity_m_s + np.cross(omega, sensor - cell.tip_m)
+        state.velocity_m_s = cell.velocity_m_s + pose_law.cross(omega, sensor - cell.tip_m)
         state.angular_velocity_rad_s = omega
         state.force_n, state.torque_nm = cell.sensor_wrench()
         return state
@@ -150,7 +151,7 @@ class PegBackend:
         force = np.asarray(force_n, dtype=np.float64)
         lever = self.cell.sensor_m - self.cell.tip_m
         self.cell.apply_wrench(
-            force, np.asarray(torque_nm, dtype=np.float64) + np.cross(lever, force)
+            force, np.asarray(torque_nm, dtype=np.float64) + pose_law.cross(lever, force)
         )
 
     def step(self) -> None:

@@ -46,7 +46,7 @@ def test_quick_check_run_exits_as_its_claims_say(tmp_path):
     summary_at = report.index("| teacher | claim (paper / docs) | re-measured here |")
     assert teacher_at < summary_at
     assert "\n| human | 8-12 | 5-10 |" in report
-    for key in ("E1", "E2", "E3", "E4", "speed"):
+    for key in ("E1", "E2", "E3", "E4", "E5", "speed"):
         assert any(c["experiment"] == key for c in claims), key
     for scene in ("free", "wall", "groove", "funnel"):
         assert any(c["experiment"] == "E2" and f", {scene}, " in c["claim"] for c in claims)
