@@ -70,13 +70,13 @@ BOTH_AXES = "reference: the learned record, compliant about both horizontal axes
 JAM_NOTE = (
     "Why a run jams: about a stiff rotational axis the executor holds the start orientation "
     "at K_r = 10 N m/rad, so a peg tilted theta about it is straightened only by a contact "
-    "torque K_r theta about the tip. The walls push on the peg's side at most the hole's "
-    "30 mm from the tip, with at most the set-point's force cap (10 N): 0.3 N m, so a "
-    "tilt above about 0.3 / 10 rad = 1.7 degrees about a stiff axis stalls the peg in the "
-    "hole's mouth (the tip's contact with the chamfer passes through the tip, the sphere's "
-    "centre, and makes no torque about it). The 6-D primitive straightens every tilt about "
-    "its compliant axes; a record with one horizontal compliant axis jams on starts tilted "
-    "more than about 1.7 degrees about the other."
+    "torque K_r theta about the tip (the chamfer's push on the round tip passes through the "
+    "tip and makes none). The walls push on the peg's side at most 30-34 mm from the tip "
+    "with about the set-point's force cap (10 N; it bounds the spring, the contact peaks "
+    "reached 13 N): 0.3-0.5 N m, so a tilt above 1.7-2.9 degrees about a stiff axis stalls "
+    "the peg in the hole's mouth. Measured on the full run's 50 starts with the human "
+    "teacher's record (compliant about x alone): every start tilted less than 2.9 degrees "
+    "about the stiff horizontal axis seated, every one tilted more jammed (0.5 N m)."
 )
 
 
