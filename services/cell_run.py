@@ -10,6 +10,12 @@ outside both packages, is the one place that imports the two to run a record on 
   cell of a scene (by name or built), the record run from each start with
   :func:`services.executor.run.run_local` and judged by the executor's one success rule.
   The demo, the benchmarks and the tests call it.
+- :func:`reproduce_peg` ``(record, scene, *, starts, count, seed, cell_params, options,
+  rotation_options, trace_period_s, on_result) -> list[RunResult]``: the same for a
+  version-2 (6-D) record on the peg cell of a scene (by name or built, with a robot's hand:
+  :func:`services.sim.peg_backend.open_peg_backend`), run from each start with
+  :func:`services.executor.run6d.run_local_6d` and judged seated or not
+  (:func:`services.executor.results.judge_6d`).
 - :func:`sim_reproduce_command`: the body of ``cprim sim reproduce``, a deprecated alias
   of ``cprim execute --record FILE --backend sim --scene NAME`` that keeps its own flags and
   output (a table, or one JSON object) and says on stderr, after its output, what replaces
@@ -38,15 +44,22 @@ from rich.table import Table
 
 from cprim.schemas import PrimitiveRecord
 from cprim.schemas.arrays import FloatArray
+from cprim.schemas.primitive_v2 import PrimitiveRecordV2
 from cprim.services.cli_errors import parse_point
 from cprim.services.errors import InvalidArgumentError
+from cprim.services.executor.backend6d import Pose
 from cprim.services.executor.control import ControllerOptions
 from cprim.services.executor.errors import InvalidRecordError
+from cprim.services.executor.options import RotationOptions
 from cprim.services.executor.records import load_record, with_axes
 from cprim.services.executor.results import SUCCESS_RADIUS_M, RunResult, summarize
 from cprim.services.executor.run import StopSignal, run_local
+from cprim.services.executor.run6d import run_local_6d
 from cprim.services.sim.backend import open_backend
 from cprim.services.sim.params import CellParams, make_params
+from cprim.services.sim.peg import PegCellParams
+from cprim.services.sim.peg_backend import open_peg_backend
+from cprim.services.sim.peg_scenes import PegScene
 from cprim.services.sim.scene import GoalKind, Scene
 from cprim.services.sim.scenes import build_scene
 
@@ -119,6 +132,56 @@ def reproduce(
         seed=seed,
         options=options,
         stop=stop,
+        on_result=on_result,
+        trace_period_s=trace_period_s,
+    )
+
+
+def reproduce_peg(
+    record: PrimitiveRecordV2,
+    scene: PegScene | str,
+    *,
+    starts: list[Pose] | None = None,
+    count: int = 20,
+    seed: int = 0,
+    cell_params: PegCellParams | None = None,
+    options: ControllerOptions | None = None,
+    rotation_options: RotationOptions | None = None,
+    trace_period_s: float | None = None,
+    on_result: Callable[[RunResult], None] | None = None,
+) -> list[RunResult]:
+    """Run ``record`` on the peg cell of ``scene`` from each start and judge every run.
+
+    Parameters
+    ----------
+    record
+        A version-2 record with a rotational part; checked before any motion.
+    scene
+        A peg scene, or its name in :data:`services.sim.peg_scenes.PEG_SCENES`.
+    starts
+        Tool-origin poses (the F/T sensor's position and the orientation) above the work,
+        placed on it straight below; ``None`` draws ``count`` of the scene's own starts
+        with ``seed``.
+    cell_params
+        The cell (friction, time step); the hand is always the robot's.
+    options, rotation_options, trace_period_s, on_result
+        As :func:`services.executor.run6d.run_local_6d`.
+
+    Raises
+    ------
+    UnknownSceneError, InvalidRecordError, SimulationError
+        An unknown scene; a record that cannot run here; a start that cannot be placed, or
+        diverged physics.
+    """
+    backend = open_peg_backend(scene, cell_params)
+    return run_local_6d(
+        record,
+        backend,
+        starts=starts,
+        count=count,
+        seed=seed,
+        options=options,
+        rotation_options=rotation_options,
         on_result=on_result,
         trace_period_s=trace_period_s,
     )
@@ -219,4 +282,4 @@ def sim_reproduce_command(
     print(DEPRECATION, file=sys.stderr)
 
 
-__all__ = ["DEPRECATION", "reproduce", "sim_reproduce_command"]
+__all__ = ["DEPRECATION", "reproduce", "reproduce_peg", "sim_reproduce_command"]

@@ -8,7 +8,7 @@ The 6-D counterpart of :func:`services.executor.run.run_local`::
 
 with ``backend`` a :class:`~services.executor.backend6d.CellBackend6D` (the MuJoCo peg
 cell: :func:`services.sim.peg_backend.open_peg_backend`; by scene name,
-:func:`services.cell_run6d.reproduce_peg`). The record is checked before any motion
+:func:`services.cell_run.reproduce_peg`). The record is checked before any motion
 (:func:`~services.executor.records.check_record_6d`, for the backend's frame, mass,
 rotational inertia and period); then, from each start, the tool is put at rest there, the
 :class:`~services.executor.control6d.ImpedanceController6D` runs about the record's

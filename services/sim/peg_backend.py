@@ -3,7 +3,7 @@
 :class:`PegBackend` implements the executor's 6-D protocols
 (:class:`services.executor.backend6d.Backend6D` and ``CellBackend6D``) structurally, as
 :class:`services.sim.backend.MujocoBackend` does the 3-D ones: the sim never imports the
-executor; :mod:`services.cell_run6d` puts the two together.
+executor; :mod:`services.cell_run` puts the two together.
 
 - **State**: the tool origin (the F/T sensor's site, :attr:`PegCell.sensor_m`), the peg's
   orientation, the origin's velocity ``v_tip + omega x (s - tip)``, the angular velocity,

@@ -2,7 +2,7 @@
 
 The backend's conventions against physics (a force through the tip commanded about the
 tool origin does not turn the peg; the reading at rest is the contact wrench), then a
-hand-made version-2 record run through :func:`services.cell_run6d.reproduce_peg`: compliant
+hand-made version-2 record run through :func:`services.cell_run.reproduce_peg`: compliant
 about both horizontal axes it seats a peg that starts tilted; holding its orientation
 stiff (what a version-1 executor does) it jams from a 10-degree tilt.
 """
@@ -15,7 +15,7 @@ import pytest
 from cprim.schemas import ExecutionParams
 from cprim.schemas.primitive_v2 import PrimitiveRecordV2
 from cprim.schemas.rotation import RotationalPart
-from cprim.services.cell_run6d import reproduce_peg
+from cprim.services.cell_run import reproduce_peg
 from cprim.services.executor.errors import InvalidRecordError
 from cprim.services.executor.results import SEATED_ANGLE_DEG, SEATED_RADIUS_M
 from cprim.services.executor.run6d import run_local_6d
