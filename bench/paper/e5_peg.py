@@ -261,7 +261,26 @@ def _record_text(record: PrimitiveRecordV2) -> str:
     return (
         f"direction {_vector(record.direction)}, {record.n_compliant_axes} translational "
         f"compliant axes; rotation: {angular}, {rotation.n_compliant_axes} rotational "
-        "compliant axes " + " ".join(_vector(a) for a in rotation.compliant_axes)
+        + " ".join(["compliant axes", *(_vector(a) for a in rotation.compliant_axes)])
+    )
+
+
+def _evidence_text(record: PrimitiveRecordV2) -> str:
+    """The rotational BIC and each demonstration's contact-explained turn, degrees."""
+    assert record.rotation is not None
+    evidence = record.rotation.evidence
+    if evidence is None:
+        return "no rotational evidence"
+    turns = [
+        f"{math.degrees(float(np.linalg.norm(d.contact_rotation_rad))):.1f}"
+        for d in evidence.demonstrations
+    ]
+    drift = math.degrees(math.sqrt(evidence.params.hold_sigma_rad2))
+    return (
+        "BIC of 0-3 rotational axes "
+        + ", ".join(f"{b:.1f}" for b in evidence.bic)
+        + f"; the turn the contact explains per demonstration {', '.join(turns)} degrees "
+        f"against a held tool's drift of {drift:.0f} degrees"
     )
 
 
@@ -272,8 +291,10 @@ def _learned_note(learned: Learning6D, precise: Learning6D, teacher: str) -> str
     ex = rotation.execution
     return (
         f"Learned from {N_DEMOS} {teacher}-teacher demonstrations about the tip "
-        f"{_vector(rotation.reference_point_m)} m: {_record_text(record)}; from the "
-        f"precise teacher: {_record_text(precise.record)}. Rotational gains: stiff "
+        f"{_vector(rotation.reference_point_m)} m: {_record_text(record)} "
+        f"({_evidence_text(record)}); from the precise teacher: "
+        f"{_record_text(precise.record)} ({_evidence_text(precise.record)}). Rotational "
+        "gains: stiff "
         f"{ex.stiffness_nm_rad:g} N m/rad, damping {ex.damping_nms_rad:g} N m s/rad, "
         f"torque limit {ex.torque_limit_nm:g} N m (set-point cap half of it). Starts: the tip "
         f"up to {1e3 * OFFSET_M:g} mm off the axis (uniform over the disc), tilted up to "
