@@ -1,8 +1,8 @@
 """``python -m bench.paper [--quick] [--teacher NAME] [--compare] [--check] [--out DIR]``.
 
-Also ``[--only e1,e2,e3,e4] [--seed N]``.
+Also ``[--only e1,e2,e3,e4,e5] [--seed N]``.
 
-Runs E1-E4 and the speed measurement with fixed seeds, shows progress bars, prints the
+Runs E1-E5 and the speed measurement with fixed seeds, shows progress bars, prints the
 tables and writes ``report.md``, ``claims.json`` and the PNG figures into ``--out``
 (default ``bench/results/paper``, which git ignores). ``--teacher`` picks the teaching style
 of E1-E3 (``human``, the default, or ``precise``); ``--compare`` runs E1-E3 with both, the
@@ -38,6 +38,7 @@ from bench.paper import (
     e3_side,
     e4_figure,
     e4_reproduce,
+    e5_peg,
     report,
 )
 from bench.sim_speed import GOAL_RT, controller_run, rt_factors
@@ -46,7 +47,7 @@ from cprim.services.sim.scenes import build_scene
 
 DEFAULT_OUT = Path(__file__).resolve().parents[1] / "results" / "paper"
 SPEED_STARTS = 5
-EXPERIMENTS = ("e1", "e2", "e3", "e4")
+EXPERIMENTS = ("e1", "e2", "e3", "e4", "e5")
 
 
 def experiments(text: str) -> tuple[str, ...]:
@@ -156,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
         "--only",
         type=experiments,
         default=EXPERIMENTS,
-        help="experiments to run, comma-separated (e1,e2,e3,e4; e4 includes the speed)",
+        help="experiments to run, comma-separated (e1,e2,e3,e4,e5; e4 includes the speed)",
     )
     parser.add_argument("--seed", type=int, default=None, help="seed of every draw (2017)")
     args = parser.parse_args(argv)
@@ -193,6 +194,9 @@ def main(argv: list[str] | None = None) -> int:
                 outcomes.append(experiment.run(settings, style, out, step))
         if "e4" in only:
             outcomes += e4_and_speed(settings, styles[0], out, task)
+        if "e5" in only:
+            step = task("E5 peg-in-hole runs", e5_peg.work_units(settings))
+            outcomes.append(e5_peg.run(settings, styles[0], step))
     runtime = time.perf_counter() - began
     path = report.write(out, outcomes, styles, settings, runtime)
     report.show(console, outcomes, styles)

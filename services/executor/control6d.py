@@ -101,10 +101,10 @@ def at_reference_point(tool: PoseState, reference_point_m: npt.ArrayLike) -> Pos
     return PoseState(
         _vec3(tool.position_m) + r,
         q,
-        _vec3(tool.velocity_m_s) + np.cross(omega, r),
+        _vec3(tool.velocity_m_s) + pose_law.cross(omega, r),
         omega,
         force,
-        _vec3(tool.torque_nm) - np.cross(r, force),
+        _vec3(tool.torque_nm) - pose_law.cross(r, force),
     )
 
 
@@ -187,6 +187,11 @@ class ImpedanceController6D:
         self._slow_since: float | None = None
         self.peak_force_n = self.peak_torque_nm = 0.0
         self.held_periods = self.held_rotation_periods = 0
+
+    @property
+    def time_limit_s(self) -> float:
+        """The motion's time limit (the record's ``time_limit_s``), seconds."""
+        return self.execution.time_limit_s
 
     @property
     def setpoint(self) -> tuple[FloatArray, FloatArray]:
