@@ -222,7 +222,7 @@ def _stops(results: list[RunResult]) -> str:
 def results_table(runs: list[E5Runs]) -> TableData:
     rows = []
     for r in runs:
-        distance, angle = 1e3 * r.values("distance_to_goal_m"), r.values("final_angle_error_deg")
+        distance, angle = 1e3 * r.values("distance_to_goal_m"), r.values("angle_to_goal_deg")
         force, torque = r.values("peak_force_n"), r.values("peak_torque_nm")
         rows.append(
             [

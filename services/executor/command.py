@@ -44,7 +44,7 @@ from cprim.services.executor.refs import parse_ref
 from cprim.services.executor.reports import Delivery, post_reports
 from cprim.services.executor.run import RunResult, StopSignal, reports_of, run_local, run_zenoh
 from cprim.services.executor.settings import ExecutorSettings, load_executor_settings
-from cprim.services.executor.zenoh6d import DEFAULT_INERTIA_KG_M2, RunResult6D
+from cprim.services.executor.zenoh6d import DEFAULT_INERTIA_KG_M2
 from cprim.services.robotbus.keys import check_robot
 from cprim.services.robotbus.security import BusSecurity, load_security
 from cprim.services.robotbus.session import Mode, check_endpoints
@@ -228,7 +228,7 @@ def _mm(vector: FloatArray) -> str:
 
 def print_runs(results: list[RunResult], console: Console) -> None:
     """The runs as a rich table."""
-    six_d = any(isinstance(r, RunResult6D) for r in results)
+    six_d = any(r.angle_to_goal_deg is not None for r in results)
     table = Table(title="runs", title_justify="left")
     names = ["run", "start mm", "success", "stop", "final mm", "to goal mm"]
     names += ["to goal deg", "peak N", "peak N m", "s"] if six_d else ["peak N", "s"]
@@ -245,8 +245,8 @@ def print_runs(results: list[RunResult], console: Console) -> None:
             distance,
         ]
         if six_d:
-            angle = r.angle_to_goal_deg if isinstance(r, RunResult6D) else math.nan
-            torque = r.peak_torque_nm if isinstance(r, RunResult6D) else math.nan
+            angle = math.nan if r.angle_to_goal_deg is None else r.angle_to_goal_deg
+            torque = math.nan if r.peak_torque_nm is None else r.peak_torque_nm
             row += ["-" if math.isnan(angle) else f"{angle:.2f}", f"{r.peak_force_n:.1f}"]
             row.append("-" if math.isnan(torque) else f"{torque:.3f}")
         else:

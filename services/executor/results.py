@@ -71,7 +71,7 @@ class RunResult:
         Shape (4,): the tool's orientation at the stop, if the backend measures it.
     trace
         The sampled motion, if asked for (a 3-D ``Trace``, or a 6-D ``Trace6D``).
-    final_angle_error_deg
+    angle_to_goal_deg
         A 6-D run: the tool's final angle from the goal orientation, degrees (``nan``: no
         goal); ``None`` for a 3-D run.
     peak_torque_nm
@@ -91,7 +91,7 @@ class RunResult:
     scene: str | None = None
     final_orientation_xyzw: FloatArray | None = None
     trace: Trace | Trace6D | None = None
-    final_angle_error_deg: float | None = None
+    angle_to_goal_deg: float | None = None
     peak_torque_nm: float | None = None
 
     def report(self, robot: str) -> ExecutionReport:
@@ -118,15 +118,15 @@ class RunResult:
     def as_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (no trace; ``null`` for an unknown distance or orientation).
 
-        A 6-D run adds ``final_angle_error_deg`` and ``peak_torque_nm`` (a 3-D run's dict is
+        A 6-D run adds ``angle_to_goal_deg`` and ``peak_torque_nm`` (a 3-D run's dict is
         as before).
         """
         distance = None if math.isnan(self.distance_to_goal_m) else self.distance_to_goal_m
         orientation = self.final_orientation_xyzw
         extra: dict[str, Any] = {}
-        if self.final_angle_error_deg is not None:
-            angle = self.final_angle_error_deg
-            extra["final_angle_error_deg"] = None if math.isnan(angle) else angle
+        if self.angle_to_goal_deg is not None:
+            angle = self.angle_to_goal_deg
+            extra["angle_to_goal_deg"] = None if math.isnan(angle) else angle
         if self.peak_torque_nm is not None:
             extra["peak_torque_nm"] = self.peak_torque_nm
         return {
@@ -196,14 +196,19 @@ def judge_6d(
 ) -> bool:
     """Whether a 6-D run that ended so is a success (seated: the module docstring).
 
-    Without a known goal pose it is :func:`judge`'s rule for the position alone.
+    ``has_goal`` ``None``: not known (a real robot: a normal stop succeeds). A goal known
+    in position, orientation or both (a plate has no position goal, ``distance_to_goal_m``
+    ``None``): a normal stop within :data:`SEATED_RADIUS_M` and :data:`SEATED_ANGLE_DEG`
+    of what is known; neither known, or no goal: :func:`judge`'s travel rule.
     """
-    if not has_goal or distance_to_goal_m is None or angle_to_goal_deg is None:
-        return judge(stop_reason, distance_to_goal_m, has_goal)
+    if has_goal is None:
+        return stop_reason in NORMAL_STOPS
+    if not has_goal or (distance_to_goal_m is None and angle_to_goal_deg is None):
+        return stop_reason is StopReason.TRAVEL
     return (
         stop_reason in NORMAL_STOPS
-        and distance_to_goal_m <= SEATED_RADIUS_M
-        and angle_to_goal_deg <= SEATED_ANGLE_DEG
+        and (distance_to_goal_m is None or distance_to_goal_m <= SEATED_RADIUS_M)
+        and (angle_to_goal_deg is None or angle_to_goal_deg <= SEATED_ANGLE_DEG)
     )
 
 

@@ -176,7 +176,7 @@ def run_zenoh(
     frame, ``mass_kg`` and the robot's 1 kHz controller. A version-2 record with a
     rotational part runs with the 6-D law (:mod:`services.executor.zenoh6d`: checked with
     ``inertia_kg_m2`` too, refused on a simulated robot that follows version 1 only; its
-    results are :class:`~services.executor.zenoh6d.RunResult6D`); any other as version 1.
+    results carry ``angle_to_goal_deg`` and ``peak_torque_nm``); any other as version 1.
 
     Parameters
     ----------

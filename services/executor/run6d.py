@@ -55,7 +55,7 @@ def result_of(index: int, run: Execution6D, backend: CellBackend6D) -> RunResult
         scene=backend.scene,
         final_orientation_xyzw=run.final_xyzw,
         trace=run.trace,
-        final_angle_error_deg=angle,
+        angle_to_goal_deg=angle,
         peak_torque_nm=run.peak_torque_nm,
     )
 

@@ -19,11 +19,11 @@ advance`).
   (:func:`~services.executor.control6d.at_reference_point`), ``advance``, and one
   ``ImpedanceCommandV2`` stamped with the pose's stamp; at a stop, a stale state or an
   interruption, HOLD (version 2) :data:`~services.executor.zenoh_backend.HOLD_REPEATS` times.
-- **Success** (:func:`judge_6d`): the issue's seated rule where the robot reports the goal
-  (``sim/status``: ``distance_to_goal_m`` and ``angle_to_goal_deg``): a normal stop
-  (:data:`~services.executor.results.NORMAL_STOPS`, ``turn`` among them) with the
-  reference point within :data:`SEATED_M` of its goal and the orientation within
-  :data:`SEATED_DEG`; a robot that reports neither: a normal stop.
+- **Success** (:func:`~services.executor.results.judge_6d`): the issue's seated rule where
+  the robot reports the goal (``sim/status``: ``distance_to_goal_m`` and
+  ``angle_to_goal_deg``): a normal stop (:data:`~services.executor.results.NORMAL_STOPS`,
+  ``turn`` among them) with the reference point within 1 mm of its goal and the
+  orientation within 1 degree; a robot without ``sim/status``: a normal stop.
 
 Positions in the results are the reference point's (the peg's tip), base frame.
 """
@@ -42,14 +42,10 @@ from cprim.services.executor.control6d import ImpedanceController6D, PoseState, 
 from cprim.services.executor.errors import RobotLinkError
 from cprim.services.executor.options import RotationOptions
 from cprim.services.executor.records import check_record_6d
-from cprim.services.executor.results import NORMAL_STOPS, RunResult
+from cprim.services.executor.results import RunResult, judge_6d
 from cprim.services.executor.robot_state import RobotState
 from cprim.services.executor.zenoh_backend import HOLD_REPEATS, RemoteExecution, ZenohRobot
 
-#: Seated: the reference point within this of its goal, metres (issue 14's E5 rule).
-SEATED_M = 0.001
-#: Seated: the orientation within this of a seated one, degrees (issue 14's E5 rule).
-SEATED_DEG = 1.0
 #: Default rotational inertia of the tool about the reference point for the record checks,
 #: kg m^2: a hand-held tool's (docs/algorithm.md#rotational-execution-parameters).
 DEFAULT_INERTIA_KG_M2 = 2e-3
@@ -72,48 +68,6 @@ class RemoteExecution6D(RemoteExecution):
     """
 
     peak_torque_nm: float = 0.0
-
-
-@dataclass(frozen=True)
-class RunResult6D(RunResult):
-    """A :class:`~services.executor.results.RunResult` of a 6-D run (positions: the point's).
-
-    Attributes
-    ----------
-    angle_to_goal_deg
-        The robot's angle to a seated orientation at the stop, degrees (``nan``: unknown).
-    peak_torque_nm
-        Largest measured torque about the reference point, N m.
-    """
-
-    angle_to_goal_deg: float = math.nan
-    peak_torque_nm: float = 0.0
-
-    def as_dict(self) -> dict[str, Any]:
-        """:meth:`RunResult.as_dict` and ``angle_to_goal_deg`` (``null``), ``peak_torque_nm``."""
-        angle = None if math.isnan(self.angle_to_goal_deg) else self.angle_to_goal_deg
-        extra = {"angle_to_goal_deg": angle, "peak_torque_nm": self.peak_torque_nm}
-        return {**super().as_dict(), **extra}
-
-
-def judge_6d(
-    stop_reason: StopReason, distance_m: float | None, angle_deg: float | None, has_goal: bool
-) -> bool:
-    """Whether a 6-D run that ended so is a success (module docstring).
-
-    ``has_goal``: the robot answers ``sim/status`` (a real robot does not: a normal stop
-    succeeds); ``distance_m`` and ``angle_deg`` ``None`` where it reports no such goal (a
-    plate has no position goal); with neither, the travel rule, as :func:`~.results.judge`.
-    """
-    if stop_reason not in NORMAL_STOPS:
-        return False
-    if not has_goal:
-        return True
-    if distance_m is None and angle_deg is None:  # a scene without a goal: the whole way
-        return stop_reason is StopReason.TRAVEL
-    return (distance_m is None or distance_m <= SEATED_M) and (
-        angle_deg is None or angle_deg <= SEATED_DEG
-    )
 
 
 def _number(status: dict[str, Any] | None, key: str) -> float | None:
@@ -256,16 +210,18 @@ class Remote6D:
         )
 
     @staticmethod
-    def result(index: int, run: RemoteExecution6D, status: dict[str, Any] | None) -> RunResult6D:
+    def result(index: int, run: RemoteExecution6D, status: dict[str, Any] | None) -> RunResult:
         """The result of one run, judged on what the robot's ``sim/status`` says."""
         distance = _number(status, "distance_to_goal_m")
         angle = _number(status, "angle_to_goal_deg")
         scene = None if status is None else status.get("scene")
-        return RunResult6D(
+        return RunResult(
             index=index,
             start_m=run.start_m,
             final_m=run.final_m,
-            success=judge_6d(run.stop_reason, distance, angle, status is not None),
+            success=judge_6d(
+                run.stop_reason, distance, angle, True if status is not None else None
+            ),
             distance_to_goal_m=math.nan if distance is None else distance,
             peak_force_n=run.peak_force_n,
             duration_s=run.duration_s,
@@ -280,11 +236,7 @@ class Remote6D:
 
 __all__ = [
     "DEFAULT_INERTIA_KG_M2",
-    "SEATED_DEG",
-    "SEATED_M",
     "Remote6D",
     "RemoteExecution6D",
-    "RunResult6D",
     "is_6d",
-    "judge_6d",
 ]

@@ -19,8 +19,9 @@ from cprim.pipeline.learn_6d import learn_6d
 from cprim.services.executor.control import ControllerOptions
 from cprim.services.executor.errors import RobotLinkError
 from cprim.services.executor.results import NORMAL_STOPS
+from cprim.services.executor.results import SEATED_ANGLE_DEG as SEATED_DEG
+from cprim.services.executor.results import SEATED_RADIUS_M as SEATED_M
 from cprim.services.executor.run import run_zenoh
-from cprim.services.executor.zenoh6d import SEATED_DEG, SEATED_M, RunResult6D
 from cprim.services.executor.zenoh_backend import ZenohRobot
 from cprim.services.sim.params import RobotParams
 from cprim.services.sim.peg_scenes import START_TILT_DEG, build_peg_scene
@@ -69,7 +70,7 @@ def test_a_6d_record_seats_a_tilted_peg_over_zenoh(peg_record, peg_robot):
             peg_record, link, starts_m=[tip], orientations_xyzw=[orientation], options=OPTIONS
         )
         status = link.status()
-    assert isinstance(result, RunResult6D)
+    assert result.angle_to_goal_deg is not None
     assert result.stop_reason in NORMAL_STOPS, result.as_dict()
     assert result.success, result.as_dict()
     # Seated: the hole's 0.15 mm clearance lets a seated peg tilt at most 0.66 degrees.

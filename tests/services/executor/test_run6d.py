@@ -162,11 +162,11 @@ def test_a_held_orientation_stays_at_the_start_and_the_run_is_judged_by_its_angl
     start = (np.array([0.0, 0.0, 0.0]), TILT)
     [result] = run_local_6d(record(rotational_axes=()), body, starts=[start])
     assert result.stop_reason is StopReason.TRAVEL
-    assert result.final_angle_error_deg == pytest.approx(30.0, abs=0.5)
+    assert result.angle_to_goal_deg == pytest.approx(30.0, abs=0.5)
     assert not result.success  # 30 degrees from the goal orientation
     assert result.peak_torque_nm == 0.0  # nothing touched it
     row = result.as_dict()
-    assert row["final_angle_error_deg"] == pytest.approx(result.final_angle_error_deg)
+    assert row["angle_to_goal_deg"] == pytest.approx(result.angle_to_goal_deg)
     assert row["peak_torque_nm"] == 0.0
 
 
@@ -195,5 +195,5 @@ def test_a_3d_result_keeps_its_dict():
         stop_reason=StopReason.STALL,
         held_periods=0,
     )
-    assert "final_angle_error_deg" not in result.as_dict()
+    assert "angle_to_goal_deg" not in result.as_dict()
     assert "peak_torque_nm" not in result.as_dict()

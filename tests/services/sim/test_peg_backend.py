@@ -91,7 +91,7 @@ def test_compliant_about_both_horizontal_axes_the_peg_seats_from_a_tilted_start(
     )
     assert result.success, result.as_dict()
     assert result.distance_to_goal_m < SEATED_RADIUS_M
-    assert result.final_angle_error_deg < SEATED_ANGLE_DEG
+    assert result.angle_to_goal_deg < SEATED_ANGLE_DEG
     assert result.peak_torque_nm < 1.0  # the torque limit never fired
     assert result.scene == "peg-chamfer"
 
@@ -105,7 +105,7 @@ def test_held_stiff_the_peg_jams_from_a_10_degree_tilt():
     [result] = reproduce_peg(record([]), "peg-chamfer", starts=[start])
     assert not result.success
     assert result.distance_to_goal_m > 0.005  # stuck well above the seat
-    assert result.final_angle_error_deg > 3.0
+    assert result.angle_to_goal_deg > 3.0
 
 
 def test_the_teacher_s_light_hand_is_refused_by_the_record_check():
