@@ -30,9 +30,11 @@ COLUMNS = (
     "reports",
 )
 LEGEND = (
-    "axes: learned (expected). success: runs that stopped by the stall or travel rule "
-    "within 2 mm of the goal (the funnel's bottom, the groove's line), of the random starts. "
-    "median mm: median final distance to the goal. peak N: largest contact force of the runs. "
+    "axes: learned (expected), + the rotational compliant axes of a 6-D primitive. success: "
+    "runs that stopped by the stall or travel rule within 2 mm of the goal (the funnel's "
+    "bottom, the groove's line), or for the peg seated within 1 mm and 1 degree, of the random "
+    "starts. median mm: median final distance to the goal (the peg's tip; / the median angle "
+    "to a seated orientation). peak N: largest contact force of the runs. "
     "reports: the execution reports the API holds from the row's robot."
 )
 
@@ -66,6 +68,11 @@ class Row:
     goal_direction
         Shape (3,): the goal line's unit direction (the groove's rest line), base frame;
         zeros for a point goal (the funnel's rest point), as ``services.sim.scene.Goal``.
+    angles_deg
+        Per run of a 6-D primitive: the angle to a seated orientation at the stop, degrees
+        (empty for a 3-D primitive).
+    rotational_axes
+        A 6-D primitive's rotational compliant axes (``None``: a 3-D primitive).
     """
 
     primitive: str
@@ -82,6 +89,8 @@ class Row:
     finals_m: FloatArray = field(repr=False)
     goal_m: FloatArray = field(repr=False)
     goal_direction: FloatArray = field(default_factory=lambda: np.zeros(3), repr=False)
+    angles_deg: tuple[float, ...] = ()
+    rotational_axes: int | None = None
 
     @property
     def ok(self) -> bool:
@@ -92,11 +101,17 @@ class Row:
         """The row's cells, in :data:`COLUMNS` order."""
         finite = [d for d in self.distances_m if math.isfinite(d)]
         median = f"{1e3 * float(np.median(finite)):.2f}" if finite else "-"
+        angles = [a for a in self.angles_deg if math.isfinite(a)]
+        if angles:
+            median += f" / {float(np.median(angles)):.1f} deg"
+        axes = f"{self.axes} ({self.expected_axes})"
+        if self.rotational_axes is not None:
+            axes += f" + {self.rotational_axes} rot"
         return [
             self.primitive,
             str(self.version),
             " ".join(f"{v:+.2f}" for v in self.direction),
-            f"{self.axes} ({self.expected_axes})",
+            axes,
             self.scene,
             f"{sum(self.successes)}/{len(self.successes)}",
             median,

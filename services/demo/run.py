@@ -35,9 +35,11 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from cprim.schemas import PrimitiveRecord
 from cprim.schemas.api import SegmentView
-from cprim.services.cell_run import reproduce
+from cprim.schemas.primitive_v2 import PrimitiveRecordV2
+from cprim.services.cell_run import reproduce, reproduce_peg
 from cprim.services.client.client import Client
 from cprim.services.demo.errors import DemoError
+from cprim.services.demo.peg import learn_options, peg_row
 from cprim.services.demo.report import LEGEND, Row, plot_executions, table, write_report
 from cprim.services.demo.stack import Stack
 from cprim.services.executor.run import (
@@ -60,17 +62,23 @@ LEARN_WAIT_S = 120.0
 
 @dataclass(frozen=True)
 class Lesson:
-    """What the teacher shows, where the learned primitive is then run, what to expect."""
+    """What the teacher shows, where the learned primitive is then run, what to expect.
+
+    ``six_d``: a peg scene's lesson, learned in 6-D about the peg's tip with its thresholds
+    (:func:`services.demo.peg.learn_options`) and executed with the 6-D law.
+    """
 
     name: str
     taught_on: str
     run_on: tuple[str, ...]
     expected_axes: int
+    six_d: bool = False
 
 
 LESSONS = (
     Lesson("funnel", "funnel", ("funnel-shifted", "funnel-tilted"), 2),
     Lesson("groove", "groove", ("groove",), 1),
+    Lesson("peg", "peg-chamfer", ("peg-chamfer",), 2, six_d=True),
 )
 #: Demonstrations per lesson.
 DEMONSTRATIONS = 2
@@ -200,7 +208,8 @@ def _learn(run: _Run) -> None:
     (run.out / "figures").mkdir(exist_ok=True)
     for lesson in run.lessons:
         segments = _wait_for_segments(run.api, f"teacher_{lesson.name}", lesson.name)
-        version = run.api.primitives.learn(lesson.name, segments, wait_s=LEARN_WAIT_S)
+        options = learn_options(lesson.taught_on) if lesson.six_d else {}
+        version = run.api.primitives.learn(lesson.name, segments, wait_s=LEARN_WAIT_S, **options)
         path = run.out / "records" / f"{lesson.name}.json"
         path.write_text(version.record.model_dump_json(indent=2), encoding="utf-8")
         figure = run.api.primitives.figure(lesson.name, version.number)
@@ -233,21 +242,31 @@ def _execute_one(run: _Run, lesson: Lesson, scene: str, robot: tuple[str, str] |
     """Pull ``lesson``'s primitive, run it from the random starts on ``scene``, report."""
     who = f"cell/{scene}" if robot is None else robot[0]
     task = run.progress.add_task(f"{who}: {lesson.name}", total=run.starts)
-    pulled = pull(f"{lesson.name}@latest", run.url, token=run.token, cache_dir=run.out / "cache")
+    pulled = pull(
+        f"{lesson.name}@latest",
+        run.url,
+        token=run.token,
+        cache_dir=run.out / "cache",
+        accept_6d=lesson.six_d,
+    )
     assert pulled.name is not None  # pulled from the API, so named and numbered
     assert pulled.version is not None
 
     def advance(_result: RunResult) -> None:
         run.progress.advance(task)
 
-    if robot is None:
+    if robot is None and isinstance(pulled.runnable, PrimitiveRecordV2):
+        results = reproduce_peg(
+            pulled.runnable, scene, count=run.starts, seed=run.seed, on_result=advance
+        )
+    elif robot is None:
         results = reproduce(
             pulled.record, scene, count=run.starts, seed=run.seed, on_result=advance
         )
     else:
         with ZenohRobot.connect(robot[0], connect=[robot[1]]) as link:
             results = run_zenoh(
-                pulled.record, link, count=run.starts, seed=run.seed, on_result=advance
+                pulled.runnable, link, count=run.starts, seed=run.seed, on_result=advance
             )
     cache_dir = run.out / "cache"
     reports = reports_of(results, who)
@@ -256,6 +275,8 @@ def _execute_one(run: _Run, lesson: Lesson, scene: str, robot: tuple[str, str] |
     )
     executions = run.api.executions.list(pulled.name, pulled.version).executions
     count = sum(1 for execution in executions if execution.robot == who)
+    if lesson.six_d:
+        return peg_row(lesson, pulled.runnable, pulled.version, scene, results, count)
     return _row(lesson, pulled.record, pulled.version, scene, results, count)
 
 

@@ -95,10 +95,45 @@ def test_demo_teaches_over_zenoh_learns_through_the_api_and_executes(tmp_path):
         assert f"{robot} stopped" in (out / "logs" / f"{robot}.log").read_text()
 
 
+def test_the_peg_lesson_is_taught_learned_in_6d_and_run_with_the_6d_law(tmp_path):
+    # Taught by the peg robot over Zenoh, learned by the API as version 2 about the tip,
+    # run in-process with the 6-D law (the Zenoh 6-D path has its own tests).
+    out = tmp_path / "demo"
+    result = subprocess.run(
+        [CPRIM, "demo", "--out", str(out), "--starts", "2", "--primitive", "peg"]
+        + ["--backend", "sim", "--teacher", "precise"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    files = sorted((out / "data" / "teacher_peg").glob("*.mcap"))
+    assert len(files) == 2
+    record = json.loads((out / "records" / "peg.json").read_text())
+    assert record["schema_version"] == "2"
+    rotation = record["rotation"]
+    assert rotation is not None
+    assert rotation["reference_point_m"] == pytest.approx([0.0, 0.0, -0.06])
+    angle = np.degrees(np.arccos(-np.asarray(record["direction"])[2]))
+    assert angle < 20.0, record["direction"]  # down, within a person's alpha
+    (row,) = [line for line in (out / "report.md").read_text().splitlines() if "| peg |" in line]
+    cells = row.split(" | ")
+    assert cells[4] == "peg-chamfer"
+    assert " rot" in cells[3] and " deg" in cells[6]
+    with sqlite3.connect(out / "data" / "catalog.sqlite") as db:
+        reports = db.execute("select success from executions").fetchall()
+    assert len(reports) == 2
+    assert int(cells[5].split("/")[0]) == sum(ok for (ok,) in reports)
+
+
 @pytest.mark.parametrize(
     ("args", "line"),
     [
-        (["--primitive", "peg"], "cprim: error: --primitive 'peg': expected one of funnel, groove"),
+        (
+            ["--primitive", "drill"],
+            "cprim: error: --primitive 'drill': expected one of funnel, groove, peg",
+        ),
         (["--teacher", "robot"], "cprim: error: --teacher 'robot': expected precise or human"),
     ],
 )
