@@ -100,8 +100,10 @@ def test_the_peg_lesson_is_taught_learned_in_6d_and_run_with_the_6d_law(tmp_path
     # run in-process with the 6-D law (the Zenoh 6-D path has its own tests).
     out = tmp_path / "demo"
     result = subprocess.run(
-        [CPRIM, "demo", "--out", str(out), "--starts", "2", "--primitive", "peg"]
-        + ["--backend", "sim", "--teacher", "precise"],
+        [
+            *(CPRIM, "demo", "--out", str(out), "--starts", "2", "--primitive", "peg"),
+            *("--backend", "sim", "--teacher", "precise"),
+        ],
         capture_output=True,
         text=True,
         timeout=300,
@@ -120,7 +122,8 @@ def test_the_peg_lesson_is_taught_learned_in_6d_and_run_with_the_6d_law(tmp_path
     (row,) = [line for line in (out / "report.md").read_text().splitlines() if "| peg |" in line]
     cells = row.split(" | ")
     assert cells[4] == "peg-chamfer"
-    assert " rot" in cells[3] and " deg" in cells[6]
+    assert " rot" in cells[3]
+    assert " deg" in cells[6]
     with sqlite3.connect(out / "data" / "catalog.sqlite") as db:
         reports = db.execute("select success from executions").fetchall()
     assert len(reports) == 2
