@@ -28,29 +28,58 @@ own justification) turns the measured force, and so ``psi_j``'s line, by up to
 off a line it truly belongs to by ``|psi_j| s_j``. Its variance is therefore
 ``sigma + (|psi_j| s_j)^2`` instead of the paper's ``sigma``.
 
-The paper's models and BIC are then applied to ``psi_j`` instead of ``phi_j`` (``phi_j``,
-the projected mean motion, is kept for the evidence and the figures):
+The paper's models are then applied to ``psi_j`` instead of ``phi_j`` (``phi_j``, the
+projected mean motion, is kept for the evidence and the figures), as **random effects**:
+how far contact deflected demonstration ``j`` is not a parameter of its own, it is drawn
+from a distribution whose covariance the model fits once for all demonstrations. In each
+point's own units (``z_j = psi_j / sqrt(var_j)``, ``var_j`` the variance above, rad^2):
 
-- 0 axes: the error of ``psi_j`` is ``psi_j`` itself;
-- 1 axis: a line through the origin (total least squares); the error is the distance to it;
-- 2 axes: any contact-explained motion is explained; the error is 0.
+- 0 axes: ``z_j ~ N(0, I)``, the deflections are the teacher's error;
+- 1 axis: ``z_j ~ N(0, I + t u u^T)``: a random deflection along one line ``u`` (the
+  weighted total-least-squares line through the origin) with a fitted spread ``t >= 0``;
+- 2 axes: ``z_j ~ N(0, I + T)``, ``T`` any 2x2 positive semi-definite spread.
 
-Errors are isotropic 2-D normal with that variance ``var_j`` (rad^2), and
-``BIC = k ln n - 2 ln L`` with ``n`` demonstrations. The paper does not state ``k``; here
-``k`` is the number of axis parameters, 0, 1 or 2. With the common normalisation dropped,
-the decision compares ``S0 = sum |psi_j|^2 / var_j``, ``S1 = sum d_j^2 / var_j`` (``d_j``
-the distance to the line, fitted with weights ``1 / var_j``) and 0: 1 axis beats 0 when
-``S0 - S1 > ln n``, 2 beat 1 when ``S1 > ln n`` and 2 beat 0 when ``S0 > 2 ln n`` (with the
-paper's constant ``sigma``: ``S0 - S1 > sigma ln n`` in unscaled sums, and so on). Ties go
-to the model with fewer axes. What follows:
+The number of compliant axes is the rank of the spread; ``k``, its free parameters, is
+0, 2 (``u`` and ``t``) and 3 (``T``): in ``D`` dimensions a rank-``r`` spread has
+``r D - r (r - 1) / 2`` (:func:`spread_parameters`). ``BIC = k ln n - 2 ln L`` with the
+marginal likelihood ``L`` and ``n`` demonstrations.
 
-- free space (no window with sideways contact) always gives 0 axes, however much the
-  motions scatter;
+Why not the paper's models: fitted literally (1 axis: each point's position along the
+line free; 2 axes: every point explained, error 0) each point brings its own parameter,
+and the penalty ``k ln n`` does not count them (the Neyman-Scott problem). Any real
+scatter across a wall's line then adds ``O(1)`` per point to the 1-axis misfit
+``S1 = sum d_j^2 / var_j`` while 2 axes cost one ``ln n``: with enough demonstrations 2
+axes always won (a wall's 64 demonstrations did). Counting the per-point magnitudes in
+``k`` instead charges ``ln n`` for each and rejects a funnel. The marginal model has a
+fixed number of parameters, so BIC is consistent in ``n``.
+
+Closed form. Let ``lambda_1 >= lambda_2`` be the eigenvalues of ``M = (1/n) sum z_j
+z_j^T`` (the weighted second moment; ``n lambda_1 = S0 - S1`` and ``n lambda_2 = S1`` of
+the paper's sums) with eigenvectors ``e_i``. The spread's maximum-likelihood fit of rank
+``r`` is ``T = sum_{i <= r} max(0, lambda_i - 1) e_i e_i^T`` (probabilistic PCA with the
+noise known), and each direction given a spread gains
+
+    2 ln L_r - 2 ln L_(r-1) = n g(lambda_r),   g(x) = x - 1 - ln x for x > 1, else 0.
+
+So 1 axis beats 0 when ``n g(lambda_1) > 2 ln n``, 2 beat 1 when ``n g(lambda_2) >
+ln n``, 2 beat 0 when ``n (g(lambda_1) + g(lambda_2)) > 3 ln n``; ties go to fewer axes.
+As ``n`` grows the thresholds per point, ``2 ln n / n`` and ``ln n / n``, go to 0: a
+direction gets compliance exactly when its deflections' mean square exceeds the error
+variance (``lambda > 1``), and a wall's across-line scatter within the error
+(``lambda_2 <= 1``) never buys a second axis at any ``n``. With equal variances this is
+exact; with unequal ones the spread is expressed in each point's units (it makes the fit
+closed-form; ``var_j`` differs between points only by the line-spread term).
+
+What follows:
+
+- free space (no window with sideways contact, ``psi = 0``) always gives 0 axes, however
+  much the motions scatter;
 - contacts that all push along one line (a wall; the two walls of a groove, whose sideways
-  normals are opposite) give at most 1 axis: the points lie on the line, ``S1`` ~ 0;
+  normals are opposite) give at most 1 axis: the points lie on the line, ``lambda_2`` ~ 0;
 - 2 axes need contacts pushing along two different lines (two sides of a funnel) with
-  deflections that one line cannot explain (``S1 > ln n``); lines that differ by no more
-  than the sensor can turn them count as one.
+  deflections across the line larger than the error (``lambda_2 > 1`` and
+  ``n g(lambda_2) > ln n``); lines that differ by no more than the sensor can turn them
+  count as one.
 """
 
 from __future__ import annotations
@@ -63,8 +92,64 @@ import numpy.typing as npt
 from cprim.pipeline.geometry import rotation_to_z, vectors_to_angles
 from cprim.schemas.arrays import FloatArray, IntArray
 
-#: k of the 0-, 1- and 2-axis models in BIC.
-BIC_PARAMETERS = (0, 1, 2)
+
+
+def spread_parameters(rank: int, dims: int) -> int:
+    """Free parameters of a rank-``rank`` positive semi-definite ``dims x dims`` spread.
+
+    ``rank`` orthonormal directions (``rank dims - rank (rank + 1) / 2`` angles) and a
+    spread along each (``rank``): ``rank dims - rank (rank - 1) / 2``.
+    """
+    return rank * dims - rank * (rank - 1) // 2
+
+
+#: k of the 0-, 1- and 2-axis models in BIC (the spread's free parameters).
+BIC_PARAMETERS = tuple(spread_parameters(rank, 2) for rank in range(3))
+
+
+def spread_gain(eigenvalue: FloatArray) -> FloatArray:
+    """Per-point gain ``g(x) = x - 1 - ln x`` (``x > 1``, else 0) of a fitted spread.
+
+    ``n g(lambda)`` is what ``2 ln L`` gains when a direction whose weighted mean square
+    is ``lambda`` (in units of the error variance) gets its spread ``lambda - 1``.
+    """
+    x = np.asarray(eigenvalue, dtype=np.float64)
+    safe = np.maximum(x, 1.0)
+    gain: FloatArray = np.where(x > 1.0, safe - 1.0 - np.log(safe), 0.0)
+    return gain
+
+
+def random_effect_scores(
+    points: FloatArray, variance: float | FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """BIC and marginal log-likelihood of the rank-0 .. D random-effect models.
+
+    Parameters
+    ----------
+    points
+        Shape (n, D): one point per demonstration, radians.
+    variance
+        The isotropic error's variance, rad^2: one, or shape (n,) one per point.
+
+    Returns
+    -------
+    bic, log_likelihood, eigenvalues, vectors
+        Shapes (D + 1,), (D + 1,), (D,) and (D, D): the scores of the spreads of rank 0 ..
+        D, the eigenvalues ``lambda_i`` of the weighted second moment (largest first) and
+        its eigenvectors (columns, same order, signs as numpy gives them).
+    """
+    n, dims = points.shape
+    var = np.broadcast_to(np.asarray(variance, dtype=np.float64), (n,))
+    scaled = points / np.sqrt(var)[:, None]
+    values, vectors = np.linalg.eigh(scaled.T @ scaled / n)
+    order = np.argsort(values)[::-1]
+    values, vectors = np.clip(values[order], 0.0, None), vectors[:, order]
+    gained = np.concatenate([[0.0], np.cumsum(n * spread_gain(values))])
+    base = -0.5 * dims * float(np.sum(np.log(2.0 * np.pi * var))) - 0.5 * n * float(values.sum())
+    log_likelihood: FloatArray = base + 0.5 * gained
+    k = np.array([spread_parameters(rank, dims) for rank in range(dims + 1)], dtype=np.float64)
+    bic: FloatArray = k * np.log(n) - 2.0 * log_likelihood
+    return bic, log_likelihood, values, np.asarray(vectors, dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -121,7 +206,7 @@ def fit_line(phi_rad: FloatArray) -> FloatArray:
 def bic_scores(
     phi_rad: FloatArray, sigma_rad2: float | FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """BIC and log-likelihood of the 0-, 1- and 2-axis models (eqs. 4-5).
+    """BIC and marginal log-likelihood of the 0-, 1- and 2-axis models (module docstring).
 
     Parameters
     ----------
@@ -138,13 +223,8 @@ def bic_scores(
     """
     n = len(phi_rad)
     variance = np.broadcast_to(np.asarray(sigma_rad2, dtype=np.float64), (n,))
+    bic, log_likelihood, _, _ = random_effect_scores(phi_rad, variance)
     line = fit_line(phi_rad / np.sqrt(variance)[:, None])
-    across = np.array([-line[1], line[0]])
-    squared = np.stack([np.sum(phi_rad**2, axis=1), (phi_rad @ across) ** 2, np.zeros(n)], axis=0)
-    log_likelihood = -np.sum(np.log(2.0 * np.pi * variance)) - np.sum(
-        squared / (2.0 * variance), axis=1
-    )
-    bic = np.asarray(BIC_PARAMETERS, dtype=np.float64) * np.log(n) - 2.0 * log_likelihood
     return bic, log_likelihood, line
 
 
