@@ -93,7 +93,6 @@ from cprim.pipeline.geometry import rotation_to_z, vectors_to_angles
 from cprim.schemas.arrays import FloatArray, IntArray
 
 
-
 def spread_parameters(rank: int, dims: int) -> int:
     """Free parameters of a rank-``rank`` positive semi-definite ``dims x dims`` spread.
 

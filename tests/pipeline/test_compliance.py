@@ -1,9 +1,16 @@
 import numpy as np
 import pytest
-from hypothesis import given, seed, settings
+from hypothesis import assume, given, seed, settings
 from hypothesis import strategies as st
+from scipy.optimize import brentq
 
-from cprim.pipeline.compliance import bic_scores, contact_deflections, fit_compliance, fit_line
+from cprim.pipeline.compliance import (
+    BIC_PARAMETERS,
+    bic_scores,
+    contact_deflections,
+    fit_compliance,
+    fit_line,
+)
 from cprim.pipeline.geometry import angles_to_vectors, rotation_to_z, vectors_to_angles
 
 SIGMA = 0.03
@@ -19,49 +26,88 @@ def choose(phi):
     return int(np.argmin(bic_scores(np.asarray(phi, dtype=float), SIGMA)[0]))
 
 
-def test_bic_matches_its_definition():
-    phi = np.array([[0.1, 0.2], [-0.3, 0.05], [0.2, -0.1]])
-    bic, loglik, line = bic_scores(phi, SIGMA)
-    across = np.array([-line[1], line[0]])
-    errors = [phi, np.outer(phi @ across, [1, 0]), np.zeros_like(phi)]
-    for k, e in enumerate(errors):
-        expected = -np.sum(np.log(2 * np.pi * SIGMA) + np.sum(e**2, axis=1) / (2 * SIGMA))
-        assert loglik[k] == pytest.approx(expected)
-        assert bic[k] == pytest.approx(k * np.log(3) - 2 * expected)
+def crossing(target):
+    """The x > 1 where the per-point gain g(x) = x - 1 - ln x equals ``target`` > 0."""
+    return brentq(lambda x: x - 1.0 - np.log(x) - target, 1.0 + 1e-12, 1e6)
 
 
-@pytest.mark.parametrize("n", [2, 3, 5, 10, 30])
+def log_normal(points, covariances):
+    """Sum of log N(points_j; 0, covariances_j), straight from the density."""
+    total = 0.0
+    for x, c in zip(points, covariances, strict=True):
+        total += (
+            -np.log(2 * np.pi) - 0.5 * np.log(np.linalg.det(c)) - 0.5 * x @ np.linalg.solve(c, x)
+        )
+    return total
+
+
+@pytest.mark.parametrize("equal", [True, False])
+def test_scores_are_the_marginal_likelihoods_at_their_maximum(equal):
+    # Each model is psi_j ~ N(0, var_j (I + T)) with T of rank 0, 1, 2; its score is the
+    # density at the fitted T, and no other T of that rank does better.
+    phi = np.array([[0.1, 0.2], [-0.3, 0.05], [0.2, -0.1], [0.4, 0.3]])
+    variance = np.full(4, SIGMA) if equal else np.array([0.03, 0.05, 0.04, 0.07])
+    bic, loglik, line = bic_scores(phi, variance)
+    scaled = phi / np.sqrt(variance)[:, None]
+    values, vectors = np.linalg.eigh(scaled.T @ scaled / 4)
+    values, vectors = values[::-1], vectors[:, ::-1]
+    for rank in range(3):
+        spread = sum(
+            max(0.0, values[i] - 1) * np.outer(vectors[:, i], vectors[:, i]) for i in range(rank)
+        )
+        covariances = [v * (np.eye(2) + spread) for v in variance]
+        assert loglik[rank] == pytest.approx(log_normal(phi, covariances), rel=1e-12)
+        assert bic[rank] == pytest.approx(BIC_PARAMETERS[rank] * np.log(4) - 2 * loglik[rank])
+        rng = np.random.default_rng(rank)
+        for _ in range(20):
+            if rank == 0:
+                break
+            basis = np.linalg.qr(rng.normal(size=(2, 2)))[0][:, :rank]
+            other = basis @ np.diag(rng.uniform(0, 8, rank)) @ basis.T
+            assert log_normal(phi, [v * (np.eye(2) + other) for v in variance]) <= loglik[rank]
+    assert abs(line @ vectors[:, 0]) == pytest.approx(1.0)
+    assert BIC_PARAMETERS == (0, 2, 3)
+
+
+@pytest.mark.parametrize("n", [2, 3, 5, 10, 30, 300])
 def test_boundary_zero_against_one_axis(n):
-    # Points on one line: S1 = 0, so 1 axis wins over 0 exactly when S0 > sigma ln n,
-    # and 1 axis always beats 2 (S1 = 0 < sigma ln n).
-    boundary = np.sqrt(SIGMA * np.log(n) / n)  # per-point |phi| at the boundary
+    # Points on one line at radius a: lambda_1 = a^2 / sigma, lambda_2 = 0, so 1 axis wins
+    # over 0 exactly when n g(lambda_1) > 2 ln n, and always beats 2 (g(0) = 0).
+    boundary = np.sqrt(SIGMA * crossing(2 * np.log(n) / n))  # per-point |phi| at the boundary
     line = np.array([np.cos(0.4), np.sin(0.4)])
     assert choose(np.outer(np.full(n, boundary * 0.99), line)) == 0
     assert choose(np.outer(np.full(n, boundary * 1.01), line)) == 1
 
 
-@pytest.mark.parametrize("n", [2, 3, 5, 10, 30])
+@pytest.mark.parametrize("n", [2, 4, 10, 30, 300])
 def test_boundary_one_against_two_axes(n):
-    # Points far along x (R) with +-b across: the line is the x axis, S1 = n b^2 and
-    # S0 - S1 = n R^2 rules out 0 axes. 2 axes win exactly when S1 > sigma ln n.
+    # Points far along x (R) with +-b across: the eigen-directions are x and y,
+    # lambda_2 = b^2 / sigma; 2 axes win exactly when n g(lambda_2) > ln n.
     radius = 0.6
-    boundary = np.sqrt(SIGMA * np.log(n) / n)
+    boundary = np.sqrt(SIGMA * crossing(np.log(n) / n))
+    signs = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
     for scale, expected in [(0.99, 1), (1.01, 2)]:
-        b = boundary * scale
-        across = np.where(np.arange(n) % 2 == 0, b, -b)
-        if n % 2:
-            across[-1] = 0.0
-            b = np.sqrt(SIGMA * np.log(n) * scale**2 / (n - 1))
-            across[:-1] = np.where(np.arange(n - 1) % 2 == 0, b, -b)
-        phi = np.stack([np.full(n, radius), across], axis=1)
+        phi = np.stack([np.full(n, radius), signs * boundary * scale], axis=1)
         assert choose(phi) == expected
 
 
-@pytest.mark.parametrize("n", [2, 4, 10, 30])
+def test_across_scatter_within_the_error_never_buys_a_second_axis():
+    # lambda_2 <= 1 (the across-line mean square within sigma) gains nothing at any n,
+    # where the paper's literal sums gave 2 axes once n b^2 / sigma > ln n.
+    radius, across = 0.6, np.sqrt(0.9 * SIGMA)
+    for n in (8, 64, 4096):
+        signs = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+        phi = np.stack([np.full(n, radius), signs * across], axis=1)
+        assert choose(phi) == 1
+        assert n * across**2 / SIGMA > np.log(n)  # the old rule: 2 axes
+
+
+@pytest.mark.parametrize("n", [2, 4, 10, 30, 300])
 def test_boundary_zero_against_two_axes(n):
-    # Isotropic points at radius a (S1 = S0 / 2): all three models tie at
-    # S0 = 2 sigma ln n; below it 0 axes win, above it 2 axes.
-    boundary = np.sqrt(2 * SIGMA * np.log(n) / n)
+    # Isotropic points at radius a: lambda_1 = lambda_2 = a^2 / (2 sigma). 2 axes beat 0
+    # exactly when 2 n g(lambda) > 3 ln n; 1 axis never wins (it needs n g > 2 ln n, and
+    # then 2 axes beat it, n g > ln n).
+    boundary = np.sqrt(2 * SIGMA * crossing(1.5 * np.log(n) / n))
     angles = np.arange(n) * 2 * np.pi / n if n > 2 else np.array([0.0, np.pi / 2])
     directions = np.stack([np.cos(angles), np.sin(angles)], axis=1)
     assert choose(0.99 * boundary * directions) == 0
@@ -69,10 +115,43 @@ def test_boundary_zero_against_two_axes(n):
 
 
 def test_single_demonstration_prefers_fewer_axes_on_ties():
-    # n = 1: ln n = 0, no penalty; the line through the one point fits it exactly,
-    # so 1 axis ties with 2 and wins the tie.
+    # n = 1: ln n = 0, no penalty; a point beyond the error (|phi|^2 > sigma) gets a spread
+    # along its line, nothing across it, so 1 axis ties with 2 and wins the tie; a point
+    # within the error gains nothing.
     assert choose([[0.3, 0.1]]) == 1
+    assert choose([[0.1, 0.1]]) == 0
     assert choose([[0.0, 0.0]]) == 0
+
+
+@seed(9)
+@settings(max_examples=150, deadline=None)
+@given(
+    st.lists(
+        st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(0.01, 0.1)), min_size=1, max_size=40
+    ),
+    st.floats(0.0, 2 * np.pi),
+)
+def test_the_choice_is_the_closed_form_and_turns_with_the_points(rows, turn):
+    # Axis 1 when n g(lambda_1) > 2 ln n, axis 2 when also n g(lambda_2) > ln n, or 2 over
+    # 0 when n (g1 + g2) > 3 ln n; rotating every point rotates the line, not the scores.
+    data = np.array(rows, dtype=float)
+    phi, variance = data[:, :2], data[:, 2]
+    n = len(phi)
+    bic, _, line = bic_scores(phi, variance)
+    scaled = phi / np.sqrt(variance)[:, None]
+    lam = np.clip(np.linalg.eigvalsh(scaled.T @ scaled / n)[::-1], 0.0, None)
+    g = np.where(lam > 1, lam - 1 - np.log(np.maximum(lam, 1.0)), 0.0)
+    gain = np.array([0.0, n * g[0], n * (g[0] + g[1])])
+    margins = gain - np.array(BIC_PARAMETERS) * np.log(n)
+    assume(np.all(np.abs(margins[:, None] - margins[None, :]) + np.eye(3) > 1e-6))  # no ties
+    assert int(np.argmin(bic)) == int(np.argmax(margins))
+    rotation = np.array([[np.cos(turn), -np.sin(turn)], [np.sin(turn), np.cos(turn)]])
+    turned_bic, _, turned_line = bic_scores(phi @ rotation.T, variance)
+    np.testing.assert_allclose(turned_bic, bic, rtol=1e-7, atol=1e-7)
+    assert (
+        abs(turned_line @ (rotation @ line)) == pytest.approx(1.0, abs=1e-6)
+        or lam[0] - lam[1] < 1e-6
+    )
 
 
 @seed(4)
@@ -88,9 +167,10 @@ def test_fit_line_is_order_free_and_unit(points):
 def test_axes_are_orthonormal_and_orthogonal_to_direction():
     direction = np.array([0.2, -0.3, -0.9])
     direction /= np.linalg.norm(direction)
-    rng = np.random.default_rng(5)
-    means = rng.normal(size=(4, 3)) + 2 * direction
-    means /= np.linalg.norm(means, axis=1, keepdims=True)
+    # Motions leaning 40 degrees from it towards four azimuths: deflections all round.
+    azimuth = np.radians([10.0, 100.0, 200.0, 290.0])
+    theta = np.radians(40.0) * np.stack([np.cos(azimuth), np.sin(azimuth)], axis=1)
+    means = angles_to_vectors(theta) @ rotation_to_z(direction)
     model = fit_on_motion(means, direction)
     assert model.n_axes == 2
     frame = np.vstack([model.axes, direction])
@@ -184,12 +264,15 @@ def test_friction_alone_and_motion_into_the_surface_explain_nothing():
 
 @pytest.mark.parametrize("n", [2, 4, 8])
 def test_one_wall_with_teaching_error_across_gives_one_axis(n):
-    # A person's error across the wall (+-12 deg) scattered the old Alg. 4 into 2 axes.
+    # A person's error across the wall (+-12 deg) scattered the old Alg. 4 into 2 axes;
+    # the contact explains none of it.
     windows = [slide(50.0, 90.0, across_deg=12.0 * (-1) ** i) for i in range(n)]
     means = np.array([w[0] for w in windows])
     psi, spread = deflections(windows, np.arange(n))
-    assert fit_compliance(means, DOWN, SIGMA, psi_rad=psi, spread_rad=spread).n_axes == 1
-    assert fit_on_motion(means, DOWN).n_axes == 2
+    model = fit_compliance(means, DOWN, SIGMA, psi_rad=psi, spread_rad=spread)
+    assert model.n_axes == 1
+    line = model.psi_rad @ [-model.line_rad[1], model.line_rad[0]]
+    np.testing.assert_allclose(line, 0.0, atol=1e-9)
 
 
 def test_opposite_walls_give_one_axis_and_perpendicular_walls_two():
@@ -204,13 +287,54 @@ def test_opposite_walls_give_one_axis_and_perpendicular_walls_two():
 @pytest.mark.parametrize("n", [2, 4, 8])
 def test_boundary_of_the_line_spread(n):
     # n points at radius r on lines +-delta/2 off the x axis, each with variance
-    # sigma + (r s)^2: 2 axes beat 1 exactly when n r^2 sin^2(delta/2) / var > ln n.
+    # sigma + (r s)^2: lambda_2 = r^2 sin^2(delta/2) / var, and 2 axes beat 1 exactly when
+    # n g(lambda_2) > ln n.
     radius, spread = 0.7, 0.3
     variance = SIGMA + (radius * spread) ** 2
-    boundary = np.arcsin(np.sqrt(variance * np.log(n) / (n * radius**2)))
+    boundary = np.arcsin(np.sqrt(variance * crossing(np.log(n) / n)) / radius)
     for scale, expected in [(0.99, 1), (1.01, 2)]:
         half = boundary * scale
         signs = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
         phi = radius * np.stack([np.full(n, np.cos(half)), signs * np.sin(half)], axis=1)
         bic = bic_scores(phi, np.full(n, variance))[0]
         assert int(np.argmin(bic)) == expected
+
+
+def wall_with_sensor_scatter(n, rng, windows_per_demo=5):
+    """``n`` demonstrations sliding down a wall facing +y, each force read as the human
+    teacher's sensor reads it (pipeline/synthetic/person.py): a bias of 0.3 N (standard
+    deviation per axis) and a gravity-compensation residual uniform in +-0.5 N along z,
+    constant over a demonstration, and 0.2 N of drift per window. The push is 3-12 N, the
+    lean 35-55 degrees and the error across the wall's plane normal with sigma = 0.03
+    rad^2 (about 10 degrees)."""
+    windows, owner = [], []
+    for j in range(n):
+        lean, push_n = rng.uniform(35.0, 55.0), rng.uniform(3.0, 12.0)
+        across = np.degrees(rng.normal(0.0, np.sqrt(SIGMA)))
+        bias_n = rng.normal(0.0, 0.3, 3) + np.array([0.0, 0.0, rng.uniform(-0.5, 0.5)])
+        for _ in range(windows_per_demo):
+            motion, force = slide(lean, 90.0, across_deg=across, normal_n=push_n)
+            windows.append((motion, force + bias_n + rng.normal(0.0, 0.2, 3)))
+            owner.append(j)
+    return windows, np.array(owner)
+
+
+@pytest.mark.parametrize("n", [8, 64, 512])
+def test_a_wall_with_the_sensors_scatter_keeps_one_axis_as_n_grows(n):
+    # The residual turns each force's line by up to 0.5 N / 3 N, so the points scatter
+    # across the wall's line. The paper's literal models (1 axis: S1 = sum d^2 / var,
+    # 2 axes: error 0) pay O(1) per point for it against one ln n and chose 2 axes at
+    # large n; the marginal spread across the line stays within the error (lambda_2 < 1).
+    rng = np.random.default_rng(n)
+    windows, owner = wall_with_sensor_scatter(n, rng)
+    psi, spread = deflections(windows, owner)
+    motion = np.array([w[0] for w in windows])
+    means = np.array([motion[owner == j].mean(axis=0) for j in range(n)])
+    model = fit_compliance(means, DOWN, SIGMA, psi_rad=psi, spread_rad=spread)
+    assert model.n_axes == 1
+    assert abs(model.axes[0] @ [0.0, 1.0, 0.0]) > 0.99
+    variance = SIGMA + (np.linalg.norm(psi, axis=1) * spread) ** 2
+    across = psi @ [-model.line_rad[1], model.line_rad[0]]
+    s1 = float(np.sum(across**2 / variance))
+    if n == 512:
+        assert s1 > np.log(n)  # the paper's literal rule: 2 axes
