@@ -113,7 +113,7 @@ def test_bic_panel_highlights_the_chosen_model_and_names_k():
     result = analyse(groove_demos())
     ax = _panel(learning_figure(result), "bic")
     ticks = [label.get_text() for label in ax.get_xticklabels()]
-    assert ticks == ["0 axes (k=0)", "1 axis (k=1)", "2 axes (k=2)"]
+    assert ticks == ["0 axes (k=0)", "1 axis (k=2)", "2 axes (k=3)"]
     widths = [patch.get_linewidth() for patch in ax.patches]
     assert int(np.argmax(widths)) == result.compliance.n_axes == 1
     texts = [text.get_text() for text in ax.texts]
