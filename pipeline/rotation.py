@@ -27,7 +27,7 @@ from cprim.pipeline.constraints import project_regions
 from cprim.pipeline.direction import chebyshev_center, consensus_point, intersection, vote
 from cprim.pipeline.errors import EmptyIntersectionError
 from cprim.pipeline.geometry import angles_to_vectors, normalize, rotation_to_z
-from cprim.pipeline.rotation_axes import HOLD_BIC_PARAMETERS, contact_turns, hold_compliance
+from cprim.pipeline.rotation_axes import contact_turns, hold_compliance
 from cprim.pipeline.rotation_windows import RotationWindows
 from cprim.schemas import LearningParams, LearningWarning
 from cprim.schemas.arrays import FloatArray
@@ -152,7 +152,7 @@ def learn_rotation(
             n_inliers=0,
             driven_share=share,
             bic=list(bic),
-            bic_parameters=list(HOLD_BIC_PARAMETERS),
+            bic_parameters=[0, 1, 2, 3],
             log_likelihood=list(log_likelihood),
             demonstrations=_evidence_per_demo(
                 windows, names, [0] * len(windows), psi, [True] * len(windows)

@@ -9,15 +9,26 @@ can turn the tool only along the torque it exerts, so a window's contact-explain
 torque about the reference point), and a demonstration's point is their sum ``psi_j``
 (radians: the turn the contact gave it). Free-space windows explain nothing.
 
-The models are those of the translational axes (:mod:`pipeline.compliance`), in 3-D: the
-points are the teacher's isotropic error, variance ``var_j = hold_sigma + (|psi_j|
-s_j)^2`` (``s_j`` the angle the torque residual can turn its torque by, as for forces),
-plus a random turn whose spread has rank ``r`` = 0, 1, 2, 3 (no axis, one, a plane of two,
-all three), fitted by maximum marginal likelihood (the top ``r`` weighted principal
-directions, spread ``lambda_i - 1`` where ``lambda_i > 1``), ``k = 3 r - r (r - 1) / 2``
-= 0, 3, 5, 6 parameters and ``BIC = k ln n - 2 ln L``: axis ``r`` is added when
-``n g(lambda_r) > (k_r - k_(r-1)) ln n``, ``g(x) = x - 1 - ln x``. In two dimensions
-:func:`subspace_bic` is :func:`pipeline.compliance.bic_scores` (tested).
+The models are subspaces through the origin of dimension ``k`` = 0, 1, 2, 3 (no axis, one,
+a plane of two, all three), fitted to the points in weighted total least squares; the
+error of a point is its distance to the subspace, isotropic 3-D normal with variance
+``var_j = hold_sigma + (|psi_j| s_j)^2`` (``s_j`` the angle the torque residual can turn
+its torque by, as for forces), and ``BIC = k ln n - 2 ln L``. In two dimensions
+:func:`subspace_bic` is the paper's literal 2-D models (tested).
+
+These are *not* the marginal random-effect models the translational axes use
+(:mod:`pipeline.compliance`), on purpose for now. Those give an axis only to a direction
+whose contact-explained turns have a mean square above the error variance (``lambda > 1``
+in units of ``var_j``), and with ``k`` = 0, 3, 5, 6 in 3-D. A held tool's contact turns
+are a few degrees, of the order of ``hold_sigma`` = 0.0076 rad^2 (5 degrees of drift):
+the real peg recordings turn 2.9-3.9 degrees and the MuJoCo peg 4.8-9.8 (``lambda``
+0.3-0.6, and 3.1 on the tilted plate, where ``n g = 1.9`` falls short of the 3-parameter
+penalty ``3 ln 2 = 2.1``), so the marginal models hold every one of them stiff, where the
+contact did turn the tool. The consistency problem
+they cure needs many demonstrations, and a held orientation is learned from 1-4. Moving
+this rule over needs ``hold_sigma`` measured as the drift of a held tool rather than
+chosen; until then the literal models stay, with their known bias towards more axes
+as ``n`` grows.
 """
 
 from __future__ import annotations
@@ -26,7 +37,6 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from cprim.pipeline.compliance import random_effect_scores, spread_parameters
 from cprim.pipeline.rotation_windows import RotationWindows
 from cprim.schemas.arrays import FloatArray
 
@@ -34,11 +44,7 @@ from cprim.schemas.arrays import FloatArray
 def subspace_bic(
     points: FloatArray, variance: float | FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """BIC and marginal log-likelihood of the subspace models of dimension 0 .. D.
-
-    The random-effect models of :func:`pipeline.compliance.random_effect_scores`: a
-    ``k``-dimensional subspace is a spread of rank ``k``, ``k`` = 0, 1, 2, 3 costing
-    0, 3, 5 and 6 parameters in 3-D.
+    """BIC and log-likelihood of the subspace models of dimension 0 .. D.
 
     Parameters
     ----------
@@ -55,19 +61,23 @@ def subspace_bic(
         column signed so that the points lie on its positive side on balance, the last
         one making a right-handed frame when D is 3).
     """
-    dims = points.shape[1]
-    bic, log_likelihood, _, basis = random_effect_scores(points, variance)
+    n, dims = points.shape
+    var = np.broadcast_to(np.asarray(variance, dtype=np.float64), (n,))
+    scaled = points / np.sqrt(var)[:, None]
+    values, vectors = np.linalg.eigh(scaled.T @ scaled)
+    order = np.argsort(values)[::-1]
+    values, basis = np.clip(values[order], 0.0, None), vectors[:, order]
     for column in range(dims):
         balance = float(np.sum(points @ basis[:, column]))
         if abs(balance) > 1e-12 and balance < 0.0:
             basis[:, column] *= -1.0
     if dims == 3 and np.linalg.det(basis) < 0.0:
         basis[:, 2] *= -1.0
+    # The residual of the k-dimensional fit: the weighted energy outside the top k directions.
+    residual = np.array([float(values[k:].sum()) for k in range(dims + 1)])
+    log_likelihood = -0.5 * dims * np.sum(np.log(2.0 * np.pi * var)) - 0.5 * residual
+    bic = np.arange(dims + 1, dtype=np.float64) * np.log(n) - 2.0 * log_likelihood
     return bic, log_likelihood, np.asarray(basis, dtype=np.float64)
-
-
-#: k of the 0-, 1-, 2- and 3-axis models of a held orientation.
-HOLD_BIC_PARAMETERS = tuple(spread_parameters(rank, 3) for rank in range(4))
 
 
 def fewest_within(bic: FloatArray, relative: float = 1e-9) -> int:

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from cprim.pipeline import learn
-from cprim.pipeline.compliance import bic_scores
+from cprim.pipeline.compliance import fit_line
 from cprim.pipeline.errors import InvalidDemonstrationError
 from cprim.pipeline.geometry import angle_between_deg
 from cprim.pipeline.learn_6d import analyse_6d, learn_6d
@@ -43,11 +43,20 @@ def rotation_of(demos, point=TIP_M):
 @seed(71)
 @settings(max_examples=100, deadline=None)
 @given(points_2d, st.floats(0.001, 0.1))
-def test_the_subspace_models_in_two_dimensions_are_the_translational_ones(points, variance):
+def test_the_subspace_models_in_two_dimensions_are_the_papers_literal_ones(points, variance):
+    # The held orientation keeps the paper's literal models (pipeline/rotation_axes.py says
+    # why): in 2-D, error |psi_j| (0 axes), the distance to the weighted total-least-
+    # squares line (1 axis), 0 (2 axes); k = 0, 1, 2.
     bic, log_likelihood, _ = subspace_bic(points, variance)
-    expected_bic, expected_ll, _ = bic_scores(points, variance)
-    np.testing.assert_allclose(bic, expected_bic, rtol=1e-9, atol=1e-9)
+    n = len(points)
+    line = fit_line(points / np.sqrt(variance))
+    across = points @ np.array([-line[1], line[0]])
+    squared = np.stack([np.sum(points**2, axis=1), across**2, np.zeros(n)])
+    expected_ll = -n * np.log(2 * np.pi * variance) - np.sum(squared, axis=1) / (2 * variance)
     np.testing.assert_allclose(log_likelihood, expected_ll, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(
+        bic, np.arange(3) * np.log(n) - 2 * expected_ll, rtol=1e-9, atol=1e-9
+    )
 
 
 @pytest.mark.parametrize(
