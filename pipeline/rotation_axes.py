@@ -14,7 +14,21 @@ a plane of two, all three), fitted to the points in weighted total least squares
 error of a point is its distance to the subspace, isotropic 3-D normal with variance
 ``var_j = hold_sigma + (|psi_j| s_j)^2`` (``s_j`` the angle the torque residual can turn
 its torque by, as for forces), and ``BIC = k ln n - 2 ln L``. In two dimensions
-:func:`subspace_bic` is :func:`pipeline.compliance.bic_scores` (tested).
+:func:`subspace_bic` is the paper's literal 2-D models (tested).
+
+These are *not* the marginal random-effect models the translational axes use
+(:mod:`pipeline.compliance`), on purpose for now. Those give an axis only to a direction
+whose contact-explained turns have a mean square above the error variance (``lambda > 1``
+in units of ``var_j``), and with ``k`` = 0, 3, 5, 6 in 3-D. A held tool's contact turns
+are a few degrees, of the order of ``hold_sigma`` = 0.0076 rad^2 (5 degrees of drift):
+the real peg recordings turn 2.9-3.9 degrees and the MuJoCo peg 4.8-9.8 (``lambda``
+0.3-0.6, and 3.1 on the tilted plate, where ``n g = 1.9`` falls short of the 3-parameter
+penalty ``3 ln 2 = 2.1``), so the marginal models hold every one of them stiff, where the
+contact did turn the tool. The consistency problem
+they cure needs many demonstrations, and a held orientation is learned from 1-4. Moving
+this rule over needs ``hold_sigma`` measured as the drift of a held tool rather than
+chosen; until then the literal models stay, with their known bias towards more axes
+as ``n`` grows.
 """
 
 from __future__ import annotations
