@@ -262,9 +262,9 @@ RECORD: dict[str, Any] = {
         "chebyshev_center_rad": [0.4313, -0.4284],
         "direction_rad": [0.4336, -0.4327],
         "margin_rad": 0.4145,
-        "bic": [12.6224, 5.5834, -1.369],
-        "bic_parameters": [0, 1, 2],
-        "log_likelihood": [-6.3112, -2.4451, 1.3776],
+        "bic": [12.6294, 11.0111, 8.7512],
+        "bic_parameters": [0, 2, 3],
+        "log_likelihood": [-6.3147, -4.8124, -3.3359],
         "demonstrations": [
             {
                 "source": f"log:{LOG_ID}",
