@@ -44,8 +44,8 @@ def test_check_is_1_and_names_each_missed_goal():
 def test_only_names_experiments_in_the_reports_order_and_refuses_unknown_ones():
     assert experiments("e3, E1") == ("e1", "e3")
     assert experiments(",".join(reversed(EXPERIMENTS))) == EXPERIMENTS
-    refused = re.escape("unknown experiment(s) e5, speed; known")
+    refused = re.escape("unknown experiment(s) e6, speed; known: e1,e2,e3,e4,e5")
     with pytest.raises(argparse.ArgumentTypeError, match=refused):
-        experiments("e1,e5,speed")
+        experiments("e1,e6,speed")
     with pytest.raises(argparse.ArgumentTypeError, match=re.escape("unknown experiment(s) (none)")):
         experiments(" , ")
