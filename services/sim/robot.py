@@ -65,6 +65,7 @@ from cprim.services.sim.robot_control import (
     ImpedanceLaw,
     RobotMode,
     coast,
+    command_expired,
     hold_law,
 )
 from cprim.services.sim.robot_services import (
@@ -302,16 +303,12 @@ class SimRobot:
                 self._mode = RobotMode.IMPEDANCE
             elif self._mode is not RobotMode.HOLD:
                 self._hold()
-        elif (
-            self._mode is RobotMode.IMPEDANCE
-            and self._steps - self._command_step > self._timeout_steps
+        elif self._mode is RobotMode.IMPEDANCE and command_expired(
+            self._counts,
+            self._steps - self._command_step,
+            self._timeout_steps,
+            self.params.command_timeout_ms,
         ):
-            if self._counts["timeouts"] == 0:
-                logger.warning(
-                    "sim robot: no command for %g ms: stopped following, holding the tool",
-                    self.params.command_timeout_ms,
-                )
-            self._counts["timeouts"] += 1
             self._hold()
 
     def _hold(self) -> None:

@@ -167,6 +167,23 @@ class CommandAges:
         }
 
 
+def command_expired(
+    counts: dict[str, int], waited_steps: int, timeout_steps: float, timeout_ms: float
+) -> bool:
+    """Whether the command followed is older than the timeout; counts (and once logs) it.
+
+    ``counts["timeouts"]`` goes up by one each time; the first says so in the log.
+    """
+    if waited_steps <= timeout_steps:
+        return False
+    if counts["timeouts"] == 0:
+        logger.warning(
+            "sim robot: no command for %g ms: stopped following, holding the tool", timeout_ms
+        )
+    counts["timeouts"] += 1
+    return True
+
+
 class ImpedanceLaw:
     """``F = K (x* - x) - D xdot`` of one command, applied at every physics step.
 
@@ -245,4 +262,12 @@ def coast(cell: Cell, steps: int, accumulate: Callable[[], None]) -> None:
         accumulate()
 
 
-__all__ = ["CommandAges", "CommandInbox", "ImpedanceLaw", "RobotMode", "coast", "hold_law"]
+__all__ = [
+    "CommandAges",
+    "CommandInbox",
+    "ImpedanceLaw",
+    "RobotMode",
+    "coast",
+    "command_expired",
+    "hold_law",
+]

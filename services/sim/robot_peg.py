@@ -55,7 +55,7 @@ from cprim.services.sim.params import (
 from cprim.services.sim.peg import PegCell, PegCellParams
 from cprim.services.sim.peg_scenes import PegScene, build_peg_scene
 from cprim.services.sim.robot_bus import RobotBus
-from cprim.services.sim.robot_control import CommandAges, RobotMode
+from cprim.services.sim.robot_control import CommandAges, RobotMode, command_expired
 from cprim.services.sim.robot_peg_control import (
     PegCommandInbox,
     PoseLaw,
@@ -283,16 +283,12 @@ class PegRobot:
                 self._mode = RobotMode.IMPEDANCE
             elif self._mode is not RobotMode.HOLD:
                 self._hold()
-        elif (
-            self._mode is RobotMode.IMPEDANCE
-            and self._steps - self._command_step > self._timeout_steps
+        elif self._mode is RobotMode.IMPEDANCE and command_expired(
+            self._counts,
+            self._steps - self._command_step,
+            self._timeout_steps,
+            self.params.command_timeout_ms,
         ):
-            if self._counts["timeouts"] == 0:
-                logger.warning(
-                    "sim robot: no command for %g ms: stopped following, holding the tool",
-                    self.params.command_timeout_ms,
-                )
-            self._counts["timeouts"] += 1
             self._hold()
 
     def _hold(self) -> None:
